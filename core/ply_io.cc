@@ -1,0 +1,313 @@
+#include "core/ply_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace offsite {
+namespace {
+
+template <typename T>
+void Put(std::ostream& out, T v) {
+  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+
+enum class PlyType { kInt8, kUInt8, kInt16, kUInt16, kInt32, kUInt32, kFloat32, kFloat64 };
+
+bool ParseType(const std::string& s, PlyType* t) {
+  static const std::map<std::string, PlyType> kTypes = {
+      {"char", PlyType::kInt8},     {"int8", PlyType::kInt8},     {"uchar", PlyType::kUInt8},
+      {"uint8", PlyType::kUInt8},   {"short", PlyType::kInt16},   {"int16", PlyType::kInt16},
+      {"ushort", PlyType::kUInt16}, {"uint16", PlyType::kUInt16}, {"int", PlyType::kInt32},
+      {"int32", PlyType::kInt32},   {"uint", PlyType::kUInt32},   {"uint32", PlyType::kUInt32},
+      {"float", PlyType::kFloat32}, {"float32", PlyType::kFloat32}, {"double", PlyType::kFloat64},
+      {"float64", PlyType::kFloat64}};
+  auto it = kTypes.find(s);
+  if (it == kTypes.end()) return false;
+  *t = it->second;
+  return true;
+}
+
+size_t TypeSize(PlyType t) {
+  switch (t) {
+    case PlyType::kInt8: case PlyType::kUInt8: return 1;
+    case PlyType::kInt16: case PlyType::kUInt16: return 2;
+    case PlyType::kInt32: case PlyType::kUInt32: case PlyType::kFloat32: return 4;
+    case PlyType::kFloat64: return 8;
+  }
+  return 0;
+}
+
+struct Property {
+  std::string name;
+  PlyType type = PlyType::kFloat32;
+  bool is_list = false;
+  PlyType count_type = PlyType::kUInt8;
+};
+
+struct Element {
+  std::string name;
+  size_t count = 0;
+  std::vector<Property> props;
+};
+
+enum class Format { kAscii, kBinaryLE, kBinaryBE };
+
+class Reader {
+ public:
+  Reader(const std::string& path, std::istream& in, Format f) : path_(path), in_(in), f_(f) {}
+
+  double Read(PlyType t) {
+    if (f_ == Format::kAscii) {
+      std::string tok;
+      if (!(in_ >> tok)) Fail();
+      try {
+        return std::stod(tok);
+      } catch (...) {
+        ThrowFileError(path_, "bad number '" + tok + "' in ascii data");
+      }
+    }
+    unsigned char buf[8];
+    const size_t n = TypeSize(t);
+    if (!in_.read(reinterpret_cast<char*>(buf), n)) Fail();
+    if (f_ == Format::kBinaryBE) std::reverse(buf, buf + n);
+    switch (t) {
+      case PlyType::kInt8: { int8_t v; std::memcpy(&v, buf, 1); return v; }
+      case PlyType::kUInt8: return buf[0];
+      case PlyType::kInt16: { int16_t v; std::memcpy(&v, buf, 2); return v; }
+      case PlyType::kUInt16: { uint16_t v; std::memcpy(&v, buf, 2); return v; }
+      case PlyType::kInt32: { int32_t v; std::memcpy(&v, buf, 4); return v; }
+      case PlyType::kUInt32: { uint32_t v; std::memcpy(&v, buf, 4); return v; }
+      case PlyType::kFloat32: { float v; std::memcpy(&v, buf, 4); return v; }
+      case PlyType::kFloat64: { double v; std::memcpy(&v, buf, 8); return v; }
+    }
+    return 0;
+  }
+
+ private:
+  [[noreturn]] void Fail() { ThrowFileError(path_, "truncated PLY: data ends before the header's counts"); }
+  const std::string& path_;
+  std::istream& in_;
+  Format f_;
+};
+
+}  // namespace
+
+void WritePointCloudPly(const std::string& path, const PointCloud& c, bool dbl) {
+  const bool has_n = !c.normals.empty(), has_c = !c.colors.empty();
+  OFFSITE_CHECK(!has_n || c.normals.size() == c.size(), "normals size mismatch in {}", path);
+  OFFSITE_CHECK(!has_c || c.colors.size() == c.size(), "colors size mismatch in {}", path);
+  for (const auto& [name, v] : c.scalars)
+    OFFSITE_CHECK(v.size() == c.size(), "scalar {} size mismatch in {}", name, path);
+  WriteFileAtomically(
+      path,
+      [&](std::ostream& out) {
+        out << "ply\nformat binary_little_endian 1.0\ncomment offsite\n";
+        out << "element vertex " << c.size() << "\n";
+        const char* t = dbl ? "double" : "float";
+        out << "property " << t << " x\nproperty " << t << " y\nproperty " << t << " z\n";
+        if (has_n) out << "property float nx\nproperty float ny\nproperty float nz\n";
+        if (has_c) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+        for (const auto& kv : c.scalars) out << "property float " << kv.first << "\n";
+        out << "end_header\n";
+        for (size_t i = 0; i < c.size(); ++i) {
+          for (int k = 0; k < 3; ++k) {
+            if (dbl) Put<double>(out, c.points[i][k]);
+            else Put<float>(out, static_cast<float>(c.points[i][k]));
+          }
+          if (has_n)
+            for (int k = 0; k < 3; ++k) Put<float>(out, c.normals[i][k]);
+          if (has_c)
+            for (int k = 0; k < 3; ++k) Put<uint8_t>(out, c.colors[i][k]);
+          for (const auto& kv : c.scalars) Put<float>(out, kv.second[i]);
+        }
+      },
+      true);
+}
+
+void WriteMeshPly(const std::string& path, const TriangleMesh& m) {
+  const bool has_n = m.vertex_normals.size() == m.vertices.size() && !m.vertices.empty();
+  const bool has_c = m.vertex_colors.size() == m.vertices.size() && !m.vertices.empty();
+  const bool has_l = m.triangle_labels.size() == m.triangles.size() && !m.triangles.empty();
+  const bool has_b = m.triangle_building_ids.size() == m.triangles.size() && !m.triangles.empty();
+  WriteFileAtomically(
+      path,
+      [&](std::ostream& out) {
+        out << "ply\nformat binary_little_endian 1.0\ncomment offsite\n";
+        out << "element vertex " << m.vertices.size() << "\n";
+        out << "property float x\nproperty float y\nproperty float z\n";
+        if (has_n) out << "property float nx\nproperty float ny\nproperty float nz\n";
+        if (has_c) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+        out << "element face " << m.triangles.size() << "\n";
+        out << "property list uchar int vertex_indices\n";
+        if (has_l) out << "property uchar label\n";
+        if (has_b) out << "property int building\n";
+        out << "end_header\n";
+        for (size_t i = 0; i < m.vertices.size(); ++i) {
+          for (int k = 0; k < 3; ++k) Put<float>(out, m.vertices[i][k]);
+          if (has_n)
+            for (int k = 0; k < 3; ++k) Put<float>(out, m.vertex_normals[i][k]);
+          if (has_c)
+            for (int k = 0; k < 3; ++k)
+              Put<uint8_t>(out, static_cast<uint8_t>(
+                                    std::lround(std::clamp(m.vertex_colors[i][k], 0.f, 1.f) * 255)));
+        }
+        for (size_t t = 0; t < m.triangles.size(); ++t) {
+          Put<uint8_t>(out, 3);
+          for (int k = 0; k < 3; ++k) Put<int32_t>(out, m.triangles[t][k]);
+          if (has_l) Put<uint8_t>(out, static_cast<uint8_t>(m.triangle_labels[t]));
+          if (has_b) Put<int32_t>(out, m.triangle_building_ids[t]);
+        }
+      },
+      true);
+}
+
+PlyData ReadPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowFileError(path, FileExists(path) ? "cannot be read" : "no such file");
+  std::string line;
+  if (!std::getline(in, line)) ThrowFileError(path, "empty file");
+  if (line.rfind("ply", 0) != 0) ThrowFileError(path, "not a PLY file (no 'ply' magic)");
+  Format format = Format::kAscii;
+  std::vector<Element> elements;
+  bool have_format = false, ended = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string kw;
+    ls >> kw;
+    if (kw == "format") {
+      std::string f;
+      ls >> f;
+      if (f == "ascii") format = Format::kAscii;
+      else if (f == "binary_little_endian") format = Format::kBinaryLE;
+      else if (f == "binary_big_endian") format = Format::kBinaryBE;
+      else ThrowFileError(path, "unknown PLY format '" + f + "'");
+      have_format = true;
+    } else if (kw == "element") {
+      Element e;
+      long long count = -1;
+      ls >> e.name >> count;
+      if (count < 0) ThrowFileError(path, "bad element line '" + line + "'");
+      e.count = static_cast<size_t>(count);
+      elements.push_back(e);
+    } else if (kw == "property") {
+      if (elements.empty()) ThrowFileError(path, "property before any element");
+      Property p;
+      std::string t;
+      ls >> t;
+      if (t == "list") {
+        std::string ct, it;
+        ls >> ct >> it >> p.name;
+        p.is_list = true;
+        if (!ParseType(ct, &p.count_type) || !ParseType(it, &p.type))
+          ThrowFileError(path, "bad list property '" + line + "'");
+      } else {
+        ls >> p.name;
+        if (!ParseType(t, &p.type)) ThrowFileError(path, "unknown property type '" + t + "'");
+      }
+      elements.back().props.push_back(p);
+    } else if (kw == "end_header") {
+      ended = true;
+      break;
+    } else if (kw == "comment" || kw == "obj_info" || kw.empty()) {
+      continue;
+    } else {
+      ThrowFileError(path, "unexpected header line '" + line + "'");
+    }
+  }
+  if (!ended || !have_format) ThrowFileError(path, "PLY header is incomplete (no end_header)");
+
+  PlyData out;
+  Reader reader(path, in, format);
+  for (const Element& e : elements) {
+    if (e.name == "vertex") {
+      int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ir = -1, ig = -1, ib = -1;
+      for (size_t k = 0; k < e.props.size(); ++k) {
+        const std::string& n = e.props[k].name;
+        if (n == "x") ix = k; else if (n == "y") iy = k; else if (n == "z") iz = k;
+        else if (n == "nx") inx = k; else if (n == "ny") iny = k; else if (n == "nz") inz = k;
+        else if (n == "red" || n == "r") ir = k; else if (n == "green" || n == "g") ig = k;
+        else if (n == "blue" || n == "b") ib = k;
+      }
+      if (ix < 0 || iy < 0 || iz < 0) ThrowFileError(path, "vertex element has no x, y, z");
+      const bool has_n = inx >= 0 && iny >= 0 && inz >= 0;
+      const bool has_c = ir >= 0 && ig >= 0 && ib >= 0;
+      PointCloud& c = out.vertices;
+      c.points.resize(e.count);
+      if (has_n) c.normals.resize(e.count);
+      if (has_c) c.colors.resize(e.count);
+      std::vector<double> vals(e.props.size());
+      for (size_t i = 0; i < e.count; ++i) {
+        for (size_t k = 0; k < e.props.size(); ++k) {
+          const Property& p = e.props[k];
+          if (p.is_list) {
+            const size_t n = static_cast<size_t>(reader.Read(p.count_type));
+            for (size_t j = 0; j < n; ++j) reader.Read(p.type);
+            vals[k] = 0;
+          } else {
+            vals[k] = reader.Read(p.type);
+          }
+        }
+        c.points[i] = Eigen::Vector3d(vals[ix], vals[iy], vals[iz]);
+        if (!c.points[i].allFinite())
+          ThrowFileError(path, fmt::format("vertex {} has a NaN or infinite coordinate", i));
+        if (has_n) c.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
+        if (has_c) {
+          const double s = e.props[ir].type == PlyType::kFloat32 || e.props[ir].type == PlyType::kFloat64 ? 255.0 : 1.0;
+          for (int k = 0; k < 3; ++k)
+            c.colors[i][k] = static_cast<uint8_t>(std::clamp(vals[k == 0 ? ir : k == 1 ? ig : ib] * s, 0.0, 255.0));
+        }
+      }
+    } else if (e.name == "face") {
+      int il = -1;
+      for (size_t k = 0; k < e.props.size(); ++k)
+        if (e.props[k].name == "label") il = k;
+      for (size_t i = 0; i < e.count; ++i) {
+        std::vector<int> idx;
+        int label = 0;
+        for (size_t k = 0; k < e.props.size(); ++k) {
+          const Property& p = e.props[k];
+          if (p.is_list) {
+            const size_t n = static_cast<size_t>(reader.Read(p.count_type));
+            std::vector<int> vals(n);
+            for (size_t j = 0; j < n; ++j) vals[j] = static_cast<int>(reader.Read(p.type));
+            if (p.name == "vertex_indices" || p.name == "vertex_index") idx = vals;
+          } else {
+            const double v = reader.Read(p.type);
+            if (static_cast<int>(k) == il) label = static_cast<int>(v);
+          }
+        }
+        for (size_t j = 1; j + 1 < idx.size(); ++j) {
+          out.triangles.emplace_back(idx[0], idx[j], idx[j + 1]);
+          if (il >= 0) out.face_labels.push_back(label);
+        }
+      }
+    } else {
+      // Skip unknown elements.
+      for (size_t i = 0; i < e.count; ++i)
+        for (const Property& p : e.props) {
+          if (p.is_list) {
+            const size_t n = static_cast<size_t>(reader.Read(p.count_type));
+            for (size_t j = 0; j < n; ++j) reader.Read(p.type);
+          } else {
+            reader.Read(p.type);
+          }
+        }
+    }
+  }
+  const int nv = static_cast<int>(out.vertices.size());
+  for (size_t t = 0; t < out.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      if (out.triangles[t][k] < 0 || out.triangles[t][k] >= nv)
+        ThrowFileError(path, fmt::format("face {} refers to vertex {} of {}", t,
+                                         out.triangles[t][k], nv));
+  return out;
+}
+
+}  // namespace offsite

@@ -1,0 +1,1 @@
+offsite_add_tests(core LIBS offsite_core)
