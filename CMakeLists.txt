@@ -32,7 +32,7 @@ endif()
 enable_testing()
 
 set(OFFSITE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
-foreach(stage core scenes planner render mvs evaluate)
+foreach(stage core scenes planner render mvs evaluate flight)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     add_subdirectory(${stage})
   endif()

@@ -1,0 +1,1 @@
+offsite_add_tests(scenes LIBS offsite_scenes)
