@@ -1,0 +1,114 @@
+"""Small shared helpers: paths, hashing, atomic writes, logging, progress."""
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.environ.get("OFFSITE_BUILD_DIR", os.path.join(ROOT, "build"))
+OFFSITE = os.path.join(BUILD, "offsite")
+RESULTS = os.environ.get("OFFSITE_RESULTS", os.path.join(ROOT, "results"))
+
+
+class HarnessError(Exception):
+    """A failure the user must fix: printed as 'error: ...' with a non-zero exit."""
+
+
+def log(msg):
+    sys.stderr.write("[%s] %s\n" % (time.strftime("%H:%M:%S"), msg))
+    sys.stderr.flush()
+
+
+def sha256_file(path, chunk=1 << 20):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while True:
+            b = f.read(chunk)
+            if not b:
+                break
+            h.update(b)
+    return h.hexdigest()
+
+
+def sha256_json(obj):
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def write_atomic(path, text):
+    """Writes text to a temporary file beside path, then renames it into place."""
+    d = os.path.dirname(path) or "."
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".partial-", dir=d)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path, obj):
+    write_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
+
+
+def read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except FileNotFoundError:
+        raise HarnessError("%s: no such file" % path)
+    except json.JSONDecodeError as e:
+        raise HarnessError("%s: not valid JSON: %s" % (path, e))
+
+
+def git_revision():
+    try:
+        rev = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short=12", "HEAD"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (subprocess.CalledProcessError, FileNotFoundError):
+        return "unknown"
+
+
+def ensure_built(skip_setup=False):
+    """Runs scripts/setup (installs missing packages, builds) unless told not to."""
+    if not skip_setup:
+        r = subprocess.run([os.path.join(ROOT, "scripts", "setup")])
+        if r.returncode != 0:
+            raise HarnessError("scripts/setup failed (exit %d)" % r.returncode)
+    if not os.path.exists(OFFSITE):
+        raise HarnessError("%s: not built; run scripts/setup" % OFFSITE)
+
+
+class Progress:
+    """A progress bar on a terminal, periodic lines otherwise (stderr)."""
+
+    def __init__(self, label, total, interval_s=10.0):
+        self.label, self.total, self.done = label, max(total, 1), 0
+        self.tty = sys.stderr.isatty()
+        self.start = self.last = time.time()
+        self.interval_s = interval_s
+
+    def add(self, n=1, note=""):
+        self.done += n
+        now = time.time()
+        if self.tty or now - self.last >= self.interval_s or self.done >= self.total:
+            self.last = now
+            frac = self.done / self.total
+            if self.tty:
+                bar = "#" * int(frac * 30 + 0.5)
+                sys.stderr.write("\r%s [%-30s] %d/%d %.0fs %s\033[K" % (
+                    self.label, bar, self.done, self.total, now - self.start, note))
+                if self.done >= self.total:
+                    sys.stderr.write("\n")
+            else:
+                sys.stderr.write("[progress] %s: %d/%d (%.0f%%) %.0fs %s\n" % (
+                    self.label, self.done, self.total, 100 * frac, now - self.start, note))
+            sys.stderr.flush()

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""End-to-end tests of scripts/run_benchmark, resume, and the nightly regression flag."""
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+SRC = os.environ.get("OFFSITE_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+BUILD = os.environ.get("OFFSITE_BUILD_DIR", os.path.join(SRC, "build"))
+SCRIPTS = os.path.join(SRC, "scripts")
+
+
+def env_for(results):
+    e = dict(os.environ)
+    e["OFFSITE_RESULTS"] = results
+    e["OFFSITE_BUILD_DIR"] = BUILD
+    return e
+
+
+class HarnessTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="offsite_e2e_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def run_script(self, args, **kw):
+        return subprocess.run([os.path.join(SCRIPTS, args[0])] + args[1:], env=env_for(self.tmp),
+                              capture_output=True, text=True, **kw)
+
+    def test_RunBenchmarkQuick(self):
+        r = self.run_script(["run_benchmark", "tiny", "--preset", "quick", "--no-setup",
+                             "--planners", "offsite,oblique,nadir", "--run-id", "e2e"])
+        self.assertEqual(r.returncode, 0, r.stderr[-4000:])
+        run = os.path.join(self.tmp, "e2e")
+        for f in ("summary.md", "summary.json", "report.html"):
+            self.assertTrue(os.path.getsize(os.path.join(run, f)) > 100, f)
+        summary = json.load(open(os.path.join(run, "summary.json")))
+        rows = {r["planner"]: r for r in summary["rows"]}
+        self.assertEqual(set(rows), {"offsite", "oblique", "nadir"})
+        th = summary["meta"]["preset"]["thresholds_m"]
+        for name, row in rows.items():
+            self.assertEqual(row["status"], "done", name)
+            self.assertGreater(row["views"], 4, name)
+            self.assertGreater(row["path_m"], 10, name)
+            # Loose but meaningful: the reconstruction is close to the truth and covers a
+            # fair share of it at the largest (GSD-scaled) threshold.
+            self.assertLess(row["err90"], 3 * th[-1], name)
+            self.assertGreater(row["completeness"][-1], 0.2, name)
+            self.assertLessEqual(row["completeness"][0], row["completeness"][-1])
+            job = os.path.join(run, row["job"])
+            for rel in ("plan/plan.json", "plan/views.json", "plan/path.json", "render/sparse/images.txt",
+                        "mvs/fused.ply", "evaluate/metrics.json", "evaluate/error.png", "picture/plan.png"):
+                self.assertTrue(os.path.exists(os.path.join(job, rel)), "%s: %s" % (name, rel))
+        # The paper's planner sees the walls: it is at least as complete as the nadir grid.
+        self.assertGreaterEqual(rows["offsite"]["completeness"][-1] + 0.02, rows["nadir"]["completeness"][-1])
+        self.assertIn("| tiny | offsite |", open(os.path.join(run, "summary.md")).read())
+        con = sqlite3.connect(os.path.join(self.tmp, "history.sqlite"))
+        self.assertEqual(con.execute("SELECT COUNT(*) FROM jobs WHERE run_id='e2e'").fetchone()[0], 3)
+
+    def test_Resume(self):
+        args = [os.path.join(SCRIPTS, "run_benchmark"), "tiny", "--preset", "quick", "--no-setup",
+                "--planners", "offsite", "--run-id", "resume", "--no-history"]
+        p = subprocess.Popen(args, env=env_for(self.tmp), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             start_new_session=True)
+        cache = os.path.join(self.tmp, "cache")
+        deadline = time.time() + 600
+        # Kill the run once the plan is finished and the render has started.
+        while time.time() < deadline and p.poll() is None:
+            done = [d for d in os.listdir(cache)] if os.path.isdir(cache) else []
+            if any(d.startswith("plan-") and not d.endswith(".partial") for d in done) and \
+               any(d.startswith("render-") for d in done):
+                break
+            time.sleep(0.2)
+        self.assertIsNone(p.poll(), "the run finished before it could be interrupted")
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+        finished = {d: os.path.getmtime(os.path.join(cache, d, "step.json"))
+                    for d in os.listdir(cache) if os.path.exists(os.path.join(cache, d, "step.json"))}
+        self.assertTrue(any(d.startswith("plan-") for d in finished))
+        self.assertFalse(any(d.startswith("evaluate-") for d in finished))
+        r = subprocess.run(args, env=env_for(self.tmp), capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        for d, mtime in finished.items():  # finished steps were not redone
+            self.assertEqual(os.path.getmtime(os.path.join(cache, d, "step.json")), mtime, d)
+        self.assertIn("%d reused" % len(finished), r.stderr)
+        self.assertTrue(any(d.startswith("evaluate-") and not d.endswith(".partial") for d in os.listdir(cache)))
+        self.assertFalse(any(d.endswith(".partial") for d in os.listdir(cache)))
+
+    def test_NightlyRegression(self):
+        db = os.path.join(self.tmp, "history.sqlite")
+        args = ["nightly", "--scenes", "tiny", "--planners", "offsite", "--stop-after", "plan", "--no-ablation",
+                "--no-setup", "--history", db]
+        r = self.run_script(args + ["--date", "2026-01-02"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])  # first night: nothing to compare
+        con = sqlite3.connect(db)
+        (metrics,) = con.execute("SELECT metrics FROM jobs WHERE run_id='nightly/2026-01-02'").fetchone()
+        row = json.loads(metrics)
+        self.assertGreater(row["views"], 0)
+        # Same code again: no regression.
+        r = self.run_script(args + ["--date", "2026-01-03"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        # Doctor the history: pretend the previous night needed 30% fewer views and a shorter path.
+        better = dict(row, views=int(row["views"] * 0.7), path_m=row["path_m"] * 0.7)
+        con.execute("UPDATE jobs SET metrics=? WHERE run_id='nightly/2026-01-03'", (json.dumps(better),))
+        con.commit()
+        r = self.run_script(args + ["--date", "2026-01-04"])
+        self.assertEqual(r.returncode, 3, r.stderr[-3000:])
+        report = open(os.path.join(self.tmp, "nightly", "2026-01-04", "report.md")).read()
+        self.assertIn("REGRESSION", report)
+        self.assertIn("| views |", report)
+        html = open(os.path.join(self.tmp, "nightly", "2026-01-04", "report.html")).read()
+        self.assertIn("class='reg'", html)
+        self.assertTrue(os.path.exists(os.path.join(self.tmp, "nightly", "2026-01-04", "trend_views.png")))
+        # Pinning a baseline that is the same as tonight reports no baseline regression.
+        r = self.run_script(["nightly", "--pin", "nightly/2026-01-02", "--history", db, "--no-setup"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+
+    def test_BadInput(self):
+        r = self.run_script(["run_benchmark", "no-such-scene", "--preset", "quick", "--no-setup",
+                             "--planners", "offsite", "--run-id", "bad", "--no-history"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("no-such-scene", r.stderr)
+        r = self.run_script(["run_benchmark", "tiny", "--planners", "magic", "--no-setup"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("unknown planner 'magic'", r.stderr)
+        r = self.run_script(["run_benchmark", "tiny", "--preset", "huge", "--no-setup"])
+        self.assertNotEqual(r.returncode, 0)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1] + sys.argv[1:], verbosity=2)
