@@ -10,6 +10,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# ccache, when installed, shares objects between build trees (and rebuilds).
+find_program(OFFSITE_CCACHE ccache)
+if(OFFSITE_CCACHE)
+  set(CMAKE_C_COMPILER_LAUNCHER ${OFFSITE_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${OFFSITE_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(OffsiteHelpers)
 
