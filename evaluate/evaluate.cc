@@ -1,0 +1,179 @@
+#include "evaluate/evaluate.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "core/error.h"
+#include "core/random.h"
+#include "core/ray_caster.h"
+#include "evaluate/distances.h"
+#include "evaluate/parallel.h"
+#include "evaluate/surface_sampling.h"
+
+namespace offsite {
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+class Stopwatch {
+ public:
+  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+  double Lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - start_).count();
+    start_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+// Reconstruction coordinates -> the scene's local frame, in double precision.
+void ToLocalFrame(const Scene& scene, const EvaluateOptions& o, std::vector<Eigen::Vector3d>* pts,
+                  int threads) {
+  const Eigen::Matrix4d t = o.transform ? *o.transform : Eigen::Matrix4d::Identity();
+  const Eigen::Matrix3d a = t.topLeftCorner<3, 3>();
+  Eigen::Vector3d b = t.topRightCorner<3, 1>();
+  if (o.frame == "input") b -= scene.origin;
+  ParallelFor(pts->size(), threads, 1 << 16, [&](size_t lo, size_t hi) {
+    for (size_t i = lo; i < hi; ++i) (*pts)[i] = a * (*pts)[i] + b;
+  });
+}
+
+TriangleMesh ToMesh(const std::vector<Eigen::Vector3d>& vertices,
+                    const std::vector<Eigen::Vector3i>& triangles) {
+  TriangleMesh m;
+  m.vertices.reserve(vertices.size());
+  for (const auto& v : vertices) m.vertices.push_back(v.cast<float>());
+  m.triangles = triangles;
+  return m;
+}
+
+}  // namespace
+
+EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const EvaluateOptions& o) {
+  OFFSITE_REQUIRE(o.Check(), "evaluate: impossible options");
+  OFFSITE_REQUIRE(!scene.mesh.empty(), "evaluate: scene '{}' has no ground-truth triangles",
+                  scene.config.name);
+  OFFSITE_REQUIRE(scene.roi.valid(), "evaluate: scene '{}' has an empty region of interest",
+                  scene.config.name);
+  OFFSITE_REQUIRE(!rec.points.empty(), "{}: no points", rec.path);
+  const int threads = ResolveThreads(o.threads);
+  Stopwatch total, lap;
+  EvaluationResult r;
+  r.scene_name = scene.config.name;
+  r.reconstruction_path = rec.path;
+  r.reconstruction_format = rec.format;
+  r.reconstruction_is_mesh = rec.is_mesh();
+  r.reconstruction_points = rec.points.size();
+  r.reconstruction_triangles = rec.triangles.size();
+  r.polygons_fanned = rec.polygons_fanned;
+  r.non_finite_dropped = rec.non_finite_dropped;
+  r.transform_scale = o.transform ? TransformScale(*o.transform) : 1.0;
+  r.roi = scene.roi;
+  r.gt_triangles = scene.mesh.num_triangles();
+  r.thresholds_m = o.thresholds_m;
+  const Roi& roi = scene.roi;
+
+  // Ground-truth sampling budget (decided first: a reconstructed mesh uses it as well).
+  r.gt_candidate_area_m2 = CandidateArea(scene.mesh, &roi);
+  r.gt_spacing_requested_m = o.gt_spacing_m > 0 ? o.gt_spacing_m : o.MinThreshold() / 4;
+  r.gt_spacing_m = ResolveSpacing(r.gt_candidate_area_m2, r.gt_spacing_requested_m,
+                                  o.max_gt_samples, &r.gt_spacing_capped);
+
+  // 1. The reconstruction in the local frame; a mesh is sampled; then the ROI crop.
+  ToLocalFrame(scene, o, &rec.points, threads);
+  std::unique_ptr<TriangleMesh> rec_mesh;
+  std::vector<Eigen::Vector3d> candidates;
+  if (rec.is_mesh()) {
+    rec_mesh = std::make_unique<TriangleMesh>(ToMesh(rec.points, rec.triangles));
+    const double requested = o.mesh_spacing_m > 0 ? o.mesh_spacing_m : r.gt_spacing_requested_m;
+    r.mesh_spacing_m = ResolveSpacing(CandidateArea(*rec_mesh, &roi), requested, o.max_gt_samples,
+                                      &r.mesh_spacing_capped);
+    // Sampled whole, then cropped like a point cloud (so the crop is counted).
+    SurfaceSamples s = SampleSurface(*rec_mesh, r.mesh_spacing_m, Random::Derive(o.seed, 2),
+                                     nullptr, threads);
+    r.mesh_samples = s.points.size();
+    candidates = std::move(s.points);
+    OFFSITE_REQUIRE(!candidates.empty(),
+                    "{}: the mesh has no area to sample at {:.4g} m spacing", rec.path,
+                    r.mesh_spacing_m);
+  }
+  const std::vector<Eigen::Vector3d>& scored = rec.is_mesh() ? candidates : rec.points;
+  r.error_points.reserve(scored.size());
+  for (const auto& p : scored)
+    if (roi.Contains(p.head<2>())) r.error_points.push_back(p);
+  r.cropped_outside_roi = scored.size() - r.error_points.size();
+  candidates.clear();
+  candidates.shrink_to_fit();
+  r.timings.prepare_s = lap.Lap();
+  if (r.error_points.empty())
+    spdlog::warn("evaluate: every one of the {} reconstructed points lies outside the region of "
+                 "interest; Error and precision are undefined", scored.size());
+
+  // 2. Error: each evaluated point to the ground-truth surface.
+  const double first_radius = 2 * o.MaxThreshold();
+  {
+    RayCaster gt(scene.mesh);
+    r.error_m = SurfaceDistances(gt, r.error_points, o.max_distance_m, first_radius, threads,
+                                 "evaluate: error");
+  }
+  r.timings.error_s = lap.Lap();
+
+  // 3. Ground-truth samples inside the ROI.
+  {
+    SurfaceSamples s = SampleSurface(scene.mesh, r.gt_spacing_m, Random::Derive(o.seed, 1), &roi,
+                                     threads);
+    r.gt_area_m2 = s.total_area_m2;
+    r.gt_samples = std::move(s.points);
+    r.gt_samples_outside_roi = s.outside_roi;
+    r.gt_triangles_outside_roi = s.skipped_triangles;
+  }
+  OFFSITE_REQUIRE(!r.gt_samples.empty(),
+                  "evaluate: scene '{}' has no ground-truth surface inside its region of interest "
+                  "at {:.4g} m spacing", scene.config.name, r.gt_spacing_m);
+  r.timings.gt_sampling_s = lap.Lap();
+
+  // 4. Completeness: each sample to the reconstruction (its surface, or its nearest point).
+  if (rec_mesh) {
+    RayCaster surface(*rec_mesh);
+    r.timings.index_s = lap.Lap();
+    r.completeness_m = SurfaceDistances(surface, r.gt_samples, o.max_distance_m, first_radius,
+                                        threads, "evaluate: completeness");
+  } else {
+    PointIndex index(rec.points);
+    r.timings.index_s = lap.Lap();
+    r.completeness_m =
+        index.NearestDistances(r.gt_samples, o.max_distance_m, threads, "evaluate: completeness");
+  }
+  r.timings.completeness_s = lap.Lap();
+
+  // 5. Figures.
+  r.error = SummarizeDistances(r.error_m, o.percentiles, o.thresholds_m);
+  r.completeness = SummarizeDistances(r.completeness_m, o.percentiles, o.thresholds_m);
+  for (size_t k = 0; k < o.thresholds_m.size(); ++k) {
+    const double p = r.error.share[k], q = r.completeness.share[k];
+    r.precision.push_back(p);
+    r.recall.push_back(q);
+    r.fscore.push_back(std::isnan(p) || std::isnan(q) ? kNan
+                       : p + q > 0                     ? 2 * p * q / (p + q)
+                                                       : 0.0);
+    const double n = static_cast<double>(r.completeness.count);
+    r.completeness_standard_error.push_back(std::sqrt(q * (1 - q) / n));
+  }
+  r.average_distance_m = 0.5 * (r.error.mean_m + r.completeness.mean_m);
+  r.timings.stats_s = lap.Lap();
+  r.timings.total_s = total.Lap();
+  spdlog::info("evaluate: {} points scored ({} cropped outside the ROI), {} ground-truth samples "
+               "at {:.4g} m spacing; {:.2f} s",
+               r.error_points.size(), r.cropped_outside_roi, r.gt_samples.size(), r.gt_spacing_m,
+               r.timings.total_s);
+  return r;
+}
+
+}  // namespace offsite
