@@ -242,6 +242,18 @@ PlyData ReadPly(const std::string& path) {
       c.points.resize(e.count);
       if (has_n) c.normals.resize(e.count);
       if (has_c) c.colors.resize(e.count);
+      // Every other scalar property goes to `scalars` under its name.
+      std::vector<std::pair<size_t, std::vector<float>*>> extra;
+      for (size_t k = 0; k < e.props.size(); ++k) {
+        const int ki = static_cast<int>(k);
+        if (e.props[k].is_list || ki == ix || ki == iy || ki == iz ||
+            (has_n && (ki == inx || ki == iny || ki == inz)) ||
+            (has_c && (ki == ir || ki == ig || ki == ib)))
+          continue;
+        std::vector<float>& v = c.scalars[e.props[k].name];
+        v.resize(e.count);
+        extra.emplace_back(k, &v);
+      }
       std::vector<double> vals(e.props.size());
       for (size_t i = 0; i < e.count; ++i) {
         for (size_t k = 0; k < e.props.size(); ++k) {
@@ -258,6 +270,7 @@ PlyData ReadPly(const std::string& path) {
         if (!c.points[i].allFinite())
           ThrowFileError(path, fmt::format("vertex {} has a NaN or infinite coordinate", i));
         if (has_n) c.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
+        for (const auto& [k, v] : extra) (*v)[i] = static_cast<float>(vals[k]);
         if (has_c) {
           const double s = e.props[ir].type == PlyType::kFloat32 || e.props[ir].type == PlyType::kFloat64 ? 255.0 : 1.0;
           for (int k = 0; k < 3; ++k)
