@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/scene.h"
 
@@ -27,5 +28,10 @@ void WriteMeshFile(const std::string& path, const TriangleMesh& mesh);
 
 // Names of the procedural generators ("tiny", "ny1", "uk1", ...).
 std::vector<std::string> GeneratorNames();
+
+// The folders searched for scene names, in order ($OFFSITE_SCENES, then the source tree's
+// scenes/), and the scene.json files directly below them (sorted), for `offsite scene list`.
+std::vector<std::string> SceneSearchDirs();
+std::vector<std::string> ListSceneFiles();
 
 }  // namespace offsite

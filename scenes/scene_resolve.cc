@@ -1,4 +1,5 @@
 // Finding a scene's configuration from a name or a path.
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -7,6 +8,30 @@
 
 namespace offsite {
 namespace fs = std::filesystem;
+
+std::vector<std::string> SceneSearchDirs() {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv("OFFSITE_SCENES")) dirs.push_back(env);
+#ifdef OFFSITE_SCENES_DIR
+  dirs.push_back(OFFSITE_SCENES_DIR);
+#endif
+  return dirs;
+}
+
+std::vector<std::string> ListSceneFiles() {
+  std::vector<std::string> files;
+  for (const auto& d : SceneSearchDirs()) {
+    std::error_code ec;
+    if (!fs::is_directory(d, ec)) continue;
+    std::vector<std::string> here;
+    for (const auto& entry : fs::directory_iterator(d, ec))
+      if (fs::is_regular_file(entry.path() / "scene.json"))
+        here.push_back((entry.path() / "scene.json").string());
+    std::sort(here.begin(), here.end());
+    files.insert(files.end(), here.begin(), here.end());
+  }
+  return files;
+}
 
 SceneConfig ResolveScene(const std::string& arg) {
   OFFSITE_REQUIRE(!arg.empty(), "scene: empty scene argument");
@@ -23,10 +48,7 @@ SceneConfig ResolveScene(const std::string& arg) {
     c.mesh_path = fs::absolute(p).string();
     return c;
   }
-  if (const char* env = std::getenv("OFFSITE_SCENES")) candidates.push_back(fs::path(env) / arg);
-#ifdef OFFSITE_SCENES_DIR
-  candidates.push_back(fs::path(OFFSITE_SCENES_DIR) / arg);
-#endif
+  for (const auto& d : SceneSearchDirs()) candidates.push_back(fs::path(d) / arg);
   for (const auto& c : candidates)
     if (fs::is_regular_file(c / "scene.json")) return ReadSceneConfig((c / "scene.json").string());
   throw Error(fmt::format(

@@ -1,0 +1,134 @@
+// `offsite scene info|export|list`: what a scene contains, its ground-truth mesh as a file,
+// and the benchmark scenes available.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+
+#include "app/cli.h"
+#include "app/command.h"
+#include "core/json_io.h"
+#include "scenes/mesh_analysis.h"
+#include "scenes/scene_loader.h"
+
+namespace offsite {
+namespace {
+
+namespace fs = std::filesystem;
+
+Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Json SceneInfoJson(const Scene& scene) {
+  const TriangleMesh& m = scene.mesh;
+  const Eigen::AlignedBox3d local = m.Bounds();
+  Json j = Provenance(1);
+  j["name"] = scene.config.name;
+  if (!scene.config.generator.empty())
+    j["source"] = {{"generator", scene.config.generator}, {"seed", scene.config.seed}};
+  else
+    j["source"] = {{"mesh", scene.config.mesh_path},
+                   {"unit_scale", scene.config.unit_scale},
+                   {"up_axis", scene.config.up_axis},
+                   {"offset", Vec3Json(scene.config.offset)}};
+  j["crs"] = scene.config.crs;
+  j["triangles"] = m.num_triangles();
+  j["vertices"] = m.num_vertices();
+  j["materials"] = m.materials.size();
+  j["has_vertex_colors"] = !m.vertex_colors.empty();
+  j["has_uvs"] = !m.vertex_uvs.empty();
+  j["bounds_local_m"] = {{"min", Vec3Json(local.min())}, {"max", Vec3Json(local.max())}};
+  j["bounds_input_frame"] = {{"min", Vec3Json(scene.ToInputFrame(local.min()))},
+                             {"max", Vec3Json(scene.ToInputFrame(local.max()))}};
+  j["origin"] = Vec3Json(scene.origin);
+  j["roi"] = {{"min", {scene.roi.min.x(), scene.roi.min.y()}},
+              {"max", {scene.roi.max.x(), scene.roi.max.y()}},
+              {"size_m", {scene.roi.max.x() - scene.roi.min.x(), scene.roi.max.y() - scene.roi.min.y()}},
+              {"area_m2", scene.roi.Area()}};
+  j["ground_z_m"] = scene.config.ground_z_m;
+  j["buildings"] = scene.num_buildings;
+  const MeshStats stats = ComputeMeshStats(m);
+  if (!stats.buildings.empty()) {
+    std::vector<double> tops;
+    for (const auto& b : stats.buildings) tops.push_back(b.top_z_m - scene.config.ground_z_m);
+    std::sort(tops.begin(), tops.end());
+    j["building_height_m"] = {{"min", tops.front()},
+                              {"median", tops[tops.size() / 2]},
+                              {"max", tops.back()}};
+  }
+  Json area = Json::object(), tris = Json::object();
+  for (const auto& [label, a] : stats.area_by_label_m2) area[label] = a;
+  for (const auto& [label, n] : stats.triangles_by_label) tris[label] = n;
+  j["surface_area_m2"] = area;
+  j["surface_area_total_m2"] = stats.total_area_m2;
+  j["triangles_by_label"] = tris;
+  j["camera"] = scene.config.camera.ToJson();
+  j["nofly"] = {{"radius_m", scene.config.nofly.radius_m},
+                {"min_altitude_m", scene.config.nofly.MinAltitude()}};
+  return j;
+}
+
+int RunInfo(const std::string& arg) {
+  const Scene scene = LoadScene(arg);
+  std::cout << SceneInfoJson(scene).dump(2) << std::endl;
+  return 0;
+}
+
+int RunExport(const std::string& arg, const std::string& out) {
+  const Scene scene = LoadScene(arg);
+  WriteMeshFile(out, scene.mesh);
+  // Alongside: the resolved scene configuration, the origin (local -> input frame) and the
+  // revision, so the file can be placed back in the input frame.
+  const fs::path p(out);
+  const std::string sidecar = (p.parent_path() / (p.stem().string() + ".scene.json")).string();
+  Json j = SceneConfigToJson(scene.config);
+  j["origin"] = Vec3Json(scene.origin);
+  j["mesh_file"] = p.filename().string();
+  j["frame"] = "local: p_input = origin + p_local (metres)";
+  j["triangles"] = scene.mesh.num_triangles();
+  j["buildings"] = scene.num_buildings;
+  j.erase("format_version");
+  Json out_json = Provenance(1);
+  out_json.update(j);
+  WriteJsonFile(sidecar, out_json);
+  spdlog::info("wrote {} ({} triangles) and {}", out, scene.mesh.num_triangles(), sidecar);
+  return 0;
+}
+
+int RunList() {
+  for (const auto& file : ListSceneFiles()) {
+    const SceneConfig c = ReadSceneConfig(file);
+    std::string source = !c.generator.empty()
+                             ? fmt::format("generator {} seed {}", c.generator, c.seed)
+                             : fmt::format("mesh {}", fs::path(c.mesh_path).filename().string());
+    std::string roi = c.roi ? fmt::format("roi {:.0f} x {:.0f} m", c.roi->max.x() - c.roi->min.x(),
+                                          c.roi->max.y() - c.roi->min.y())
+                            : std::string("roi = mesh bounds");
+    std::cout << fmt::format("{:<10} {:<28} {:<20} nofly {:g} m  {}", c.name, source, roi,
+                             c.nofly.radius_m, file)
+              << "\n";
+  }
+  return 0;
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app{"Scenes: info, export, list"};
+  app.require_subcommand(1);
+  std::string scene_arg, out;
+  auto* info = app.add_subcommand("info", "print a scene's figures as JSON");
+  info->add_option("scene", scene_arg, "scene name, scene.json, its folder, or a mesh file")->required();
+  auto* exp = app.add_subcommand("export", "write the ground-truth mesh (.ply, .obj, .glb, .stl)");
+  exp->add_option("scene", scene_arg, "scene name, scene.json, its folder, or a mesh file")->required();
+  exp->add_option("--out", out, "output mesh file; the extension picks the format")->required();
+  app.add_subcommand("list", "list the scenes found by name");
+  if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
+  if (*info) return RunInfo(scene_arg);
+  if (*exp) return RunExport(scene_arg, out);
+  return RunList();
+}
+
+}  // namespace
+
+OFFSITE_REGISTER_COMMAND(scene, "scene", "scene info / export / list", Run);
+
+}  // namespace offsite
