@@ -69,6 +69,12 @@ DistanceSummary SummarizeDistances(const std::vector<double>& d,
   return s;
 }
 
+double PercentileValue(const DistanceSummary& s, double p) {
+  for (size_t k = 0; k < s.percentiles.size(); ++k)
+    if (s.percentiles[k] == p) return s.percentiles_m[k];
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 std::vector<double> CumulativeShares(const std::vector<double>& d, double max_m, int bins) {
   OFFSITE_CHECK(max_m > 0 && bins > 0, "bad histogram range");
   std::vector<double> hist(bins + 1, 0.0);

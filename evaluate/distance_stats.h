@@ -28,6 +28,9 @@ DistanceSummary SummarizeDistances(const std::vector<double>& distances_m,
                                    const std::vector<double>& percentiles,
                                    const std::vector<double>& thresholds_m);
 
+// The value of percentile `p` if it was requested, else NaN.
+double PercentileValue(const DistanceSummary& summary, double p);
+
 // Fraction of distances < x at bin edges x_i = i * max_m / bins, i = 0..bins (+inf never
 // counts), for plotting cumulative distributions.
 std::vector<double> CumulativeShares(const std::vector<double>& distances_m, double max_m,

@@ -26,6 +26,7 @@
 namespace offsite {
 
 struct EvaluationTimings {
+  double read_s = 0;          // reading the reconstruction file (set by the caller)
   double prepare_s = 0;       // transform, crop, mesh sampling of the reconstruction
   double error_s = 0;         // ground-truth BVH build and point-to-surface queries
   double gt_sampling_s = 0;   // ground-truth samples

@@ -39,12 +39,6 @@ Json SummaryJson(const DistanceSummary& s) {
   return j;
 }
 
-double PercentileOf(const DistanceSummary& s, double p) {
-  for (size_t k = 0; k < s.percentiles.size(); ++k)
-    if (s.percentiles[k] == p) return s.percentiles_m[k];
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
 std::string Cell(double v, const char* fmt_spec) {
   if (std::isnan(v)) return "n/a";
   if (std::isinf(v)) return "inf";
@@ -103,8 +97,8 @@ std::string MarkdownHeader(const EvaluationResult& r) {
 std::string MarkdownRow(const EvaluationResult& r) {
   std::string row = fmt::format("| {} | {} | {} | {} | {} |", r.scene_name,
                                 std::filesystem::path(r.reconstruction_path).filename().string(),
-                                r.error_points.size(), Cell(PercentileOf(r.error, 90), "{:.4f}"),
-                                Cell(PercentileOf(r.error, 95), "{:.4f}"));
+                                r.error_points.size(), Cell(PercentileValue(r.error, 90), "{:.4f}"),
+                                Cell(PercentileValue(r.error, 95), "{:.4f}"));
   for (size_t k = 0; k < r.thresholds_m.size(); ++k)
     row += " " + Cell(100 * r.recall[k], "{:.2f}") + " |";
   row += " " + Cell(r.average_distance_m, "{:.4f}") + " |";
@@ -116,7 +110,7 @@ std::string MarkdownRow(const EvaluationResult& r) {
 double CdfRange(const EvaluationResult& r) {
   const double t = r.thresholds_m.back();
   double x = 2 * t;
-  for (double v : {PercentileOf(r.error, 90), PercentileOf(r.completeness, 90)})
+  for (double v : {PercentileValue(r.error, 90), PercentileValue(r.completeness, 90)})
     if (std::isfinite(v)) x = std::max(x, v);
   return std::min(x, 10 * t);
 }
@@ -222,10 +216,14 @@ void WriteEvaluationOutputs(const std::string& dir, const EvaluationResult& r,
   WriteFileAtomically((d / "row.md").string(), [&](std::ostream& out) { out << row << "\n"; });
   const EvaluationTimings& t = r.timings;
   Json timings = Provenance(1);
-  timings["timings_s"] = {{"prepare", t.prepare_s},     {"error", t.error_s},
-                          {"gt_sampling", t.gt_sampling_s}, {"index", t.index_s},
-                          {"completeness", t.completeness_s}, {"stats", t.stats_s},
-                          {"total", t.total_s}};
+  timings["timings_s"] = {{"read", t.read_s},
+                          {"prepare", t.prepare_s},
+                          {"error", t.error_s},
+                          {"gt_sampling", t.gt_sampling_s},
+                          {"index", t.index_s},
+                          {"completeness", t.completeness_s},
+                          {"stats", t.stats_s},
+                          {"total_after_read", t.total_s}};
   timings["utc"] = UtcTimestamp();
   WriteJsonFile((d / "timings.json").string(), timings);
   // metrics.json last: its presence says the run finished.

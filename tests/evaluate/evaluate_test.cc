@@ -21,10 +21,9 @@ using test::MakeScene;
 using test::Plane;
 
 double Percentile(const DistanceSummary& s, double p) {
-  for (size_t k = 0; k < s.percentiles.size(); ++k)
-    if (s.percentiles[k] == p) return s.percentiles_m[k];
-  ADD_FAILURE() << "percentile " << p << " not reported";
-  return NAN;
+  const double v = PercentileValue(s, p);
+  if (std::isnan(v)) ADD_FAILURE() << "percentile " << p << " not reported";
+  return v;
 }
 
 TEST(DistanceStats, PercentilesInterpolateLikeNumpy) {
