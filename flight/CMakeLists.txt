@@ -1,0 +1,4 @@
+find_package(PROJ REQUIRED CONFIG)
+offsite_add_library(flight
+  PUBLIC offsite_scenes
+  PRIVATE PROJ::proj)

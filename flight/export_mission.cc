@@ -1,0 +1,320 @@
+#include "flight/export_mission.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "core/atomic_file.h"
+#include "core/camera.h"
+#include "core/error.h"
+
+namespace offsite {
+
+namespace fs = std::filesystem;
+
+bool ExportOptions::Check() const {
+  return IsKnownFormat(format) && time.Check() && sorties.Check() && safety.Check() &&
+         files.Check() && max_waypoints >= -1 && max_waypoints != 1 && litchi_min_spacing_m >= 0;
+}
+
+ExportOptions ExportOptions::FromJson(const Json& j, const std::string& context) {
+  ExportOptions o;
+  StrictJson r(j, context);
+  r.Get("format", &o.format);
+  if (r.Has("time")) o.time = FlightTimeOptions::FromJson(r.Raw("time"), context + ": time", o.time);
+  if (r.Has("sorties")) {
+    StrictJson s = r.Child("sorties");
+    s.Get("battery_min", &o.sorties.battery_min);
+    s.Get("reserve_fraction", &o.sorties.reserve_fraction);
+    s.Get("transit_margin_m", &o.sorties.transit_margin_m);
+    s.Get("home_clearance_m", &o.sorties.home_clearance_m);
+    s.Get("home_step_m", &o.sorties.home_step_m);
+    s.Finish();
+  }
+  if (r.Has("safety")) {
+    StrictJson s = r.Child("safety");
+    s.Get("max_altitude_m", &o.safety.max_altitude_m);
+    s.Get("gimbal_min_deg", &o.safety.gimbal_min_deg);
+    s.Get("gimbal_max_deg", &o.safety.gimbal_max_deg);
+    s.Get("min_ground_truth_clearance_m", &o.safety.min_ground_truth_clearance_m);
+    s.Get("sample_step_m", &o.safety.sample_step_m);
+    s.Finish();
+  }
+  if (r.Has("files")) {
+    StrictJson f = r.Child("files");
+    f.Get("qgc_firmware", &o.files.qgc_firmware);
+    f.Get("qgc_gimbal", &o.files.qgc_gimbal);
+    f.Get("qgc_camera", &o.files.qgc_camera);
+    f.Get("dji_drone_enum", &o.files.dji_drone_enum);
+    f.Get("dji_drone_sub_enum", &o.files.dji_drone_sub_enum);
+    f.Get("dji_payload_enum", &o.files.dji_payload_enum);
+    f.Get("dji_rth_height_m", &o.files.dji_rth_height_m);
+    f.Finish();
+  }
+  r.Get("force", &o.force);
+  r.Get("max_waypoints", &o.max_waypoints);
+  r.Get("litchi_min_spacing_m", &o.litchi_min_spacing_m);
+  r.Finish();
+  o.files.speed_mps = o.time.speed_mps;
+  o.files.hover_s = o.time.hover_s;
+  o.files.yaw_rate_dps = o.time.yaw_rate_dps;
+  OFFSITE_REQUIRE(o.Check(), "{}: invalid export options {}", context, o.ToJson().dump());
+  return o;
+}
+
+Json ExportOptions::ToJson() const {
+  return Json{{"format", format},
+              {"time", time.ToJson()},
+              {"sorties", sorties.ToJson()},
+              {"safety", safety.ToJson()},
+              {"files", files.ToJson()},
+              {"force", force},
+              {"max_waypoints", max_waypoints},
+              {"litchi_min_spacing_m", litchi_min_spacing_m}};
+}
+
+// Files a previous export listed; only plain names with our extensions are touched.
+static void RemovePreviousExport(const std::string& dir) {
+  const std::string summary = dir + "/mission.json";
+  if (!FileExists(summary)) return;
+  Json j;
+  try {
+    j = ReadJsonFile(summary);
+  } catch (const Error&) {
+    return;
+  }
+  if (!j.is_object() || !j.contains("files") || !j["files"].is_array()) return;
+  for (const auto& f : j["files"]) {
+    if (!f.is_object() || !f.contains("name") || !f["name"].is_string()) continue;
+    const std::string name = f["name"].get<std::string>();
+    const std::string ext = fs::path(name).extension().string();
+    if (name.find('/') != std::string::npos || name.find("..") != std::string::npos) continue;
+    if (ext != ".plan" && ext != ".kmz" && ext != ".csv" && ext != ".kml") continue;
+    std::error_code ec;
+    fs::remove(fs::path(dir) / name, ec);
+  }
+  std::error_code ec;
+  fs::remove(summary, ec);
+}
+
+// Litchi rejects waypoints closer than its minimum spacing: drop the non-view point of every
+// such pair (a view is never dropped); returns how many.
+static int DropClosePoints(std::vector<MissionPoint>* points, double min_m) {
+  if (min_m <= 0) return 0;
+  auto air = [](const MissionPoint& p) {
+    return p.kind != MissionPoint::Kind::kTakeoff && p.kind != MissionPoint::Kind::kLand;
+  };
+  std::vector<MissionPoint> out;
+  int dropped = 0;
+  for (const auto& p : *points) {
+    if (!out.empty() && air(p) && air(out.back()) &&
+        (p.position - out.back().position).norm() < min_m) {
+      if (p.kind != MissionPoint::Kind::kView) {
+        ++dropped;
+        continue;
+      }
+      if (out.back().kind != MissionPoint::Kind::kView) {
+        out.pop_back();
+        ++dropped;
+      }
+    }
+    out.push_back(p);
+  }
+  *points = std::move(out);
+  return dropped;
+}
+
+static MissionPart ToGeoPart(const Sortie& s, const std::vector<MissionPoint>& points,
+                             const Georeference& georef, const Geodetic& home_geo,
+                             double transit_rel_alt_m) {
+  MissionPart part;
+  part.sortie = s.index;
+  part.home = home_geo;
+  part.transit_rel_alt_m = transit_rel_alt_m;
+  for (const auto& p : points) {
+    GeoPoint g;
+    g.point = p;
+    g.geo = georef.ToGeodetic(p.position);
+    g.rel_alt_m = p.kind == MissionPoint::Kind::kTakeoff || p.kind == MissionPoint::Kind::kLand
+                      ? 0.0
+                      : g.geo.h_m - home_geo.h_m;
+    if (p.kind == MissionPoint::Kind::kView) {
+      g.heading_deg = georef.TrueHeadingDeg(p.position, p.yaw_rad);
+      g.pitch_deg = RadToDeg(p.pitch_rad);
+      g.photo = true;
+    }
+    part.points.push_back(g);
+  }
+  // Points between views carry the attitude of the next view (the last ones: of the last).
+  const GeoPoint* next = nullptr;
+  for (size_t k = part.points.size(); k-- > 0;) {
+    GeoPoint& g = part.points[k];
+    if (g.point.kind == MissionPoint::Kind::kView) {
+      next = &g;
+    } else if (next) {
+      g.heading_deg = next->heading_deg;
+      g.pitch_deg = next->pitch_deg;
+    }
+  }
+  const GeoPoint* last = nullptr;
+  for (auto& g : part.points) {
+    if (g.point.kind == MissionPoint::Kind::kView) last = &g;
+  }
+  bool after_last = false;
+  for (auto& g : part.points) {
+    if (&g == last) {
+      after_last = true;
+      continue;
+    }
+    if (after_last) {
+      g.heading_deg = last->heading_deg;
+      g.pitch_deg = last->pitch_deg;
+    }
+  }
+  return part;
+}
+
+ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
+                           const std::string& out_dir) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExportOptions o = o_in;
+  o.files.speed_mps = o.time.speed_mps;
+  o.files.hover_s = o.time.hover_s;
+  o.files.yaw_rate_dps = o.time.yaw_rate_dps;
+  OFFSITE_REQUIRE(o.Check(), "export: invalid options {}", o.ToJson().dump());
+  OFFSITE_REQUIRE(!in.views.empty(), "export: the plan has no views");
+  OFFSITE_REQUIRE(in.nofly.Check(), "export: invalid no-fly options");
+  MakeDirectories(out_dir);
+  RemovePreviousExport(out_dir);
+
+  ExportResult res;
+  std::vector<View> ordered;
+  std::vector<PathLeg> legs;
+  int rotated = -1;
+  OpenTour(in.views, in.path, o.time, &ordered, &legs, &rotated);
+  Eigen::Vector3d home = in.home ? *in.home : DefaultHome(in.proxy, in.nofly, ordered, o.sorties);
+  home.z() = in.proxy.ground_z_m;
+  res.plan = PlanSorties(ordered, legs, home, in.proxy, in.nofly, o.time, o.sorties);
+  res.plan.rotated_to_view = rotated;
+  if (rotated >= 0)
+    res.notes.push_back(fmt::format("closed tour opened before view {} (its slowest leg is replaced by "
+                                    "the flights home)", rotated));
+
+  const Geodetic home_geo = in.georef.ToGeodetic(home);
+  auto rel_alt = [&](const Eigen::Vector3d& p) { return in.georef.ToGeodetic(p).h_m - home_geo.h_m; };
+  res.safety = CheckMission(in.views, in.path, res.plan, in.proxy, in.nofly, in.ground_truth, rel_alt,
+                            o.safety);
+  const bool unsafe = !res.safety.ok();
+  if (unsafe && o.force)
+    res.warning = fmt::format("exported with --force despite {} safety violations (see safety.json); "
+                              "first: {}",
+                              res.safety.problems.size(), res.safety.problems.front());
+  Json safety_j = res.safety.ToJson(o.safety);
+  safety_j["exported"] = !unsafe || o.force;
+  safety_j["forced"] = unsafe && o.force;
+  WriteJsonFile(out_dir + "/safety.json", safety_j);
+  if (unsafe && !o.force) {
+    std::string list;
+    for (size_t k = 0; k < res.safety.problems.size() && k < 12; ++k)
+      list += "\n  - " + res.safety.problems[k];
+    if (res.safety.problems.size() > 12)
+      list += fmt::format("\n  - ... {} more", res.safety.problems.size() - 12);
+    res.refusal = fmt::format("export refused: {} safety violations (report in {}/safety.json; "
+                              "--force exports anyway and marks the files):{}",
+                              res.safety.problems.size(), out_dir, list);
+    return res;
+  }
+
+  // Georeferenced parts, split where the format caps waypoints.
+  const int cap = o.max_waypoints >= 0 ? o.max_waypoints : FormatWaypointCap(o.format);
+  std::vector<MissionPart> parts;
+  int dropped_close = 0;
+  for (const Sortie& s : res.plan.sorties) {
+    std::vector<MissionPoint> points = s.points;
+    if (o.format == "litchi") dropped_close += DropClosePoints(&points, o.litchi_min_spacing_m);
+    const double transit_rel = std::max(rel_alt(Eigen::Vector3d(home.x(), home.y(), s.transit_out_z_m)),
+                                        rel_alt(Eigen::Vector3d(home.x(), home.y(), s.transit_back_z_m)));
+    MissionPart whole = ToGeoPart(s, points, in.georef, home_geo, transit_rel);
+    whole.warning = res.warning;
+    std::vector<MissionPart> split = o.format == "kml" ? std::vector<MissionPart>{whole}
+                                                       : SplitSortie(whole, cap);
+    if (split.size() > 1)
+      res.notes.push_back(fmt::format("sortie {} has {} waypoints, over the {} cap of {}: split into {} "
+                                      "parts flown one after the other without landing",
+                                      s.index, whole.points.size() - 2, o.format, cap, split.size()));
+    for (auto& p : split) parts.push_back(std::move(p));
+  }
+  if (dropped_close > 0)
+    res.notes.push_back(fmt::format("litchi: {} transit/path waypoints within {} m of the next were "
+                                    "dropped (Litchi rejects closer waypoints)",
+                                    dropped_close, o.litchi_min_spacing_m));
+
+  std::vector<std::string> names;
+  if (o.format == "qgc") names = WriteQgcPlans(parts, o.files, out_dir);
+  if (o.format == "dji-wpml") names = WriteDjiWpml(parts, o.files, out_dir);
+  if (o.format == "litchi") names = WriteLitchiCsv(parts, o.files, out_dir);
+  if (o.format == "kml") {
+    names = WriteKml(parts, o.files, out_dir, fmt::format("offsite mission ({} sorties)", parts.size()));
+  }
+  Json files = Json::array();
+  for (size_t k = 0; k < parts.size(); ++k) {
+    ExportedFile f;
+    f.name = o.format == "kml" ? names.front() : names[k];
+    f.sortie = parts[k].sortie;
+    f.part = parts[k].part;
+    f.parts = parts[k].parts;
+    for (const auto& g : parts[k].points) {
+      if (g.point.kind != MissionPoint::Kind::kTakeoff && g.point.kind != MissionPoint::Kind::kLand)
+        ++f.waypoints;
+      if (g.point.kind == MissionPoint::Kind::kView && g.photo) ++f.photos;
+    }
+    res.files.push_back(f);
+    files.push_back({{"name", f.name}, {"sortie", f.sortie}, {"part", f.part}, {"parts", f.parts},
+                     {"waypoints", f.waypoints}, {"photos", f.photos}});
+  }
+  res.exported = true;
+
+  FlightPath tour;
+  for (const auto& v : ordered) tour.order.push_back(v.id);
+  tour.legs = legs;
+  const FlightTimeResult tour_time = EstimateFlightTime(ordered, tour, o.time);
+  size_t photos = 0;
+  for (const auto& f : res.files) photos += f.photos;
+  Json j = Provenance(1);
+  j["format"] = o.format;
+  j["files"] = files;
+  j["counts"] = {{"views", in.views.size()},
+                 {"photos", photos},
+                 {"sorties", res.plan.sorties.size()},
+                 {"files", names.size()},
+                 {"parts", parts.size()}};
+  j["flight_time"] = {{"tour", tour_time.ToJson()},
+                      {"sorties_total_s", res.plan.total_s},
+                      {"sorties_total_min", res.plan.total_s / 60.0},
+                      {"budget_per_sortie_s", res.plan.budget_s}};
+  j["sorties"] = res.plan.ToJson();
+  j["home"] = {{"local", {home.x(), home.y(), home.z()}},
+               {"lat_deg", home_geo.lat_deg},
+               {"lon_deg", home_geo.lon_deg},
+               {"h_m", home_geo.h_m},
+               {"source", in.home ? in.home_source : std::string("default: ROI edge nearest the views")}};
+  j["georeference"] = in.georef.ToJson();
+  j["altitude_reference"] = "metres above the take-off (home) point";
+  j["safety"] = {{"ok", res.safety.ok()},
+                 {"problems", res.safety.problems.size()},
+                 {"line", res.safety.OneLine(o.safety)}};
+  j["forced"] = unsafe && o.force;
+  if (!res.warning.empty()) j["warning"] = res.warning;
+  j["notes"] = res.notes;
+  j["nofly"] = {{"radius_m", in.nofly.radius_m}, {"min_altitude_m", in.nofly.MinAltitude()}};
+  j["options"] = o.ToJson();
+  j["sources"] = in.sources;
+  j["timing_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  WriteJsonFile(out_dir + "/mission.json", j);
+  res.summary = j;
+  return res;
+}
+
+}  // namespace offsite

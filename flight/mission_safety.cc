@@ -1,0 +1,291 @@
+#include "flight/mission_safety.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "core/camera.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/ray_caster.h"
+
+namespace offsite {
+
+bool MissionSafetyOptions::Check() const {
+  return std::isfinite(max_altitude_m) && max_altitude_m > 0 && gimbal_min_deg < gimbal_max_deg &&
+         std::isfinite(min_ground_truth_clearance_m) && min_ground_truth_clearance_m >= 0 &&
+         sample_step_m > 0;
+}
+
+Json MissionSafetyOptions::ToJson() const {
+  return Json{{"max_altitude_m", max_altitude_m},
+              {"gimbal_min_deg", gimbal_min_deg},
+              {"gimbal_max_deg", gimbal_max_deg},
+              {"min_ground_truth_clearance_m", min_ground_truth_clearance_m},
+              {"sample_step_m", sample_step_m}};
+}
+
+// The proxy's walls and roofs (its ground triangles say how high the drone is, not how close
+// it comes to a building).
+static TriangleMesh ProxyBuildingSurface(const Proxy& proxy) {
+  const TriangleMesh all = ProxySurfaceMesh(proxy);
+  TriangleMesh out;
+  out.vertices = all.vertices;
+  for (size_t t = 0; t < all.triangles.size(); ++t)
+    if (all.triangle_labels.empty() || all.triangle_labels[t] != SurfaceLabel::kGround)
+      out.triangles.push_back(all.triangles[t]);
+  return out;
+}
+
+template <typename F>
+static void SampleSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step, F&& f) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+  for (int s = 0; s <= n; ++s) f(a + (b - a) * (static_cast<double>(s) / n));
+}
+
+MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& path,
+                           const SortiePlan& plan, const Proxy& proxy, const NoFlyOptions& nofly,
+                           const TriangleMesh* ground_truth,
+                           const std::function<double(const Eigen::Vector3d&)>& rel_alt,
+                           const MissionSafetyOptions& options) {
+  OFFSITE_REQUIRE(options.Check(), "safety: invalid options {}", options.ToJson().dump());
+  MissionSafety m;
+  SafetyOptions so;
+  so.sample_step_m = options.sample_step_m;
+  m.plan = CheckFlightSafety(proxy, nofly, views, path, so);
+  m.nofly_min_clearance_m = m.plan.min_clearance_m;
+
+  std::unique_ptr<RayCaster> surface;
+  const TriangleMesh building_surface = ProxyBuildingSurface(proxy);
+  if (!building_surface.empty()) surface = std::make_unique<RayCaster>(building_surface);
+  std::unique_ptr<RayCaster> truth;
+  if (ground_truth && !ground_truth->empty()) {
+    truth = std::make_unique<RayCaster>(*ground_truth);
+    m.has_ground_truth = true;
+  }
+
+  std::map<int, const View*> by_id;
+  for (const auto& v : views) by_id[v.id] = &v;
+  const double floor_z = proxy.ground_z_m + nofly.MinAltitude();
+  // The ground-truth queries are the slow part; show progress when there are any.
+  std::unique_ptr<Progress> progress;
+  if (truth) progress = std::make_unique<Progress>("safety vs ground truth", plan.sorties.size(), 10.0);
+  for (const Sortie& s : plan.sorties) {
+    const FlightPath air = s.AirRoute();
+    std::vector<View> sortie_views;
+    for (int id : s.view_ids) sortie_views.push_back(*by_id.at(id));
+    SafetyReport r = CheckFlightSafety(proxy, nofly, sortie_views, air, so);
+    m.nofly_min_clearance_m = std::min(m.nofly_min_clearance_m, r.min_clearance_m);
+    for (const auto& v : r.violations)
+      m.problems.push_back(fmt::format("sortie {}: {} {} at ({:.1f}, {:.1f}, {:.1f}) is {:.2f} m inside the {}",
+                                       s.index, v.what, v.what == "leg" ? v.leg_index : v.view_id,
+                                       v.point.x(), v.point.y(), v.point.z(), -v.clearance_m, v.reason));
+    m.sorties.push_back(std::move(r));
+    // Take-off and landing column: only the prisms apply below the minimum altitude.
+    const double hc = PrismClearance(proxy, nofly, plan.home);
+    m.home_prism_clearance_m.push_back(hc);
+    if (hc < -so.tolerance_m)
+      m.problems.push_back(fmt::format("sortie {}: the home point is {:.2f} m inside a dilated footprint",
+                                       s.index, -hc));
+
+    double sortie_truth_min = 1e300;
+    for (size_t li = 0; li < air.legs.size(); ++li) {
+      const PathLeg& leg = air.legs[li];
+      GroundTruthViolation worst;
+      worst.clearance_m = 1e300;
+      for (size_t k = 0; k + 1 < leg.waypoints.size(); ++k) {
+        const Eigen::Vector3d a = leg.waypoints[k], b = leg.waypoints[k + 1];
+        SampleSegment(a, b, options.sample_step_m, [&](const Eigen::Vector3d& p) {
+          if (surface) m.proxy_surface_min_m = std::min(m.proxy_surface_min_m, surface->Closest(p).distance);
+          if (!truth) return;
+          const double d = truth->Closest(p).distance;
+          ++m.ground_truth_samples;
+          if (d < worst.clearance_m) {
+            worst.clearance_m = d;
+            worst.point = p;
+          }
+        });
+        if (truth && (b - a).norm() > 2e-3 && truth->SegmentBlocked(a, b)) {
+          worst.crosses = true;
+          // Where it crosses: the first hit along the segment.
+          const RayHit hit = truth->Intersect(a, (b - a).normalized(), 1e-3, (b - a).norm());
+          if (hit.hit) {
+            worst.point = a + (b - a).normalized() * hit.t;
+            worst.clearance_m = 0;
+          }
+        }
+      }
+      if (!truth) continue;
+      sortie_truth_min = std::min(sortie_truth_min, worst.clearance_m);
+      if (worst.clearance_m < m.ground_truth_min_m) {
+        m.ground_truth_min_m = worst.clearance_m;
+        m.ground_truth_worst_point = worst.point;
+        m.ground_truth_worst_sortie = s.index;
+      }
+      if (worst.crosses) ++m.ground_truth_legs_crossing;
+      if (worst.crosses || worst.clearance_m < options.min_ground_truth_clearance_m) {
+        ++m.ground_truth_violation_count;
+        worst.sortie = s.index;
+        worst.leg_index = static_cast<int>(li);
+        worst.from_view = leg.from_view;
+        worst.to_view = leg.to_view;
+        m.ground_truth_violations.push_back(worst);
+      }
+    }
+    if (truth) {
+      // The take-off column: from just above the home ground up to the minimum altitude.
+      const Eigen::Vector3d lo(plan.home.x(), plan.home.y(), plan.home.z() + 1.0);
+      const Eigen::Vector3d hi(plan.home.x(), plan.home.y(), floor_z);
+      if (hi.z() > lo.z() && truth->SegmentBlocked(lo, hi)) {
+        ++m.ground_truth_legs_crossing;
+        ++m.ground_truth_violation_count;
+        GroundTruthViolation v;
+        v.sortie = s.index;
+        v.point = lo;
+        v.crosses = true;
+        m.ground_truth_violations.push_back(v);
+        m.ground_truth_min_m = 0;
+        sortie_truth_min = 0;
+      }
+      m.sortie_ground_truth_min_m.push_back(sortie_truth_min);
+    }
+    if (progress) progress->Add();
+  }
+  if (progress) progress->Finish();
+  if (truth && m.ground_truth_violation_count > 0)
+    m.problems.push_back(fmt::format(
+        "ground truth: {} legs come closer than {:.1f} m to the real surface ({} pass through it); "
+        "closest {:.2f} m in sortie {}",
+        m.ground_truth_violation_count, options.min_ground_truth_clearance_m,
+        m.ground_truth_legs_crossing, m.ground_truth_min_m, m.ground_truth_worst_sortie));
+  std::sort(m.ground_truth_violations.begin(), m.ground_truth_violations.end(),
+            [](const GroundTruthViolation& a, const GroundTruthViolation& b) {
+              return a.clearance_m < b.clearance_m;
+            });
+  if (m.ground_truth_violations.size() > 100) m.ground_truth_violations.resize(100);
+
+  // Plan-level violations the sorties do not cover (e.g. the closing leg that was cut).
+  for (const auto& v : m.plan.violations)
+    m.problems.push_back(fmt::format("plan: {} {} at ({:.1f}, {:.1f}, {:.1f}) is {:.2f} m inside the {}",
+                                     v.what, v.what == "leg" ? v.leg_index : v.view_id, v.point.x(),
+                                     v.point.y(), v.point.z(), -v.clearance_m, v.reason));
+
+  // Altitudes above take-off and gimbal pitch.
+  for (const Sortie& s : plan.sorties) {
+    for (const MissionPoint& p : s.points) {
+      if (p.kind == MissionPoint::Kind::kTakeoff || p.kind == MissionPoint::Kind::kLand) continue;
+      const double alt = rel_alt(p.position);
+      m.min_rel_alt_m = std::min(m.min_rel_alt_m, alt);
+      m.max_rel_alt_m = std::max(m.max_rel_alt_m, alt);
+      if (alt > options.max_altitude_m + 1e-6) {
+        if (p.kind == MissionPoint::Kind::kView)
+          m.views_above_limit.push_back({p.view_id, alt});
+        else
+          ++m.waypoints_above_limit;
+      }
+      if (p.kind == MissionPoint::Kind::kView) {
+        const double pitch = RadToDeg(p.pitch_rad);
+        m.min_pitch_deg = std::min(m.min_pitch_deg, pitch);
+        m.max_pitch_deg = std::max(m.max_pitch_deg, pitch);
+        if (pitch < options.gimbal_min_deg - 1e-6 || pitch > options.gimbal_max_deg + 1e-6)
+          m.views_pitch_out_of_range.push_back({p.view_id, pitch});
+      }
+    }
+  }
+  if (!m.views_above_limit.empty()) {
+    std::string ids;
+    for (size_t k = 0; k < m.views_above_limit.size(); ++k)
+      ids += fmt::format("{}{} ({:.1f} m)", k ? ", " : "", m.views_above_limit[k].first,
+                         m.views_above_limit[k].second);
+    m.problems.push_back(fmt::format("altitude: {} views above the {:.0f} m limit (refused, not clamped): {}",
+                                     m.views_above_limit.size(), options.max_altitude_m, ids));
+  }
+  if (m.waypoints_above_limit > 0)
+    m.problems.push_back(fmt::format(
+        "altitude: {} path or transit waypoints above the {:.0f} m limit (highest {:.1f} m)",
+        m.waypoints_above_limit, options.max_altitude_m, m.max_rel_alt_m));
+  if (!m.views_pitch_out_of_range.empty()) {
+    std::string ids;
+    for (size_t k = 0; k < m.views_pitch_out_of_range.size(); ++k)
+      ids += fmt::format("{}{} ({:.1f} deg)", k ? ", " : "", m.views_pitch_out_of_range[k].first,
+                         m.views_pitch_out_of_range[k].second);
+    m.problems.push_back(fmt::format("gimbal: {} views outside [{:.0f}, {:.0f}] deg: {}",
+                                     m.views_pitch_out_of_range.size(), options.gimbal_min_deg,
+                                     options.gimbal_max_deg, ids));
+  }
+  return m;
+}
+
+static Json P3(const Eigen::Vector3d& p) { return Json::array({p.x(), p.y(), p.z()}); }
+static Json Finite(double v) { return std::isfinite(v) && std::abs(v) < 1e299 ? Json(v) : Json(); }
+
+Json MissionSafety::ToJson(const MissionSafetyOptions& options) const {
+  Json sorties_j = Json::array();
+  for (size_t k = 0; k < sorties.size(); ++k) {
+    Json s = sorties[k].ToJson();
+    s["index"] = k + 1;
+    s["min_clearance_m"] = Finite(sorties[k].min_clearance_m);
+    s["home_prism_clearance_m"] = home_prism_clearance_m[k];
+    if (has_ground_truth) s["ground_truth_min_m"] = Finite(sortie_ground_truth_min_m[k]);
+    sorties_j.push_back(s);
+  }
+  Json gtv = Json::array();
+  for (const auto& v : ground_truth_violations)
+    gtv.push_back({{"sortie", v.sortie},
+                   {"leg_index", v.leg_index},
+                   {"from_view", v.from_view},
+                   {"to_view", v.to_view},
+                   {"point", P3(v.point)},
+                   {"clearance_m", v.clearance_m},
+                   {"crosses", v.crosses}});
+  Json above = Json::array();
+  for (const auto& [id, alt] : views_above_limit) above.push_back({{"view_id", id}, {"rel_alt_m", alt}});
+  Json pitch = Json::array();
+  for (const auto& [id, p] : views_pitch_out_of_range) pitch.push_back({{"view_id", id}, {"pitch_deg", p}});
+  Json j = Provenance(1);
+  j["ok"] = ok();
+  j["problems"] = problems;
+  j["options"] = options.ToJson();
+  j["nofly"] = {{"min_clearance_m", Finite(nofly_min_clearance_m)},
+                {"plan", plan.ToJson()},
+                {"sorties", sorties_j}};
+  j["proxy_surface_min_m"] = Finite(proxy_surface_min_m);
+  if (has_ground_truth) {
+    j["ground_truth"] = {{"available", true},
+                         {"min_clearance_m", Finite(ground_truth_min_m)},
+                         {"worst_point", P3(ground_truth_worst_point)},
+                         {"worst_sortie", ground_truth_worst_sortie},
+                         {"samples", ground_truth_samples},
+                         {"legs_crossing", ground_truth_legs_crossing},
+                         {"legs_below_threshold", ground_truth_violation_count},
+                         {"violations", gtv}};
+  } else {
+    j["ground_truth"] = {{"available", false}};
+  }
+  j["altitude"] = {{"min_rel_m", Finite(min_rel_alt_m)},
+                   {"max_rel_m", Finite(max_rel_alt_m)},
+                   {"limit_m", options.max_altitude_m},
+                   {"views_above_limit", above},
+                   {"waypoints_above_limit", waypoints_above_limit}};
+  j["gimbal"] = {{"min_pitch_deg", Finite(min_pitch_deg)},
+                 {"max_pitch_deg", Finite(max_pitch_deg)},
+                 {"range_deg", {options.gimbal_min_deg, options.gimbal_max_deg}},
+                 {"views_out_of_range", pitch}};
+  return j;
+}
+
+std::string MissionSafety::OneLine(const MissionSafetyOptions& options) const {
+  std::string truth = has_ground_truth
+                          ? fmt::format("ground truth {:.2f} m ({} legs < {:.1f} m, {} through it)",
+                                        ground_truth_min_m, ground_truth_violation_count,
+                                        options.min_ground_truth_clearance_m, ground_truth_legs_crossing)
+                          : std::string("ground truth n/a");
+  return fmt::format(
+      "safety: {} | no-fly clearance min {:.2f} m | proxy surface {:.2f} m | {} | altitude "
+      "{:.1f}..{:.1f} m (limit {:.0f}, {} views above) | gimbal {:.1f}..{:.1f} deg ({} out of range)",
+      ok() ? "OK" : fmt::format("{} VIOLATIONS", problems.size()), nofly_min_clearance_m,
+      proxy_surface_min_m, truth, min_rel_alt_m, max_rel_alt_m, options.max_altitude_m,
+      views_above_limit.size(), min_pitch_deg, max_pitch_deg, views_pitch_out_of_range.size());
+}
+
+}  // namespace offsite

@@ -1,0 +1,1 @@
+offsite_add_tests(flight LIBS offsite_flight)
