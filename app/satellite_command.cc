@@ -38,7 +38,7 @@ int Run(int argc, char** argv) {
       "footprints without heights, lon/lat), truth.json (true heights) and "
       "satellite_summary.json into --out."};
   std::string scene_arg, out_dir, date_text, time_text, options_path;
-  double sun_az = 135, sun_el = 45, gsd = 0.5, lat = kNominalLat, lon = kNominalLon;
+  double sun_az = 135, sun_el = 45, gsd = 0.5, margin = 40, lat = kNominalLat, lon = kNominalLon;
   uint64_t seed = 1;
   app.add_option("scene", scene_arg, "scene name, scene.json (or its folder), or a mesh file")
       ->required();
@@ -56,6 +56,9 @@ int Run(int argc, char** argv) {
                                "longitude of the scene's origin, deg (default: the scene's "
                                "origin, else -73.9857)");
   auto* o_gsd = app.add_option("--gsd", gsd, "ground sample distance, metres per pixel (default 0.5)");
+  auto* o_margin = app.add_option("--margin", margin,
+                                  "metres of ground shown around the region of interest, so "
+                                  "that shadows stay in the image (default 40)");
   auto* o_seed = app.add_option("--seed", seed, "sensor-noise seed (default 1)");
   auto* o_opts = app.add_option("--options", options_path,
                                 "satellite image options JSON (strict; command-line values win)");
@@ -67,6 +70,7 @@ int Run(int argc, char** argv) {
   if (o_opts->count())
     options = SatelliteImageOptions::FromJson(ReadJsonFile(options_path), options_path, options);
   if (o_gsd->count()) options.gsd_m = gsd;
+  if (o_margin->count() || !o_opts->count()) options.margin_m = margin;
   if (o_seed->count()) options.seed = seed;
   const Scene scene = LoadScene(scene_arg);
   if (!o_lat->count() && !o_lon->count() && scene.config.origin_lat_lon_alt) {

@@ -1,0 +1,227 @@
+// Heights from shadows on synthetic satellite images of benchmark scenes (the paper's Table
+// 2, in simulation): for each scene, render a nadir image with exact cast shadows, run the
+// heights pipeline with the true sun and with the date + Hough azimuth, and print true vs
+// estimated heights per building, the median absolute error, the share within the no-fly
+// radius, and whether the "cut by another building" flag matches the geometry.
+//
+//   build/bench/bench_heights [SCENE ...] [--sun-azimuth-deg A --sun-elevation-deg E]
+//                             [--gsd M] [--margin M]
+// Scenes default to NY-1 and UK-1; a scene that does not resolve is reported and skipped.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "render/satellite_image.h"
+#include "scenes/proxy_builder.h"
+#include "scenes/scene_loader.h"
+#include "scenes/shadow_pipeline.h"
+
+namespace offsite {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// True when >= 25% of the rays from the building's sun-opposite walls meet another footprint
+// within the true shadow length (the geometry's answer to "is this shadow cut?").
+bool TrulyCut(const ShadowHeightsRun& run, int part, double true_len_px) {
+  const Ring& ring = run.parts_px[part].outer;
+  const Vec2 d = run.parts.shadow_dir_px;
+  const int w = run.mask.width, h = run.mask.height;
+  const double orient = SignedArea(ring) >= 0 ? 1.0 : -1.0;
+  int rays = 0, cut = 0;
+  for (size_t e = 0; e < ring.size(); ++e) {
+    const Vec2 a = ring[e], c = ring[(e + 1) % ring.size()];
+    const double len = (c - a).norm();
+    if (len < 1e-9) continue;
+    const Vec2 t = (c - a) / len;
+    if ((orient * Vec2(t.y(), -t.x())).dot(d) < 0.25) continue;
+    for (double s = 0.5; s < len; s += 1.0) {
+      const Vec2 p = a + s * t;
+      ++rays;
+      for (double u = 1.0; u < true_len_px; u += 0.5) {
+        const Vec2 q = p + u * d;
+        const int x = static_cast<int>(std::floor(q.x())), y = static_cast<int>(std::floor(q.y()));
+        if (x < 0 || y < 0 || x >= w || y >= h) break;
+        const int b = run.building_index[static_cast<size_t>(y) * w + x];
+        if (b >= 0 && b != part) {
+          ++cut;
+          break;
+        }
+      }
+    }
+  }
+  return rays > 0 && cut >= 0.25 * rays;
+}
+
+struct Args {
+  std::vector<std::string> scenes;
+  double sun_az = 150, sun_el = 50, gsd = 0.5, margin = 40;
+};
+
+int RunScene(const std::string& name, const Args& args) {
+  Scene scene;
+  try {
+    scene = LoadScene(name);
+  } catch (const Error& e) {
+    std::printf("\n## %s: skipped (%s)\n", name.c_str(), e.what());
+    return 0;
+  }
+  ProxyOptions po = SceneProxyOptions(scene);
+  po.detail = "detailed";
+  po.height_noise = 0;
+  const ProxyBuildResult proxy = BuildProxyFromScene(scene, po);
+  SatelliteImageOptions so;
+  so.sun_azimuth_deg = args.sun_az;
+  so.sun_elevation_deg = args.sun_el;
+  so.gsd_m = args.gsd;
+  so.margin_m = args.margin;
+  const SatelliteImage sat = RenderSatelliteImage(scene.mesh, scene.roi, scene.config.ground_z_m, so);
+  ImageF32 image(sat.image.width, sat.image.height, 3);
+  for (size_t i = 0; i < sat.image.data.size(); ++i) image.data[i] = sat.image.data[i];
+  const Georef georef = Georef::NorthUp(sat.upper_left, so.gsd_m, so.gsd_m, "");
+
+  std::vector<GeoFootprint> footprints;
+  std::vector<double> truth;
+  for (const ProxyBuilding& b : proxy.proxy.buildings) {
+    GeoFootprint f;
+    f.feature_index = static_cast<int>(footprints.size());
+    for (const ProxyLayer& l : b.layers)
+      if (l.z_base_m <= proxy.proxy.ground_z_m + 0.25) f.polygons.push_back(l.footprint);
+    if (f.polygons.empty()) continue;
+    footprints.push_back(f);
+    truth.push_back(b.TopZ() - proxy.proxy.ground_z_m);
+  }
+  const double rb_scene = scene.config.nofly.radius_m, rb_default = NoFlyOptions().radius_m;
+
+  std::printf("\n## %s\n\n", scene.config.name.c_str());
+  std::printf("%d buildings, image %d x %d px at %.2f m/px (ROI + %.0f m), sun azimuth %.1f deg, "
+              "elevation %.1f deg; render %.2f s\n",
+              static_cast<int>(footprints.size()), sat.image.width, sat.image.height, so.gsd_m,
+              so.margin_m, so.sun_azimuth_deg, so.sun_elevation_deg, sat.time_s);
+
+  // The true sun is given; the Hough candidates are ranked as `heights` does without an
+  // azimuth, and the best one is compared with the truth.
+  SunInput given;
+  given.sun_azimuth_deg = so.sun_azimuth_deg;
+  given.sun_elevation_deg = so.sun_elevation_deg;
+  const auto t0 = std::chrono::steady_clock::now();
+  const ShadowHeightsRun run = RunShadowHeights(image, georef, footprints, GeoFrame(), given,
+                                                HeightsOptions{}, scene.config.name);
+  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<DirectionCandidate> ranked;
+  if (run.directions)
+    ranked = RankShadowDirections(*run.directions, run.mask, run.parts_px, run.building_index,
+                                  HeightsOptions{}.heights);
+
+  // Shadow mask against the renderer's exact shadow (ground pixels only).
+  int64_t tp = 0, fp = 0, fn = 0;
+  for (size_t i = 0; i < run.mask.mask.size(); ++i) {
+    if (run.building_index[i] >= 0) continue;
+    const bool truth_shadow = sat.shadow_truth.data[i] >= 0.5f;
+    if (run.mask.mask[i] && truth_shadow) ++tp;
+    else if (run.mask.mask[i]) ++fp;
+    else if (truth_shadow) ++fn;
+  }
+
+  std::printf("\n| building | true H (m) | estimated H (m) | error (m) | confidence | flagged cut | "
+              "truly cut | leaves image |\n|---|---|---|---|---|---|---|---|\n");
+  std::vector<double> abs_all, abs_clean;
+  int within_scene = 0, within_default = 0, measured = 0, flag_tp = 0, flag_fp = 0, flag_fn = 0;
+  for (size_t f = 0; f < footprints.size(); ++f) {
+    const FeatureHeight& fh = run.features[f];
+    const double true_len_px = truth[f] / std::tan(so.sun_elevation_deg * kPi / 180.0) / so.gsd_m;
+    const bool truly_cut = fh.part >= 0 && TrulyCut(run, fh.part, true_len_px);
+    if (fh.cut_by_building && truly_cut) ++flag_tp;
+    if (fh.cut_by_building && !truly_cut) ++flag_fp;
+    if (!fh.cut_by_building && truly_cut) ++flag_fn;
+    if (!fh.measured) {
+      std::printf("| %zu | %.1f | - (%s) | - | - | %s | %s | %s |\n", f, truth[f], fh.status.c_str(),
+                  fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
+                  fh.leaves_image ? "yes" : "no");
+      continue;
+    }
+    ++measured;
+    const double err = fh.height_m - truth[f];
+    abs_all.push_back(std::abs(err));
+    if (!fh.cut_by_building && !fh.leaves_image) abs_clean.push_back(std::abs(err));
+    if (std::abs(err) <= rb_scene) ++within_scene;
+    if (std::abs(err) <= rb_default) ++within_default;
+    std::printf("| %zu | %.1f | %.1f | %+.1f | %.2f | %s | %s | %s |\n", f, truth[f], fh.height_m, err,
+                fh.confidence, fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
+                fh.leaves_image ? "yes" : "no");
+  }
+  const int n = static_cast<int>(footprints.size());
+  std::printf("\n- measured: %d of %d buildings; median |error| %.2f m (all measured), %.2f m "
+              "(%zu not flagged)\n",
+              measured, n, Median(abs_all), Median(abs_clean), abs_clean.size());
+  std::printf("- within the scene's no-fly radius r_b = %.0f m: %d of %d (%.0f%%); within the "
+              "default r_b = %.0f m: %d of %d (%.0f%%)\n",
+              rb_scene, within_scene, n, 100.0 * within_scene / n, rb_default, within_default, n,
+              100.0 * within_default / n);
+  std::printf("- 'cut by another building' flag vs geometry: %d flagged and truly cut, %d flagged "
+              "but not cut, %d cut but not flagged\n",
+              flag_tp, flag_fp, flag_fn);
+  std::printf("- shadow mask vs exact shadow (ground pixels): precision %.3f, recall %.3f\n",
+              tp + fp > 0 ? double(tp) / (tp + fp) : 0.0, tp + fn > 0 ? double(tp) / (tp + fn) : 0.0);
+  if (!ranked.empty()) {
+    const double hough_shadow_az =
+        PixelDirectionToAzimuth(georef, Vec2(sat.image.width / 2.0, sat.image.height / 2.0),
+                                ImageAngleToDirection(ranked[0].image_angle_deg));
+    std::printf("- Hough: best shadow azimuth %.2f deg (truth %.2f deg, error %+.2f deg), score "
+                "%.3f; %zu dominant orientations\n",
+                hough_shadow_az, WrapDeg360(so.sun_azimuth_deg + 180.0),
+                WrapDeg180(hough_shadow_az - (so.sun_azimuth_deg + 180.0)), ranked[0].score,
+                run.directions->dominant.size());
+  } else {
+    std::printf("- Hough: %s\n", run.directions_error.c_str());
+  }
+  std::printf("- pipeline %.2f s (detect %.2f, Hough %.2f, measure %.2f)\n", run_s, run.detect_s,
+              run.direction_s, run.measure_s);
+  return 0;
+}
+
+}  // namespace
+}  // namespace offsite
+
+int main(int argc, char** argv) {
+  spdlog::set_level(spdlog::level::warn);
+  offsite::Args args;
+  for (int i = 1; i < argc; ++i) {
+    auto next = [&](double* v) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "error: %s needs a value\n", argv[i]);
+        std::exit(2);
+      }
+      *v = std::atof(argv[++i]);
+    };
+    if (!std::strcmp(argv[i], "--sun-azimuth-deg")) next(&args.sun_az);
+    else if (!std::strcmp(argv[i], "--sun-elevation-deg")) next(&args.sun_el);
+    else if (!std::strcmp(argv[i], "--gsd")) next(&args.gsd);
+    else if (!std::strcmp(argv[i], "--margin")) next(&args.margin);
+    else args.scenes.push_back(argv[i]);
+  }
+  if (args.scenes.empty()) args.scenes = {"NY-1", "UK-1"};
+  std::printf("# Heights from shadows on synthetic satellite images\n");
+  try {
+    for (const std::string& s : args.scenes) offsite::RunScene(s, args);
+  } catch (const offsite::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
