@@ -82,6 +82,41 @@ std::vector<int32_t> ConnectedComponents(const TriangleMesh& mesh, const std::ve
   return out;
 }
 
+size_t LabelTerrainComponents(TriangleMesh* mesh, double min_extent_m) {
+  const std::vector<bool> all(mesh->triangles.size(), true);
+  int n = 0;
+  const std::vector<int32_t> comp = ConnectedComponents(*mesh, all, &n);
+  struct Acc {
+    double area = 0, wall = 0, down = 0;
+    Eigen::AlignedBox2d box;
+  };
+  std::vector<Acc> acc(n);
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    Acc& a = acc[comp[t]];
+    const double area = mesh->TriangleArea(t);
+    const double nz = mesh->TriangleNormal(t).z();
+    a.area += area;
+    if (std::abs(nz) < 0.2) a.wall += area;
+    if (nz < -0.2) a.down += area;
+    for (int k = 0; k < 3; ++k) a.box.extend(mesh->vertices[mesh->triangles[t][k]].head<2>().cast<double>());
+  }
+  std::vector<bool> terrain(n, false);
+  for (int c = 0; c < n; ++c) {
+    const Acc& a = acc[c];
+    terrain[c] = a.area > 0 && a.wall < 0.02 * a.area && a.down < 0.02 * a.area &&
+                 a.box.sizes().maxCoeff() >= min_extent_m;
+  }
+  if (mesh->triangle_labels.size() != mesh->triangles.size())
+    mesh->triangle_labels.assign(mesh->triangles.size(), SurfaceLabel::kUnknown);
+  size_t relabelled = 0;
+  for (size_t t = 0; t < mesh->triangles.size(); ++t)
+    if (terrain[comp[t]] && mesh->triangle_labels[t] != SurfaceLabel::kGround) {
+      mesh->triangle_labels[t] = SurfaceLabel::kGround;
+      ++relabelled;
+    }
+  return relabelled;
+}
+
 int AssignBuildingsByComponents(TriangleMesh* mesh) {
   std::vector<bool> include(mesh->triangles.size(), true);
   if (mesh->triangle_labels.size() == mesh->triangles.size())

@@ -16,6 +16,12 @@ namespace offsite {
 // are not seen from the air. Overwrites the labels.
 void InferSurfaceLabels(TriangleMesh* mesh, double ground_z_m, double ground_tol_m = 0.3);
 
+// Terrain: connected components with (almost) no walls (< 2% of their area near-vertical),
+// facing up, and spanning at least min_extent_m in x or y, are relabelled ground (a TIN
+// terrain in a city model is one such sheet; a building always has walls). Returns the
+// number of triangles relabelled.
+size_t LabelTerrainComponents(TriangleMesh* mesh, double min_extent_m);
+
 // Connected components over triangles with include[t] (vertices welded at weld_m, so
 // unshared duplicates from file formats still connect). Returns one id per triangle
 // (-1 where excluded), components numbered in order of their first triangle.

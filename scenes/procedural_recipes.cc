@@ -76,6 +76,32 @@ void SteppedTower(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet
   if (!tiers.empty()) b->AddGroundFootprint(tiers.front().footprint);
 }
 
+void LayeredBlock(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m, int clutter,
+                  int building, const Palette& pal, const FacadeStyle& facade, Random* rng) {
+  double z0 = 0;
+  const double t = 0.3;
+  for (size_t k = 0; k < tiers.size(); ++k) {
+    const Tier& tier = tiers[k];
+    const bool last = k + 1 == tiers.size();
+    b->Walls(tier.footprint, z0, tier.top_z_m, SurfaceLabel::kWall, building, pal.wall, &facade);
+    if (last) {
+      if (parapet_m > 0)
+        b->Walls(tier.footprint, tier.top_z_m, tier.top_z_m + parapet_m, SurfaceLabel::kWall,
+                 building, pal.wall);
+      b->FlatRoof(tier.footprint, tier.top_z_m, parapet_m, t, building, pal.roof, pal.wall);
+      RoofClutter(b, tier.footprint, tier.top_z_m, clutter, t + 1.0, building, pal.detail, rng);
+    } else {
+      const Polygon& up = tiers[k + 1].footprint;
+      for (const auto& terrace : Difference(tier.footprint, {up}))
+        b->Cap(terrace, tier.top_z_m, true, SurfaceLabel::kRoof, building, pal.roof);
+      for (const auto& ceiling : Difference(up, {tier.footprint}))
+        b->Cap(ceiling, tier.top_z_m, false, SurfaceLabel::kWall, building, pal.wall);
+    }
+    z0 = tier.top_z_m;
+  }
+  if (!tiers.empty()) b->AddGroundFootprint(tiers.front().footprint);
+}
+
 void House(MeshBuilder* b, const Rect& r, double wall_h, double rise_m, bool hip, bool chimney,
            int building, const Palette& pal, const FacadeStyle& facade, Random* rng) {
   const double th = 0.25, o = rng->Uniform(0.35, 0.7);
@@ -144,6 +170,52 @@ void TerraceRow(MeshBuilder* b, const Rect& r, int count, double wall_h, double 
                   building, Rgb(0.6f, 0.35f, 0.25f));
     }
   }
+}
+
+int Surroundings(MeshBuilder* b, const Roi& roi, const std::vector<Polygon>& keep_out,
+                 double grid_m, double max_top_m, double fill, const FacadeStyle& facade,
+                 Random* rng) {
+  const double margin = 5;
+  const int nx = static_cast<int>(std::floor((roi.max.x() - roi.min.x() - 2 * margin) / grid_m));
+  const int ny = static_cast<int>(std::floor((roi.max.y() - roi.min.y() - 2 * margin) / grid_m));
+  const double ox = roi.min.x() + 0.5 * (roi.max.x() - roi.min.x() - nx * grid_m);
+  const double oy = roi.min.y() + 0.5 * (roi.max.y() - roi.min.y() - ny * grid_m);
+  int placed = 0;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const double kind = rng->Uniform();
+      const bool fills = rng->Uniform() < fill;
+      const Polygon cell = RectPolygon(ox + i * grid_m, oy + j * grid_m, ox + (i + 1) * grid_m,
+                                       oy + (j + 1) * grid_m);
+      bool clear = fills;
+      for (const auto& k : keep_out) {
+        if (!clear) break;
+        for (const auto& grown : Offset(k, 6.0))
+          if (IntersectionArea(cell, grown) > 0) clear = false;
+      }
+      if (!clear) continue;
+      Rect r;
+      r.centre = Vec2(ox + (i + 0.5) * grid_m + rng->Uniform(-1.5, 1.5),
+                      oy + (j + 0.5) * grid_m + rng->Uniform(-1.5, 1.5));
+      const double yaw = rng->Uniform() < 0.5 ? 0.0 : 1.5707963267948966;
+      r.u = Vec2(std::cos(yaw), std::sin(yaw));
+      const double room = grid_m / 2 - 4.0;  // half cell minus street and jitter
+      r.half_len_m = rng->Uniform(0.6, 1.0) * room;
+      r.half_wid_m = std::min(r.half_len_m * rng->Uniform(0.55, 0.85), room);
+      const Palette pal = RandomPalette(rng);
+      const int id = b->NewBuilding();
+      if (kind < 0.65 || max_top_m < 9) {
+        const double wall_h = std::min(rng->Uniform(5.5, 7.5), max_top_m - 3.0);
+        const double rise = std::min(rng->Uniform(2.2, 3.8), max_top_m - wall_h - 0.6);
+        House(b, r, wall_h, rise, kind < 0.3, rng->Uniform() < 0.7, id, pal, facade, rng);
+      } else {
+        const double top = rng->Uniform(8.0, std::max(8.5, max_top_m - 2.5));
+        FlatBlock(b, r.ToPolygon(), 0, top, 0.8, rng->UniformInt(1, 3), id, pal, facade, rng);
+      }
+      ++placed;
+    }
+  }
+  return placed;
 }
 
 }  // namespace procedural

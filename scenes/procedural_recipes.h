@@ -37,6 +37,12 @@ void FlatBlock(MeshBuilder* b, const Polygon& footprint, double z0, double top_z
 void SteppedTower(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m,
                   int clutter_top, int building, const Palette& pal, const FacadeStyle& facade,
                   Random* rng);
+// A building of stacked tiers where an upper tier may overhang the lower one as well as
+// step back from it (caves, arcades, cantilevers): walls per tier, terraces where the lower
+// tier sticks out (roof, up), ceilings where the upper one does (wall label, facing down),
+// a parapet and roof units on the top tier only.
+void LayeredBlock(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m, int clutter,
+                  int building, const Palette& pal, const FacadeStyle& facade, Random* rng);
 // Roof boxes at random positions fully inside `area` (shrunk by margin_m), at height z.
 // Returns how many were placed.
 int RoofClutter(MeshBuilder* b, const Polygon& area, double z, int count, double margin_m,
@@ -48,6 +54,13 @@ void House(MeshBuilder* b, const Rect& r, double wall_h, double rise_m, bool hip
 // one continuous gable roof, chimneys on the party walls, colours varying per house.
 void TerraceRow(MeshBuilder* b, const Rect& r, int count, double wall_h, double rise_m,
                 int building, const Palette& pal, const FacadeStyle& facade, Random* rng);
+
+// Low surroundings on a jittered grid of grid_m cells over the ROI (kept 5 m from its
+// edge): gable- and hip-roofed houses and low flat blocks up to max_top_m, skipping cells
+// that come within 6 m of any keep_out polygon. Returns how many buildings it placed.
+int Surroundings(MeshBuilder* b, const Roi& roi, const std::vector<Polygon>& keep_out,
+                 double grid_m, double max_top_m, double fill, const FacadeStyle& facade,
+                 Random* rng);
 
 }  // namespace procedural
 }  // namespace offsite

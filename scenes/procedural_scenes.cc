@@ -14,8 +14,9 @@ struct Entry {
 };
 // An explicit table (static registration would be dropped from a static library).
 const Entry kGenerators[] = {
-    {"tiny", GenerateTiny},
-    {"ny1", GenerateNy1},
+    {"tiny", GenerateTiny},         {"ny1", GenerateNy1},           {"uk1", GenerateUk1},
+    {"bridge1", GenerateBridge1},   {"concave1", GenerateConcave1}, {"concave2", GenerateConcave2},
+    {"t1", GenerateT1},
 };
 
 }  // namespace

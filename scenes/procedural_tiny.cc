@@ -26,6 +26,7 @@ ProceduralScene GenerateTiny(uint64_t seed, const Json& params, const std::strin
   FacadeStyle facade;
   facade.enabled = common.windows;
   facade.bay_m = 3.5;
+  facade.storey_m = 2.9;
 
   // Gable house with a chimney.
   {

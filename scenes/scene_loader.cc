@@ -75,8 +75,13 @@ Scene LoadScene(const SceneConfig& config) {
   // Labels and buildings.
   if (mesh.triangle_labels.size() != mesh.triangles.size() ||
       std::all_of(mesh.triangle_labels.begin(), mesh.triangle_labels.end(),
-                  [](SurfaceLabel l) { return l == SurfaceLabel::kUnknown; }))
+                  [](SurfaceLabel l) { return l == SurfaceLabel::kUnknown; })) {
     InferSurfaceLabels(&mesh, config.ground_z_m);
+    // A terrain sheet (TIN) is ground wherever its height: at least a quarter of the scene
+    // wide (and 30 m), with no walls.
+    const Eigen::Vector3d size = mesh.Bounds().sizes();
+    LabelTerrainComponents(&mesh, std::max(30.0, 0.25 * std::max(size.x(), size.y())));
+  }
   if (generator_buildings >= 0) {
     scene.num_buildings = generator_buildings;
   } else {

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/polygon.h"
 #include "scenes/mesh_analysis.h"
 #include "scenes/procedural_scenes.h"
 #include "scenes/scene_loader.h"
@@ -89,6 +90,12 @@ TEST(Procedural, EveryGeneratorIsDeterministicFromItsSeed) {
   }
 }
 
+TEST(Procedural, Uk1IsDeterministic) {
+  const ProceduralScene a = GenerateProceduralScene("uk1", 3, Json::object(), "test");
+  const ProceduralScene b = GenerateProceduralScene("uk1", 3, Json::object(), "test");
+  EXPECT_EQ(MeshHash(a.mesh), MeshHash(b.mesh));
+}
+
 TEST(Procedural, ParamsAreReadStrictly) {
   Json p = {{"windows", false}};
   const ProceduralScene no_windows = GenerateProceduralScene("tiny", 1, p, "test");
@@ -143,6 +150,88 @@ TEST(Procedural, Ny1HasTowersOfTenToEightyMetres) {
         m.TriangleNormal(t).z() > 0.99)
       levels.insert(static_cast<int>(std::lround(m.vertices[m.triangles[t][0]].z())));
   EXPECT_GE(levels.size(), 2u);
+}
+
+// True when a non-vertical triangle of `building` lies over the plan point p.
+bool RoofCovers(const TriangleMesh& m, int building, const Vec2& p) {
+  for (size_t t = 0; t < m.num_triangles(); ++t) {
+    if (m.triangle_building_ids[t] != building) continue;
+    const auto& f = m.triangles[t];
+    Ring tri;
+    for (int k = 0; k < 3; ++k) tri.push_back(m.vertices[f[k]].head<2>().cast<double>());
+    if (std::abs(SignedArea(tri)) < 1e-9) continue;  // vertical
+    if (Contains(tri, p)) return true;
+  }
+  return false;
+}
+
+TEST(Procedural, Uk1IsALargeTerracedDistrict) {
+  const Loaded& l = Get("UK-1");
+  ExpectWellFormed(l.scene);
+  EXPECT_NEAR(l.scene.roi.Area(), 600 * 600, 1e-6);
+  EXPECT_GE(l.scene.num_buildings, 100);
+  EXPECT_LT(l.scene.mesh.num_triangles(), 1500000u);
+  // Terraced houses: mostly 8-11 m tops (ridge + chimney), a few taller civic buildings.
+  int low = 0;
+  for (const auto& b : l.stats.buildings) low += b.top_z_m < 12.5;
+  EXPECT_GT(low, 0.9 * l.stats.buildings.size());
+  EXPECT_GE(MaxTop(l.stats), 25);
+  EXPECT_GT(l.stats.area_by_label_m2.at("roof_detail"), 500);  // chimneys
+}
+
+TEST(Procedural, Bridge1HasABridgeBetweenBuildings) {
+  const Loaded& l = Get("Bridge-1");
+  ExpectWellFormed(l.scene);
+  const TriangleMesh& m = l.scene.mesh;
+  double bridge_area = 0, min_z = 1e9;
+  for (size_t t = 0; t < m.num_triangles(); ++t) {
+    if (m.triangle_labels[t] != SurfaceLabel::kBridge) continue;
+    EXPECT_EQ(m.triangle_building_ids[t], -1);
+    bridge_area += m.TriangleArea(t);
+    for (int k = 0; k < 3; ++k) min_z = std::min(min_z, double(m.vertices[m.triangles[t][k]].z()));
+  }
+  EXPECT_GT(bridge_area, 300);
+  EXPECT_GT(min_z, 8);  // it spans in the air, not on the ground
+  // Nothing stands on the ground under the sky bridge's middle (x = 0).
+  EXPECT_FALSE(RoofCovers(m, 0, Vec2(0, 0)) || RoofCovers(m, 1, Vec2(0, 0)));
+  EXPECT_GT(l.stats.area_by_label_m2.at("roof_detail"), 50);
+}
+
+TEST(Procedural, Concave1HasANarrowSlotAndACave) {
+  const Loaded& l = Get("Concave-1");
+  ExpectWellFormed(l.scene);
+  const TriangleMesh& m = l.scene.mesh;
+  // The slot (x = 0, y = 10) is open from the ground to the sky: no part of building 0
+  // covers it; the block beside it (x = 10) is covered.
+  EXPECT_FALSE(RoofCovers(m, 0, Vec2(0, 10)));
+  EXPECT_TRUE(RoofCovers(m, 0, Vec2(10, 10)));
+  // The cave has a ceiling: down-facing building-0 triangles at 7 m.
+  double ceiling = 0;
+  for (size_t t = 0; t < m.num_triangles(); ++t)
+    if (m.triangle_building_ids[t] == 0 && m.TriangleNormal(t).z() < -0.99 &&
+        std::abs(m.vertices[m.triangles[t][0]].z() - 7) < 1e-3)
+      ceiling += m.TriangleArea(t);
+  EXPECT_NEAR(ceiling, 12 * 9, 1e-2);
+}
+
+TEST(Procedural, Concave2HasAUShapedFootprint) {
+  const Loaded& l = Get("Concave-2");
+  ExpectWellFormed(l.scene);
+  const TriangleMesh& m = l.scene.mesh;
+  // The opening (centre, north half) is uncovered; base and both arms are covered.
+  EXPECT_FALSE(RoofCovers(m, 0, Vec2(0, 10)));
+  EXPECT_TRUE(RoofCovers(m, 0, Vec2(0, -20)));
+  EXPECT_TRUE(RoofCovers(m, 0, Vec2(-30, 20)));
+  EXPECT_TRUE(RoofCovers(m, 0, Vec2(30, 20)));
+  EXPECT_NEAR(l.stats.buildings[0].top_z_m, 24 + 1.1, 2.5);  // roof units reach ~26-27 m
+}
+
+TEST(Procedural, T1HasATallTowerAmongLowBuildings) {
+  const Loaded& l = Get("T-1");
+  ExpectWellFormed(l.scene);
+  EXPECT_NEAR(l.stats.buildings[0].top_z_m, 135, 0.01);  // the mast
+  for (size_t i = 1; i < l.stats.buildings.size(); ++i) EXPECT_LT(l.stats.buildings[i].top_z_m, 17);
+  EXPECT_GE(l.scene.num_buildings, 20);
 }
 
 }  // namespace

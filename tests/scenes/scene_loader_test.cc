@@ -339,6 +339,12 @@ TEST(DenHaag, LoadsWithHundredsOfBuildings) {
   const MeshStats st = ComputeMeshStats(s.mesh);
   EXPECT_GT(st.area_by_label_m2.at("wall"), 1000);
   EXPECT_GT(st.area_by_label_m2.at("roof"), 1000);
+  // The TIN terrain (one wall-less sheet over most of the tile) is ground.
+  EXPECT_GT(st.area_by_label_m2.at("ground"), 100000);
+  for (size_t t = 0; t < s.mesh.num_triangles(); ++t)
+    if (s.mesh.triangle_labels[t] == SurfaceLabel::kGround) {
+      ASSERT_EQ(s.mesh.triangle_building_ids[t], -1);
+    }
 }
 
 }  // namespace
