@@ -1,0 +1,94 @@
+// offsite render <scene> <plan-dir> --out DIR: the simulated flight. Renders every planned
+// view in tour order (OSMesa, offscreen) into images, exact depth maps and a COLMAP model of
+// the known poses. An interrupted render resumes where it stopped.
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+
+#include "app/cli.h"
+#include "app/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/plan_io.h"
+#include "render/dataset.h"
+#include "scenes/scene_loader.h"
+
+namespace offsite {
+namespace {
+
+int Run(int argc, char** argv) {
+  CLI::App app("Render a plan's views of a scene: images/, depth/, sparse/ (COLMAP), render.json");
+  std::string scene_arg, plan_dir, out_dir, options_path;
+  int width = 0, height = 0, msaa = 0;
+  double focal_mm = 0, sensor_mm = 0;
+  DatasetOptions dataset;
+  bool no_resume = false, no_pipeline = false, no_texture = false;
+  app.add_option("scene", scene_arg, "scene name, scene.json, or mesh file")->required();
+  app.add_option("plan_dir", plan_dir, "plan folder with views.json (and path.json)")->required();
+  app.add_option("--out", out_dir, "output folder")->required();
+  app.add_option("--width", width, "image width, px (default: the scene's camera, else 6000)");
+  app.add_option("--height", height, "image height, px (default: the scene's camera, else 4000)");
+  app.add_option("--focal-mm", focal_mm, "lens focal length, mm (default 30)");
+  app.add_option("--sensor-mm", sensor_mm, "sensor width, mm (default 36)");
+  app.add_option("--format", dataset.image_format, "image format: png | jpg")
+      ->capture_default_str();
+  app.add_option("--depth-format", dataset.depth_format,
+                 "depth format: pfm | colmap (COLMAP dense .bin) | none")
+      ->capture_default_str();
+  app.add_option("--png-level", dataset.png.compression_level, "PNG zlib level 0..9")
+      ->capture_default_str();
+  app.add_option("--jpeg-quality", dataset.jpeg_quality, "JPEG quality 1..100")
+      ->capture_default_str();
+  app.add_option("--msaa", msaa, "colour samples per pixel (default 4; 1 = no anti-aliasing)");
+  app.add_option("--render-options", options_path,
+                 "JSON file of render options (over the scene's \"render\" defaults)");
+  app.add_flag("--no-texture", no_texture, "plain albedo, no procedural world texture");
+  app.add_flag("--no-resume", no_resume, "render every image again, overwriting the folder");
+  app.add_flag("--no-pipeline", no_pipeline, "encode each image before rendering the next");
+  if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
+  dataset.resume = !no_resume;
+  dataset.pipeline = !no_pipeline;
+
+  const Scene scene = LoadScene(scene_arg);
+  CameraOptions camera = scene.config.camera;
+  if (width > 0) camera.width_px = width;
+  if (height > 0) camera.height_px = height;
+  if (focal_mm > 0) camera.focal_mm = focal_mm;
+  if (sensor_mm > 0) camera.sensor_width_mm = sensor_mm;
+  OFFSITE_REQUIRE(camera.Check(), "render: invalid camera {}", camera.ToJson().dump());
+  RenderOptions render = RenderOptions::FromJson(
+      scene.config.render, (scene.config.path.empty() ? scene.config.name : scene.config.path) +
+                               ": render");
+  if (!options_path.empty()) render = RenderOptions::FromJson(ReadJsonFile(options_path), options_path, render);
+  if (msaa > 0) render.msaa_samples = msaa;
+  if (no_texture) render.world_texture = false;
+  OFFSITE_REQUIRE(render.Check(), "render: invalid render options {}", render.ToJson().dump());
+
+  const std::string views_path = plan_dir + "/views.json";
+  const std::string path_path = plan_dir + "/path.json";
+  OFFSITE_REQUIRE(FileExists(views_path), "{}: no such file (is {} a plan folder?)", views_path,
+                  plan_dir);
+  const std::vector<View> views = ReadViewsJson(views_path);
+  FlightPath path;
+  if (FileExists(path_path)) path = ReadPathJson(path_path);
+  int not_in_path = 0;
+  const std::vector<View> ordered = TourOrder(views, path, &not_in_path);
+  if (not_in_path > 0)
+    spdlog::warn("render: {} of {} views are not on the tour in {}; rendered after it",
+                 not_in_path, views.size(), path_path);
+  if (path.order.empty())
+    spdlog::info("render: no path.json in {}; rendering in views.json order", plan_dir);
+
+  Json record = {{"scene", scene.config.name},
+                 {"plan_dir", std::filesystem::weakly_canonical(plan_dir).string()},
+                 {"tour_order", path.order.empty() ? "views.json" : "path.json"},
+                 {"views_not_in_path", not_in_path}};
+  RenderDataset(scene.mesh, ordered, camera, render, dataset, out_dir, record);
+  return 0;
+}
+
+}  // namespace
+}  // namespace offsite
+
+OFFSITE_REGISTER_COMMAND(render, "render",
+                         "render a plan's views: images, exact depth, COLMAP poses", offsite::Run);

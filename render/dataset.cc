@@ -1,0 +1,316 @@
+#include "render/dataset.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <future>
+#include <map>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/colmap_io.h"
+#include "core/error.h"
+#include "core/image.h"
+#include "core/progress.h"
+
+namespace offsite {
+
+namespace fs = std::filesystem;
+
+bool DatasetOptions::Check() const {
+  return (image_format == "png" || image_format == "jpg") &&
+         (depth_format == "pfm" || depth_format == "colmap" || depth_format == "none") &&
+         png.Check() && jpeg_quality >= 1 && jpeg_quality <= 100;
+}
+
+Json DatasetOptions::ToJson() const {
+  return Json{{"image_format", image_format},
+              {"depth_format", depth_format},
+              {"png_compression_level", png.compression_level},
+              {"png_strategy", png.strategy},
+              {"png_strip_rows", png.strip_rows},
+              {"jpeg_quality", jpeg_quality},
+              {"resume", resume},
+              {"pipeline", pipeline}};
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  if (v.size() % 2) return v[mid];
+  const double hi = v[mid];
+  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + mid));
+}
+
+std::vector<View> TourOrder(const std::vector<View>& views, const FlightPath& path,
+                            int* num_not_in_path) {
+  std::vector<View> out = ViewsInFlightOrder(views, path);
+  int missing = 0;
+  if (!path.order.empty()) {
+    const std::set<int> visited(path.order.begin(), path.order.end());
+    for (const View& v : views) {
+      if (visited.count(v.id)) continue;
+      out.push_back(v);
+      ++missing;
+    }
+  }
+  if (num_not_in_path) *num_not_in_path = missing;
+  return out;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void WriteJpeg(const std::string& path, const ImageRgb8& image, int quality) {
+  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.data.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uint8_t> bytes;
+  if (!cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, quality}))
+    ThrowFileError(path, "cannot encode JPEG");
+  WriteFileAtomically(
+      path,
+      [&](std::ostream& out) {
+        out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      },
+      true);
+}
+
+// FNV-1a over the poses, so that resuming can tell whether the views changed.
+std::string ViewsDigest(const std::vector<View>& views) {
+  uint64_t h = 1469598103934665603ull;
+  const auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  };
+  for (const View& v : views) {
+    const Eigen::Matrix4d m = v.WorldFromCam().matrix();
+    mix(fmt::format("{}:", v.id));
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) mix(fmt::format("{:.9g},", m(r, c)));
+  }
+  return fmt::format("{:016x}", h);
+}
+
+// Removes "*.partial.*" files an interrupted run left in `dir`; returns how many.
+int RemoveStalePartials(const std::string& dir) {
+  int n = 0;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find(".partial") != std::string::npos && fs::remove(e.path(), ec)) ++n;
+  }
+  return n;
+}
+
+// Removes image and depth files numbered above `num_images` (left by an earlier, longer
+// render into the same folder); returns how many.
+int RemoveImagesBeyond(const std::string& dir, int num_images) {
+  int n = 0;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string stem = e.path().stem().string();
+    if (stem.size() != 5 || !std::all_of(stem.begin(), stem.end(), ::isdigit)) continue;
+    if (std::stoi(stem) > num_images && fs::remove(e.path(), ec)) ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& views,
+                            const CameraOptions& camera_options,
+                            const RenderOptions& render_options, const DatasetOptions& options,
+                            const std::string& out_dir, const Json& record) {
+  const auto t_start = Clock::now();
+  OFFSITE_REQUIRE(options.Check(),
+                  "invalid dataset options: image format png|jpg, depth format "
+                  "pfm|colmap|none, jpeg quality 1..100, png level 0..9");
+  OFFSITE_REQUIRE(camera_options.Check(), "invalid camera: {}", camera_options.ToJson().dump());
+  OFFSITE_REQUIRE(!views.empty(), "render: the plan has no views");
+  DatasetResult result;
+  result.camera = PinholeCamera::FromOptions(camera_options);
+  const PinholeCamera& cam = result.camera;
+  const bool with_depth = options.depth_format != "none";
+  const std::string images_dir = out_dir + "/images";
+  const std::string depth_dir = out_dir + "/depth";
+  MakeDirectories(images_dir);
+  if (with_depth) MakeDirectories(depth_dir);
+  result.num_stale_partials_removed = RemoveStalePartials(images_dir) + RemoveStalePartials(depth_dir);
+  if (result.num_stale_partials_removed > 0)
+    spdlog::info("render: removed {} unfinished files of an interrupted run",
+                 result.num_stale_partials_removed);
+
+  // What the images depend on; a resumed run must match it.
+  Json settings = Provenance(1);
+  for (auto it = record.begin(); it != record.end(); ++it) settings[it.key()] = it.value();
+  settings["camera"] = camera_options.ToJson();
+  settings["render"] = render_options.ToJson();
+  settings["image_format"] = options.image_format;
+  settings["depth_format"] = options.depth_format;
+  settings["num_views"] = views.size();
+  settings["views_digest"] = ViewsDigest(views);
+  const std::string settings_path = out_dir + "/render_settings.json";
+  bool keep_existing = false;
+  if (FileExists(settings_path)) {
+    Json old = ReadJsonFile(settings_path);
+    Json a = old, b = settings;
+    a.erase("offsite_revision");
+    b.erase("offsite_revision");
+    if (a != b) {
+      OFFSITE_REQUIRE(!options.resume,
+                      "{}: this folder holds a render with other settings; use another --out, "
+                      "delete it, or pass --no-resume to overwrite",
+                      settings_path);
+    }
+    keep_existing = options.resume && a == b;
+  }
+  WriteJsonFile(settings_path, settings);
+  const int n = static_cast<int>(views.size());
+  result.num_stale_images_removed =
+      RemoveImagesBeyond(images_dir, n) + RemoveImagesBeyond(depth_dir, n);
+
+  Renderer renderer(render_options);
+  renderer.SetMesh(mesh);
+  result.gl_renderer = renderer.gl_renderer();
+  result.setup_s = SecondsSince(t_start);
+
+  result.images.resize(n);
+  Progress progress("render", n);
+  RenderedImage buffers[2];
+  std::future<void> pending;  // declared after the buffers: destroyed (joined) first
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    DatasetImage& rec = result.images[i];
+    rec.image_id = i + 1;
+    rec.view_id = views[i].id;
+    rec.name = fmt::format("{:05d}{}", rec.image_id, options.ImageExtension());
+    const std::string image_path = images_dir + "/" + rec.name;
+    const std::string depth_path =
+        depth_dir + "/" + fmt::format("{:05d}{}", rec.image_id, options.DepthExtension());
+    if (keep_existing && FileExists(image_path) && (!with_depth || FileExists(depth_path))) {
+      rec.resumed = true;
+      ++result.num_resumed;
+      progress.Add();
+      continue;
+    }
+    RenderedImage& buf = buffers[k];
+    renderer.Render(cam, views[i].WorldFromCam(), &buf, with_depth);
+    rec.render_s = buf.timings.render_s;
+    rec.readback_s = buf.timings.readback_s;
+    if (pending.valid()) pending.get();  // the other buffer is free again; rethrows errors
+    auto encode = [&options, &progress, &buf, &rec, image_path, depth_path, with_depth]() {
+      const auto t0 = Clock::now();
+      if (with_depth) {
+        if (options.depth_format == "colmap")
+          WriteColmapArray(depth_path, buf.depth);
+        else
+          WritePfm(depth_path, buf.depth);
+      }
+      if (options.image_format == "jpg")
+        WriteJpeg(image_path, buf.color, options.jpeg_quality);
+      else
+        WritePng(image_path, buf.color, options.png);
+      rec.encode_s = SecondsSince(t0);
+      progress.Add();
+    };
+    if (options.pipeline) {
+      pending = std::async(std::launch::async, encode);
+    } else {
+      encode();
+    }
+    ++result.num_rendered;
+    k ^= 1;
+  }
+  if (pending.valid()) pending.get();
+  progress.Finish();
+
+  ColmapModel model;
+  model.camera = cam;
+  for (int i = 0; i < n; ++i)
+    model.images.push_back(ColmapImage::FromWorldFromCam(result.images[i].image_id,
+                                                         result.images[i].name,
+                                                         views[i].WorldFromCam()));
+  WriteColmapTextModel(out_dir + "/sparse", model);
+  result.total_s = SecondsSince(t_start);
+
+  // render.json: the summary (timings vary between runs; everything else is deterministic).
+  Json j = Provenance(1);
+  for (auto it = record.begin(); it != record.end(); ++it) j[it.key()] = it.value();
+  j["created_utc"] = UtcTimestamp();
+  j["camera"] = {{"model", "PINHOLE"},
+                 {"width_px", cam.width},
+                 {"height_px", cam.height},
+                 {"fx_px", cam.fx},
+                 {"fy_px", cam.fy},
+                 {"cx_px", cam.cx},
+                 {"cy_px", cam.cy},
+                 {"focal_mm", camera_options.focal_mm},
+                 {"sensor_width_mm", camera_options.sensor_width_mm},
+                 {"horizontal_fov_deg", RadToDeg(cam.HorizontalFovRad())},
+                 {"vertical_fov_deg", RadToDeg(cam.VerticalFovRad())}};
+  j["options"] = {{"render", render_options.ToJson()}, {"dataset", options.ToJson()}};
+  j["gl_renderer"] = result.gl_renderer;
+  j["depth"] = {{"format", options.depth_format},
+                {"units", "metres along the optical axis (camera z)"},
+                {"no_surface", 0.0}};
+  j["counts"] = {{"images", n},
+                 {"rendered", result.num_rendered},
+                 {"resumed", result.num_resumed},
+                 {"stale_partials_removed", result.num_stale_partials_removed},
+                 {"stale_images_removed", result.num_stale_images_removed}};
+  std::vector<double> r, rb, e, all;
+  Json per_image = Json::array();
+  for (const auto& im : result.images) {
+    per_image.push_back({{"image_id", im.image_id},
+                         {"view_id", im.view_id},
+                         {"name", im.name},
+                         {"resumed", im.resumed},
+                         {"render_s", im.render_s},
+                         {"readback_s", im.readback_s},
+                         {"encode_s", im.encode_s}});
+    if (im.resumed) continue;
+    r.push_back(im.render_s);
+    rb.push_back(im.readback_s);
+    e.push_back(im.encode_s);
+    all.push_back(im.render_s + im.readback_s + im.encode_s);
+  }
+  double sum_r = 0, sum_rb = 0, sum_e = 0;
+  for (size_t i = 0; i < r.size(); ++i) {
+    sum_r += r[i];
+    sum_rb += rb[i];
+    sum_e += e[i];
+  }
+  j["timings"] = {{"setup_s", result.setup_s},
+                  {"total_s", result.total_s},
+                  {"wall_s_per_rendered_image",
+                   result.num_rendered ? (result.total_s - result.setup_s) / result.num_rendered : 0.0},
+                  {"median_render_s", Median(r)},
+                  {"median_readback_s", Median(rb)},
+                  {"median_encode_s", Median(e)},
+                  {"median_sum_s", Median(all)},
+                  {"sum_render_s", sum_r},
+                  {"sum_readback_s", sum_rb},
+                  {"sum_encode_s", sum_e}};
+  j["images"] = per_image;
+  WriteJsonFile(out_dir + "/render.json", j);
+  spdlog::info("render: {} images ({} rendered, {} kept from before) in {:.1f} s into {}", n,
+               result.num_rendered, result.num_resumed, result.total_s, out_dir);
+  return result;
+}
+
+}  // namespace offsite

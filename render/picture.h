@@ -1,0 +1,75 @@
+// Pictures: any mesh with overlays (coloured points, line segments) from a given or an
+// automatically framed camera; and pictures of plans in the manner of the paper's Figs. 5
+// and 11: the scene (ground truth or proxy) from an oblique overview or from the top, the
+// selected views as small frusta, the tour as a polyline, and the samples coloured by
+// reconstructability.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/image.h"
+#include "core/mesh.h"
+#include "core/plan_io.h"
+#include "core/ply_io.h"
+#include "render/renderer.h"
+
+namespace offsite {
+
+struct PictureOptions {
+  int width_px = 1600;              // px
+  int height_px = 1000;             // px
+  bool top_view = false;            // straight down, north up, instead of the oblique overview
+  double view_yaw_deg = 30.0;       // deg, compass heading the overview camera looks towards
+  double view_pitch_deg = -35.0;    // deg, elevation of its axis (-90 = down)
+  double fov_deg = 40.0;            // deg, horizontal field of view (top view: top_fov_deg)
+  double top_fov_deg = 25.0;        // deg, narrower for the top view (less lean of walls)
+  double margin = 0.04;             // fraction of the image kept free around the framed bounds
+  double frustum_depth_m = 0;       // m, depth of each view's frustum; 0 = 2% of the diagonal
+  double point_size_px = 3.0;       // px, sample discs
+  double line_width_px = 1.5;       // px, frusta and tour
+  bool show_views = true;
+  bool show_path = true;
+  bool show_samples = true;
+  int msaa_samples = 4;             // anti-aliasing of the picture
+  bool Check() const;
+  Json ToJson() const;
+};
+
+// A camera of width_px x height_px looking along (yaw, pitch) (or down, for top_view) placed
+// so that every point of `points` lies inside the image with the options' margin.
+void FramePoints(const std::vector<Eigen::Vector3d>& points, const PictureOptions& options,
+                 PinholeCamera* camera, Eigen::Isometry3d* world_from_cam);
+
+// The 8 edges of a view's frustum (apex at the camera, image rectangle at depth_m).
+void AddFrustum(const PinholeCamera& camera, const Eigen::Isometry3d& world_from_cam,
+                double depth_m, const Rgb8& color, Overlays* overlays);
+
+// Renders `mesh` with `overlays` from `camera` at `world_from_cam` (no procedural texture
+// unless `options` asks for it). For evaluators' pictures: put error colours in the mesh's
+// vertex colours (linear RGB) or as overlay points.
+ImageRgb8 RenderPicture(const TriangleMesh& mesh, const Overlays& overlays,
+                        const PinholeCamera& camera, const Eigen::Isometry3d& world_from_cam,
+                        const RenderOptions& options);
+
+struct PlanPictureInput {
+  const TriangleMesh* mesh = nullptr;  // ground truth or proxy surface
+  std::vector<View> views;             // the selected views, tour order
+  FlightPath path;                     // may be empty (no tour drawn)
+  PointCloud samples;                  // may be empty; its colours are used when present
+  CameraOptions camera;                // the drone camera, for the frusta's shape
+};
+
+struct PlanPictureResult {
+  ImageRgb8 image;
+  PinholeCamera camera;  // the overview camera
+  Eigen::Isometry3d world_from_cam = Eigen::Isometry3d::Identity();
+  int num_views = 0, num_samples = 0, num_path_segments = 0;
+};
+
+PlanPictureResult RenderPlanPicture(const PlanPictureInput& input, const PictureOptions& options);
+
+}  // namespace offsite

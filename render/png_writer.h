@@ -1,0 +1,26 @@
+// A fast PNG writer for big renders: rows filtered and deflated in parallel strips that
+// form one zlib stream (strips end on a sync flush, as pigz does), so a 6000 x 4000 image
+// encodes on every core. Output is a standard 8-bit RGB PNG any reader opens.
+#pragma once
+
+#include <string>
+
+#include "core/image.h"
+#include "core/json_io.h"
+
+namespace offsite {
+
+struct PngOptions {
+  int compression_level = 1;      // zlib level 0 (store) .. 9 (smallest)
+  std::string strategy = "rle";   // zlib strategy: "default" | "filtered" | "rle" | "huffman"
+  int strip_rows = 128;           // rows per parallel strip (>= 1)
+  bool Check() const;
+};
+
+// The PNG file bytes of `image`.
+std::string EncodePng(const ImageRgb8& image, const PngOptions& options = PngOptions());
+// Encodes and writes atomically; throws offsite::Error naming the path on failure.
+void WritePng(const std::string& path, const ImageRgb8& image,
+              const PngOptions& options = PngOptions());
+
+}  // namespace offsite

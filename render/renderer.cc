@@ -1,0 +1,871 @@
+#include "render/renderer.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include "core/error.h"
+#include "render/gl_functions.h"
+#include "render/osmesa_context.h"
+#include "render/world_texture.h"
+
+namespace offsite {
+
+bool RenderOptions::Check() const {
+  return msaa_samples >= 1 && msaa_samples <= 16 && max_tile_px >= 16 &&
+         std::isfinite(sun_azimuth_deg) && sun_elevation_deg >= -90 &&
+         sun_elevation_deg <= 90 && sun_intensity >= 0 && ambient_intensity >= 0 &&
+         std::isfinite(sun_intensity) && std::isfinite(ambient_intensity) &&
+         texture_scale > 0 && std::isfinite(texture_scale) && texture_contrast >= 0 &&
+         std::isfinite(texture_contrast);
+}
+
+RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context,
+                                      const RenderOptions& defaults) {
+  RenderOptions o = defaults;
+  StrictJson r(j, context);
+  r.Get("msaa_samples", &o.msaa_samples);
+  r.Get("max_tile_px", &o.max_tile_px);
+  r.Get("sun_azimuth_deg", &o.sun_azimuth_deg);
+  r.Get("sun_elevation_deg", &o.sun_elevation_deg);
+  r.Get("sun_intensity", &o.sun_intensity);
+  r.Get("ambient_intensity", &o.ambient_intensity);
+  r.Get("lighting", &o.lighting);
+  r.Get("world_texture", &o.world_texture);
+  r.Get("texture_scale", &o.texture_scale);
+  r.Get("texture_contrast", &o.texture_contrast);
+  r.Finish();
+  OFFSITE_REQUIRE(o.Check(),
+                  "{}: invalid render options (msaa_samples in [1, 16], max_tile_px >= 16, "
+                  "sun_elevation_deg in [-90, 90], intensities >= 0, texture_scale > 0, "
+                  "texture_contrast >= 0)",
+                  context);
+  return o;
+}
+
+RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context) {
+  return FromJson(j, context, RenderOptions());
+}
+
+Json RenderOptions::ToJson() const {
+  return Json{{"msaa_samples", msaa_samples},
+              {"max_tile_px", max_tile_px},
+              {"sun_azimuth_deg", sun_azimuth_deg},
+              {"sun_elevation_deg", sun_elevation_deg},
+              {"sun_intensity", sun_intensity},
+              {"ambient_intensity", ambient_intensity},
+              {"lighting", lighting},
+              {"world_texture", world_texture},
+              {"texture_scale", texture_scale},
+              {"texture_contrast", texture_contrast}};
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Camera-space transform and projection shared by every program. The projection maps the
+// pinhole pixel coordinates (u, v) to window coordinates (u, v): image row 0 is window row 0,
+// so glReadPixels returns rows top first. Depth is reversed (near = 1, far = 0) into a
+// float buffer for uniform relative precision.
+const char* const kCameraGlsl = R"GLSL(
+uniform mat3 u_cam_from_world;
+uniform vec3 u_cam_position;
+uniform vec4 u_proj;   // (2 fx / w, 2 fy / h, 2 cx / w - 1, 2 cy / h - 1), tile camera
+uniform vec2 u_depth;  // (n f / (f - n), n / (f - n))
+vec4 ClipFromCam(vec3 pc) {
+  return vec4(u_proj.x * pc.x + u_proj.z * pc.z, u_proj.y * pc.y + u_proj.w * pc.z,
+              u_depth.x - u_depth.y * pc.z, pc.z);
+}
+)GLSL";
+
+const char* const kMeshVs = R"GLSL(
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_albedo;
+layout(location = 3) in vec2 a_uv;
+layout(location = 4) in ivec2 a_label_building;
+out vec3 v_world;
+out float v_depth;
+out vec3 v_albedo;
+out vec2 v_uv;
+flat out vec3 v_normal;
+flat out ivec2 v_label_building;
+void main() {
+  vec3 pc = u_cam_from_world * (a_position - u_cam_position);
+  v_world = a_position;
+  v_depth = pc.z;
+  v_albedo = a_albedo;
+  v_uv = a_uv;
+  v_normal = a_normal;
+  v_label_building = a_label_building;
+  gl_Position = ClipFromCam(pc);
+}
+)GLSL";
+
+const char* const kMeshColorFs = R"GLSL(
+in vec3 v_world;
+in float v_depth;
+in vec3 v_albedo;
+in vec2 v_uv;
+flat in vec3 v_normal;
+flat in ivec2 v_label_building;
+uniform sampler2D u_texture;
+uniform vec3 u_sun_dir;
+uniform float u_sun;
+uniform float u_ambient;
+uniform float u_inv_focal_px;
+uniform float u_texture_scale;
+uniform float u_texture_contrast;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out float o_depth;
+void main() {
+  vec3 to_cam = u_cam_position - v_world;
+  vec3 n = v_normal;
+  if (dot(n, to_cam) < 0.0) n = -n;
+  vec3 albedo = v_albedo;
+#if IMAGE_TEXTURE
+  albedo = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+#elif WORLD_TEXTURE
+  float cos_incidence = abs(dot(n, to_cam)) / max(length(to_cam), 1e-9);
+  float footprint_m = v_depth * u_inv_focal_px / max(cos_incidence, 0.25);
+  albedo = WtAlbedo(v_world, n, v_label_building.x, v_label_building.y, albedo, footprint_m,
+                    u_texture_scale, u_texture_contrast);
+#endif
+#if LIGHTING
+  vec3 c = WtShade(albedo, n, u_sun_dir, u_sun, u_ambient);
+#else
+  vec3 c = albedo;
+#endif
+  o_color = vec4(WtLinearToSrgb(c), 1.0);
+  o_depth = v_depth;
+}
+)GLSL";
+
+const char* const kMeshDepthFs = R"GLSL(
+in float v_depth;
+layout(location = 0) out float o_depth;
+void main() { o_depth = v_depth; }
+)GLSL";
+
+const char* const kOverlayVs = R"GLSL(
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec4 a_color;
+out vec3 g_color;
+out float g_depth;
+void main() {
+  vec3 pc = u_cam_from_world * (a_position - u_cam_position);
+  g_color = a_color.rgb;
+  g_depth = pc.z;
+  gl_Position = ClipFromCam(pc);
+}
+)GLSL";
+
+const char* const kPointGs = R"GLSL(
+layout(points) in;
+layout(triangle_strip, max_vertices = 4) out;
+in vec3 g_color[];
+in float g_depth[];
+uniform vec2 u_viewport;  // px
+uniform float u_size_px;
+uniform float u_bias;
+out vec3 f_color;
+out vec2 f_corner;
+out float f_depth;
+void main() {
+  vec4 p = gl_in[0].gl_Position;
+  if (p.w <= 0.0 || p.z > p.w || p.z < 0.0) return;
+  p.z = min(p.z * (1.0 + u_bias), p.w);
+  vec2 d = vec2(u_size_px / u_viewport.x, u_size_px / u_viewport.y) * p.w;
+  for (int i = 0; i < 4; ++i) {
+    vec2 c = vec2(float(i & 1) * 2.0 - 1.0, float(i & 2) - 1.0);
+    gl_Position = p + vec4(c * d, 0.0, 0.0);
+    f_color = g_color[0];
+    f_corner = c;
+    f_depth = g_depth[0];
+    EmitVertex();
+  }
+  EndPrimitive();
+}
+)GLSL";
+
+const char* const kLineGs = R"GLSL(
+layout(lines) in;
+layout(triangle_strip, max_vertices = 4) out;
+in vec3 g_color[];
+in float g_depth[];
+uniform vec2 u_viewport;  // px
+uniform float u_size_px;  // line width
+uniform float u_bias;
+out vec3 f_color;
+out vec2 f_corner;
+out float f_depth;
+void main() {
+  vec4 a = gl_in[0].gl_Position;
+  vec4 b = gl_in[1].gl_Position;
+  vec3 ca = g_color[0];
+  vec3 cb = g_color[1];
+  float za = g_depth[0];
+  float zb = g_depth[1];
+  // Clip against the near plane (inside where w - z >= 0) before dividing by w.
+  float da = a.w - a.z;
+  float db = b.w - b.z;
+  if (da < 0.0 && db < 0.0) return;
+  if (da < 0.0) { float t = da / (da - db); a = mix(a, b, t); ca = mix(ca, cb, t); za = mix(za, zb, t); }
+  if (db < 0.0) { float t = db / (db - da); b = mix(b, a, t); cb = mix(cb, ca, t); zb = mix(zb, za, t); }
+  vec2 half_vp = 0.5 * u_viewport;
+  vec2 sa = a.xy / a.w * half_vp;
+  vec2 sb = b.xy / b.w * half_vp;
+  vec2 dir = sb - sa;
+  dir = length(dir) > 1e-6 ? normalize(dir) : vec2(1.0, 0.0);
+  vec2 off = vec2(-dir.y, dir.x) * (0.5 * u_size_px) / half_vp;
+  a.z = min(a.z * (1.0 + u_bias), a.w);
+  b.z = min(b.z * (1.0 + u_bias), b.w);
+  gl_Position = a + vec4(off * a.w, 0.0, 0.0); f_color = ca; f_corner = vec2(0.0); f_depth = za; EmitVertex();
+  gl_Position = a - vec4(off * a.w, 0.0, 0.0); f_color = ca; f_corner = vec2(0.0); f_depth = za; EmitVertex();
+  gl_Position = b + vec4(off * b.w, 0.0, 0.0); f_color = cb; f_corner = vec2(0.0); f_depth = zb; EmitVertex();
+  gl_Position = b - vec4(off * b.w, 0.0, 0.0); f_color = cb; f_corner = vec2(0.0); f_depth = zb; EmitVertex();
+  EndPrimitive();
+}
+)GLSL";
+
+const char* const kOverlayFs = R"GLSL(
+in vec3 f_color;
+in vec2 f_corner;
+in float f_depth;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out float o_depth;
+void main() {
+  if (dot(f_corner, f_corner) > 1.0) discard;
+  o_color = vec4(f_color, 1.0);
+  o_depth = f_depth;
+}
+)GLSL";
+
+struct SoupVertex {
+  float position[3];
+  float normal[3];
+  float albedo[3];
+  float uv[2];
+  int32_t label_building[2];
+};
+
+struct OverlayVertex {
+  float position[3];
+  uint8_t color[4];
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+  OsmesaContext context;
+  const GlFunctions& gl;
+  // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting.
+  // Variants are compiled, not branched on uniforms: llvmpipe pays for untaken branches.
+  std::map<int, GLuint> color_programs;
+  GLuint depth_program = 0, point_program = 0, line_program = 0;
+  GLuint mesh_vao = 0, mesh_vbo = 0;
+  struct Batch {
+    GLint first = 0;
+    GLsizei count = 0;
+    GLuint texture = 0;  // 0: no image texture
+  };
+  std::vector<Batch> batches;
+  std::vector<GLuint> textures;
+  Eigen::AlignedBox3d mesh_bounds, overlay_bounds;
+  GLuint point_vao = 0, point_vbo = 0, line_vao = 0, line_vbo = 0;
+  GLsizei num_points = 0, num_line_vertices = 0;
+  Overlays overlay_style;
+  // Framebuffers for the current tile size.
+  int fb_w = 0, fb_h = 0, fb_samples = 0;
+  GLuint fbo_main = 0, rb_main_color = 0, rb_main_depth_value = 0, rb_main_depth = 0;
+  GLuint fbo_resolve = 0, rb_resolve_color = 0;
+  GLuint fbo_depth = 0, rb_depth_value = 0, rb_depth_depth = 0;
+  std::vector<uint8_t> rgba;
+
+  Impl() : gl(context.gl()) {}
+  ~Impl() {
+    DeleteFramebuffers();
+    for (GLuint t : textures) gl.DeleteTextures(1, &t);
+    GLuint vaos[] = {mesh_vao, point_vao, line_vao};
+    for (GLuint v : vaos)
+      if (v) gl.DeleteVertexArrays(1, &v);
+    GLuint vbos[] = {mesh_vbo, point_vbo, line_vbo};
+    for (GLuint b : vbos)
+      if (b) gl.DeleteBuffers(1, &b);
+    GLuint progs[] = {depth_program, point_program, line_program};
+    for (GLuint p : progs)
+      if (p) gl.DeleteProgram(p);
+    for (const auto& kv : color_programs) gl.DeleteProgram(kv.second);
+  }
+
+  GLuint Compile(GLenum type, const std::string& source, const char* name) {
+    GLuint s = gl.CreateShader(type);
+    const char* src = source.c_str();
+    gl.ShaderSource(s, 1, &src, nullptr);
+    gl.CompileShader(s);
+    GLint ok = 0;
+    gl.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+      std::string log(8192, '\0');
+      GLsizei len = 0;
+      gl.GetShaderInfoLog(s, static_cast<GLsizei>(log.size()), &len, log.data());
+      log.resize(len);
+      gl.DeleteShader(s);
+      throw Error(fmt::format("cannot compile the {} shader: {}", name, log));
+    }
+    return s;
+  }
+
+  GLuint Link(const char* name, const std::string& vs, const std::string& fs,
+              const std::string& gs = "", const std::string& defines = "") {
+    const std::string head = std::string("#version 450 core\n") + defines + kCameraGlsl;
+    const std::string texture = WorldTextureGlsl();
+    GLuint p = gl.CreateProgram();
+    std::vector<GLuint> shaders = {Compile(GL_VERTEX_SHADER, head + vs, name),
+                                   Compile(GL_FRAGMENT_SHADER, head + texture + "\n" + fs, name)};
+    if (!gs.empty()) shaders.push_back(Compile(GL_GEOMETRY_SHADER, head + gs, name));
+    for (GLuint s : shaders) gl.AttachShader(p, s);
+    gl.LinkProgram(p);
+    for (GLuint s : shaders) gl.DeleteShader(s);
+    GLint ok = 0;
+    gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+      std::string log(8192, '\0');
+      GLsizei len = 0;
+      gl.GetProgramInfoLog(p, static_cast<GLsizei>(log.size()), &len, log.data());
+      log.resize(len);
+      gl.DeleteProgram(p);
+      throw Error(fmt::format("cannot link the {} program: {}", name, log));
+    }
+    return p;
+  }
+
+  GLuint ColorProgram(bool image_texture, bool world_texture, bool lighting) {
+    const int key = (image_texture ? 1 : 0) | (world_texture ? 2 : 0) | (lighting ? 4 : 0);
+    auto it = color_programs.find(key);
+    if (it != color_programs.end()) return it->second;
+    const std::string defines = fmt::format(
+        "#define IMAGE_TEXTURE {}\n#define WORLD_TEXTURE {}\n#define LIGHTING {}\n",
+        image_texture ? 1 : 0, world_texture ? 1 : 0, lighting ? 1 : 0);
+    const GLuint p = Link("mesh colour", kMeshVs, kMeshColorFs, "", defines);
+    gl.UseProgram(p);
+    gl.Uniform1i(gl.GetUniformLocation(p, "u_texture"), 0);
+    color_programs[key] = p;
+    return p;
+  }
+
+  void DeleteFramebuffers() {
+    GLuint fbos[] = {fbo_main, fbo_resolve, fbo_depth};
+    for (GLuint f : fbos)
+      if (f) gl.DeleteFramebuffers(1, &f);
+    GLuint rbs[] = {rb_main_color, rb_main_depth_value, rb_main_depth, rb_resolve_color,
+                    rb_depth_value, rb_depth_depth};
+    for (GLuint r : rbs)
+      if (r) gl.DeleteRenderbuffers(1, &r);
+    fbo_main = rb_main_color = rb_main_depth_value = rb_main_depth = 0;
+    fbo_resolve = rb_resolve_color = fbo_depth = rb_depth_value = rb_depth_depth = 0;
+    fb_w = fb_h = fb_samples = 0;
+  }
+
+  GLuint Renderbuffer(GLenum format, int w, int h, int samples) {
+    GLuint rb = 0;
+    gl.GenRenderbuffers(1, &rb);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, rb);
+    if (samples > 1)
+      gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, w, h);
+    else
+      gl.RenderbufferStorage(GL_RENDERBUFFER, format, w, h);
+    return rb;
+  }
+
+  void CheckFramebuffer(const char* what, int w, int h, int samples) {
+    const GLenum status = gl.CheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE) {
+      throw Error(fmt::format(
+          "cannot make the {} framebuffer of {} x {} px with {} samples (status 0x{:x}); "
+          "lower max_tile_px or msaa_samples",
+          what, w, h, samples, status));
+    }
+    context.CheckError(what);
+  }
+
+  // Framebuffers of w x h: with MSAA a multisampled colour + depth target, a resolve target,
+  // and a single-sample depth-value target; without, one target with both colour outputs.
+  void EnsureFramebuffers(int w, int h, int samples) {
+    if (w == fb_w && h == fb_h && samples == fb_samples) return;
+    DeleteFramebuffers();
+    gl.GenFramebuffers(1, &fbo_main);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_main);
+    rb_main_color = Renderbuffer(GL_RGBA8, w, h, samples);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_main_color);
+    rb_main_depth = Renderbuffer(GL_DEPTH_COMPONENT32F, w, h, samples);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_main_depth);
+    if (samples == 1) {
+      rb_main_depth_value = Renderbuffer(GL_R32F, w, h, 1);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER,
+                                 rb_main_depth_value);
+      const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+      gl.DrawBuffers(2, bufs);
+    } else {
+      const GLenum bufs[] = {GL_COLOR_ATTACHMENT0};
+      gl.DrawBuffers(1, bufs);
+    }
+    CheckFramebuffer("colour", w, h, samples);
+    if (samples > 1) {
+      gl.GenFramebuffers(1, &fbo_resolve);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_resolve);
+      rb_resolve_color = Renderbuffer(GL_RGBA8, w, h, 1);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                 rb_resolve_color);
+      CheckFramebuffer("resolve", w, h, 1);
+      gl.GenFramebuffers(1, &fbo_depth);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_depth);
+      rb_depth_value = Renderbuffer(GL_R32F, w, h, 1);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_depth_value);
+      rb_depth_depth = Renderbuffer(GL_DEPTH_COMPONENT32F, w, h, 1);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_depth_depth);
+      CheckFramebuffer("depth", w, h, 1);
+    }
+    fb_w = w;
+    fb_h = h;
+    fb_samples = samples;
+  }
+
+  void SetCameraUniforms(GLuint program, const PinholeCamera& tile, const Eigen::Matrix3d& cam_from_world,
+                         const Eigen::Vector3d& cam_position, double near_m, double far_m) {
+    gl.UseProgram(program);
+    Eigen::Matrix3f r = cam_from_world.cast<float>();  // column-major, as GL expects
+    gl.UniformMatrix3fv(gl.GetUniformLocation(program, "u_cam_from_world"), 1, GL_FALSE, r.data());
+    gl.Uniform3f(gl.GetUniformLocation(program, "u_cam_position"), static_cast<float>(cam_position.x()),
+                 static_cast<float>(cam_position.y()), static_cast<float>(cam_position.z()));
+    const GLint proj = gl.GetUniformLocation(program, "u_proj");
+    if (proj >= 0) {
+      gl.Uniform4f(proj, static_cast<float>(2.0 * tile.fx / tile.width),
+                   static_cast<float>(2.0 * tile.fy / tile.height),
+                   static_cast<float>(2.0 * tile.cx / tile.width - 1.0),
+                   static_cast<float>(2.0 * tile.cy / tile.height - 1.0));
+    }
+    gl.Uniform2f(gl.GetUniformLocation(program, "u_depth"),
+                 static_cast<float>(near_m * far_m / (far_m - near_m)),
+                 static_cast<float>(near_m / (far_m - near_m)));
+  }
+};
+
+Renderer::Renderer(const RenderOptions& options) : options_(options) {
+  OFFSITE_REQUIRE(options.Check(), "invalid render options: {}", options.ToJson().dump());
+  impl_ = std::make_unique<Impl>();
+  Impl& m = *impl_;
+  const GlFunctions& gl = m.gl;
+  OFFSITE_REQUIRE(options.msaa_samples <= std::max(1, m.context.max_samples()),
+                  "msaa_samples {} exceeds the GL limit {}", options.msaa_samples,
+                  m.context.max_samples());
+  m.ColorProgram(false, options.world_texture, options.lighting);
+  m.depth_program = m.Link("mesh depth", kMeshVs, kMeshDepthFs);
+  m.point_program = m.Link("overlay points", kOverlayVs, kOverlayFs, kPointGs);
+  m.line_program = m.Link("overlay lines", kOverlayVs, kOverlayFs, kLineGs);
+  gl.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+  gl.Disable(GL_CULL_FACE);
+  m.context.CheckError("renderer set-up");
+}
+
+Renderer::Renderer() : Renderer(RenderOptions()) {}
+
+Renderer::~Renderer() = default;
+
+void Renderer::set_options(const RenderOptions& options) {
+  OFFSITE_REQUIRE(options.Check(), "invalid render options: {}", options.ToJson().dump());
+  OFFSITE_REQUIRE(options.msaa_samples <= std::max(1, impl_->context.max_samples()),
+                  "msaa_samples {} exceeds the GL limit {}", options.msaa_samples,
+                  impl_->context.max_samples());
+  options_ = options;
+}
+
+std::string Renderer::gl_renderer() const { return impl_->context.renderer(); }
+std::string Renderer::gl_version() const { return impl_->context.version(); }
+int Renderer::num_textures() const { return static_cast<int>(impl_->textures.size()); }
+
+Eigen::AlignedBox3d Renderer::bounds() const {
+  Eigen::AlignedBox3d b = impl_->mesh_bounds;
+  b.extend(impl_->overlay_bounds);
+  return b;
+}
+
+void Renderer::SetMesh(const TriangleMesh& mesh) {
+  mesh.Validate("render mesh");
+  Impl& m = *impl_;
+  const GlFunctions& gl = m.gl;
+  for (GLuint t : m.textures) gl.DeleteTextures(1, &t);
+  m.textures.clear();
+  m.batches.clear();
+
+  // Image textures per material (only when the mesh has UVs); shared files load once.
+  std::vector<int> material_texture(mesh.materials.size(), -1);
+  if (!mesh.vertex_uvs.empty()) {
+    std::map<std::string, int> by_path;
+    for (size_t i = 0; i < mesh.materials.size(); ++i) {
+      const std::string& path = mesh.materials[i].texture_path;
+      if (path.empty()) continue;
+      auto it = by_path.find(path);
+      if (it != by_path.end()) {
+        material_texture[i] = it->second;
+        continue;
+      }
+      cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+      if (bgr.empty()) ThrowFileError(path, "cannot read the texture image of a mesh material");
+      cv::Mat rgba;
+      cv::cvtColor(bgr, rgba, cv::COLOR_BGR2RGBA);
+      GLuint tex = 0;
+      gl.GenTextures(1, &tex);
+      gl.BindTexture(GL_TEXTURE_2D, tex);
+      gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8_ALPHA8, rgba.cols, rgba.rows, 0, GL_RGBA,
+                    GL_UNSIGNED_BYTE, rgba.data);
+      gl.GenerateMipmap(GL_TEXTURE_2D);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+      m.context.CheckError("texture upload");
+      by_path[path] = static_cast<int>(m.textures.size());
+      material_texture[i] = static_cast<int>(m.textures.size());
+      m.textures.push_back(tex);
+    }
+  }
+
+  // Triangles grouped by texture (untextured first), as an unindexed soup so that normals,
+  // labels and building ids are per face.
+  const size_t nt = mesh.num_triangles();
+  std::vector<int> tri_texture(nt, -1);
+  for (size_t t = 0; t < nt; ++t) {
+    if (mesh.triangle_materials.empty()) break;
+    const int mat = mesh.triangle_materials[t];
+    if (mat >= 0 && mat < static_cast<int>(material_texture.size()))
+      tri_texture[t] = material_texture[mat];
+  }
+  std::vector<size_t> order(nt);
+  for (size_t t = 0; t < nt; ++t) order[t] = t;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return tri_texture[a] < tri_texture[b]; });
+  std::vector<SoupVertex> soup(nt * 3);
+  m.mesh_bounds = mesh.Bounds();
+  for (size_t k = 0; k < nt; ++k) {
+    const size_t t = order[k];
+    Eigen::Vector3f n = mesh.TriangleNormal(t).cast<float>();
+    if (n.squaredNorm() < 0.5f) n = Eigen::Vector3f::UnitZ();  // degenerate: covers no pixel
+    const SurfaceLabel label =
+        mesh.triangle_labels.empty() ? SurfaceLabel::kUnknown : mesh.triangle_labels[t];
+    const int32_t building = mesh.triangle_building_ids.empty() ? -1 : mesh.triangle_building_ids[t];
+    Eigen::Vector3f face_albedo = DefaultAlbedo(label);
+    if (!mesh.triangle_materials.empty()) {
+      const int mat = mesh.triangle_materials[t];
+      if (mat >= 0 && mat < static_cast<int>(mesh.materials.size()))
+        face_albedo = mesh.materials[mat].diffuse;
+    }
+    for (int c = 0; c < 3; ++c) {
+      const int vi = mesh.triangles[t][c];
+      SoupVertex& sv = soup[k * 3 + c];
+      const Eigen::Vector3f& p = mesh.vertices[vi];
+      const Eigen::Vector3f a = mesh.vertex_colors.empty() ? face_albedo : mesh.vertex_colors[vi];
+      for (int d = 0; d < 3; ++d) {
+        sv.position[d] = p[d];
+        sv.normal[d] = n[d];
+        sv.albedo[d] = a[d];
+      }
+      sv.uv[0] = mesh.vertex_uvs.empty() ? 0.f : mesh.vertex_uvs[vi].x();
+      sv.uv[1] = mesh.vertex_uvs.empty() ? 0.f : mesh.vertex_uvs[vi].y();
+      sv.label_building[0] = static_cast<int32_t>(label);
+      sv.label_building[1] = building;
+    }
+  }
+  for (size_t k = 0; k < nt;) {
+    size_t e = k;
+    while (e < nt && tri_texture[order[e]] == tri_texture[order[k]]) ++e;
+    Impl::Batch b;
+    b.first = static_cast<GLint>(k * 3);
+    b.count = static_cast<GLsizei>((e - k) * 3);
+    b.texture = tri_texture[order[k]] >= 0 ? m.textures[tri_texture[order[k]]] : 0;
+    m.batches.push_back(b);
+    k = e;
+  }
+
+  if (!m.mesh_vao) {
+    gl.GenVertexArrays(1, &m.mesh_vao);
+    gl.GenBuffers(1, &m.mesh_vbo);
+  }
+  gl.BindVertexArray(m.mesh_vao);
+  gl.BindBuffer(GL_ARRAY_BUFFER, m.mesh_vbo);
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(soup.size() * sizeof(SoupVertex)),
+                soup.data(), GL_STATIC_DRAW);
+  const GLsizei stride = sizeof(SoupVertex);
+  gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                         reinterpret_cast<const void*>(offsetof(SoupVertex, position)));
+  gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                         reinterpret_cast<const void*>(offsetof(SoupVertex, normal)));
+  gl.VertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, stride,
+                         reinterpret_cast<const void*>(offsetof(SoupVertex, albedo)));
+  gl.VertexAttribPointer(3, 2, GL_FLOAT, GL_FALSE, stride,
+                         reinterpret_cast<const void*>(offsetof(SoupVertex, uv)));
+  gl.VertexAttribIPointer(4, 2, GL_INT, stride,
+                          reinterpret_cast<const void*>(offsetof(SoupVertex, label_building)));
+  for (GLuint i = 0; i < 5; ++i) gl.EnableVertexAttribArray(i);
+  gl.BindVertexArray(0);
+  m.context.CheckError("mesh upload");
+}
+
+void Renderer::SetOverlays(const Overlays& overlays) {
+  Impl& m = *impl_;
+  const GlFunctions& gl = m.gl;
+  OFFSITE_REQUIRE(overlays.point_size_px > 0 && overlays.line_width_px > 0 &&
+                      std::isfinite(overlays.depth_bias),
+                  "overlay point size and line width must be positive");
+  m.overlay_style = overlays;
+  m.overlay_style.points.clear();
+  m.overlay_style.segments.clear();
+  m.overlay_bounds.setEmpty();
+  std::vector<OverlayVertex> points, lines;
+  const auto vertex = [&](const Eigen::Vector3d& p, const Rgb8& c) {
+    OFFSITE_REQUIRE(p.allFinite(), "overlay position is NaN or infinite");
+    m.overlay_bounds.extend(p);
+    OverlayVertex v;
+    for (int d = 0; d < 3; ++d) {
+      v.position[d] = static_cast<float>(p[d]);
+      v.color[d] = c[d];
+    }
+    v.color[3] = 255;
+    return v;
+  };
+  for (const auto& p : overlays.points) points.push_back(vertex(p.position, p.color));
+  for (const auto& s : overlays.segments) {
+    lines.push_back(vertex(s.a, s.color));
+    lines.push_back(vertex(s.b, s.color));
+  }
+  const auto upload = [&](GLuint* vao, GLuint* vbo, const std::vector<OverlayVertex>& data) {
+    if (!*vao) {
+      gl.GenVertexArrays(1, vao);
+      gl.GenBuffers(1, vbo);
+    }
+    gl.BindVertexArray(*vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, *vbo);
+    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(OverlayVertex)),
+                  data.data(), GL_STATIC_DRAW);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex),
+                           reinterpret_cast<const void*>(offsetof(OverlayVertex, position)));
+    gl.VertexAttribPointer(1, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(OverlayVertex),
+                           reinterpret_cast<const void*>(offsetof(OverlayVertex, color)));
+    gl.EnableVertexAttribArray(0);
+    gl.EnableVertexAttribArray(1);
+    gl.BindVertexArray(0);
+  };
+  upload(&m.point_vao, &m.point_vbo, points);
+  upload(&m.line_vao, &m.line_vbo, lines);
+  m.num_points = static_cast<GLsizei>(points.size());
+  m.num_line_vertices = static_cast<GLsizei>(lines.size());
+  m.context.CheckError("overlay upload");
+}
+
+RenderedImage Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& world_from_cam,
+                               bool with_depth) {
+  RenderedImage out;
+  Render(camera, world_from_cam, &out, with_depth);
+  return out;
+}
+
+void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& world_from_cam,
+                      RenderedImage* out_image, bool with_depth) {
+  OFFSITE_REQUIRE(camera.width > 0 && camera.height > 0 && camera.fx > 0 && camera.fy > 0,
+                  "render: camera needs a positive size and focal length");
+  OFFSITE_REQUIRE(world_from_cam.matrix().allFinite(), "render: camera pose is NaN or infinite");
+  Impl& m = *impl_;
+  const GlFunctions& gl = m.gl;
+  m.context.MakeCurrent();
+  OFFSITE_REQUIRE(!m.batches.empty() || m.num_points > 0 || m.num_line_vertices > 0,
+                  "render: nothing to draw (call SetMesh first)");
+  const Eigen::Isometry3d cam_from_world = world_from_cam.inverse();
+  const Eigen::Vector3d cam_position = world_from_cam.translation();
+
+  // Near and far planes from the bounds of everything drawn: far beyond the farthest corner,
+  // near before anything inside the (whole image's) field of view can come.
+  const Eigen::AlignedBox3d box = bounds();
+  double far_m = 1.0;
+  double near_m = 1e-3;
+  if (!box.isEmpty()) {
+    double max_z = 0;
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d c = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
+      max_z = std::max(max_z, (cam_from_world * c).z());
+    }
+    far_m = std::max(1.0, max_z * 1.01 + 1e-3);
+    const double dx = std::max(camera.cx, camera.width - camera.cx) / camera.fx;
+    const double dy = std::max(camera.cy, camera.height - camera.cy) / camera.fy;
+    const double cos_half_diagonal = 1.0 / std::sqrt(1.0 + dx * dx + dy * dy);
+    near_m = std::max({0.99 * box.exteriorDistance(cam_position) * cos_half_diagonal,
+                       far_m * 1e-6, 1e-3});
+    if (near_m >= far_m) far_m = near_m * 2;
+  }
+
+  RenderedImage& out = *out_image;
+  out.timings = RenderTimings();
+  if (out.color.width != camera.width || out.color.height != camera.height)
+    out.color = ImageRgb8(camera.width, camera.height);
+  if (!with_depth) {
+    out.depth = ImageF32();
+  } else if (out.depth.width != camera.width || out.depth.height != camera.height ||
+             out.depth.channels != 1) {
+    out.depth = ImageF32(camera.width, camera.height, 1, 0.f);
+  }
+  const int samples = options_.msaa_samples;
+  const int max_tile = std::min(options_.max_tile_px, m.context.max_renderbuffer_px());
+  const int ntx = (camera.width + max_tile - 1) / max_tile;
+  const int nty = (camera.height + max_tile - 1) / max_tile;
+  const int tile_w = (camera.width + ntx - 1) / ntx;
+  const int tile_h = (camera.height + nty - 1) / nty;
+  m.EnsureFramebuffers(tile_w, tile_h, samples);
+  m.rgba.resize(static_cast<size_t>(tile_w) * tile_h * 4);
+  const Eigen::Matrix3d r_cw = cam_from_world.linear();
+  const Eigen::Vector3f sun_dir = SunDirection(options_.sun_azimuth_deg, options_.sun_elevation_deg);
+  const Overlays& style = m.overlay_style;
+  const bool has_overlays = m.num_points > 0 || m.num_line_vertices > 0;
+
+  for (int ty = 0; ty < nty; ++ty) {
+    for (int tx = 0; tx < ntx; ++tx) {
+      const int x0 = tx * tile_w, y0 = ty * tile_h;
+      const int w = std::min(tile_w, camera.width - x0);
+      const int h = std::min(tile_h, camera.height - y0);
+      PinholeCamera tile = camera;
+      tile.width = w;
+      tile.height = h;
+      tile.cx -= x0;
+      tile.cy -= y0;
+      const auto t_render = Clock::now();
+      gl.BindFramebuffer(GL_FRAMEBUFFER, m.fbo_main);
+      gl.Viewport(0, 0, w, h);
+      const float zero[4] = {0.f, 0.f, 0.f, 0.f};
+      const Eigen::Vector3f sky = LinearToSrgb(SkyColor());
+      const float sky_rgba[4] = {sky.x(), sky.y(), sky.z(), 1.f};
+      gl.DepthMask(GL_TRUE);
+      gl.ClearBufferfv(GL_DEPTH, 0, zero);
+      gl.ClearBufferfv(GL_COLOR, 0, sky_rgba);
+      if (samples == 1) gl.ClearBufferfv(GL_COLOR, 1, zero);
+      gl.Enable(GL_DEPTH_TEST);
+      gl.DepthFunc(GL_GREATER);
+
+      const auto draw_depth = [&]() {
+        m.SetCameraUniforms(m.depth_program, tile, r_cw, cam_position, near_m, far_m);
+        gl.BindVertexArray(m.mesh_vao);
+        for (const auto& b : m.batches) gl.DrawArrays(GL_TRIANGLES, b.first, b.count);
+      };
+      GLuint last_program = 0;
+      for (const auto& b : m.batches) {
+        const GLuint program =
+            m.ColorProgram(b.texture != 0, options_.world_texture, options_.lighting);
+        if (program != last_program) {
+          m.SetCameraUniforms(program, tile, r_cw, cam_position, near_m, far_m);
+          gl.Uniform3f(gl.GetUniformLocation(program, "u_sun_dir"), sun_dir.x(), sun_dir.y(),
+                       sun_dir.z());
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_sun"),
+                       static_cast<float>(options_.sun_intensity));
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_ambient"),
+                       static_cast<float>(options_.ambient_intensity));
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_inv_focal_px"),
+                       static_cast<float>(1.0 / std::sqrt(camera.fx * camera.fy)));
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_texture_scale"),
+                       static_cast<float>(options_.texture_scale));
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_texture_contrast"),
+                       static_cast<float>(options_.texture_contrast));
+          gl.BindVertexArray(m.mesh_vao);
+          last_program = program;
+        }
+        gl.ActiveTexture(GL_TEXTURE0);
+        gl.BindTexture(GL_TEXTURE_2D, b.texture);
+        gl.DrawArrays(GL_TRIANGLES, b.first, b.count);
+      }
+
+      const auto draw_overlays = [&]() {
+        const auto draw = [&](GLuint program, GLuint vao, GLenum mode, GLsizei count, double size) {
+          if (count == 0) return;
+          m.SetCameraUniforms(program, tile, r_cw, cam_position, near_m, far_m);
+          gl.Uniform2f(gl.GetUniformLocation(program, "u_viewport"), static_cast<float>(w),
+                       static_cast<float>(h));
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_size_px"), static_cast<float>(size));
+          gl.Uniform1f(gl.GetUniformLocation(program, "u_bias"),
+                       static_cast<float>(style.depth_bias));
+          gl.BindVertexArray(vao);
+          gl.DrawArrays(mode, 0, count);
+        };
+        draw(m.line_program, m.line_vao, GL_LINES, m.num_line_vertices, style.line_width_px);
+        draw(m.point_program, m.point_vao, GL_POINTS, m.num_points, style.point_size_px);
+      };
+      if (has_overlays && style.depth_test) draw_overlays();
+
+      if (has_overlays && !style.depth_test) {
+        gl.Disable(GL_DEPTH_TEST);
+        draw_overlays();
+        gl.Enable(GL_DEPTH_TEST);
+      }
+
+      GLuint color_fbo = m.fbo_main;
+      GLuint depth_fbo = m.fbo_main;
+      GLenum depth_attachment = GL_COLOR_ATTACHMENT1;
+      if (samples > 1) {
+        gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.fbo_main);
+        gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.fbo_resolve);
+        gl.BlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        color_fbo = m.fbo_resolve;
+        if (with_depth) {
+          // Depth at pixel centres from a single-sample pass (MSAA would mix edges).
+          gl.BindFramebuffer(GL_FRAMEBUFFER, m.fbo_depth);
+          gl.ClearBufferfv(GL_DEPTH, 0, zero);
+          gl.ClearBufferfv(GL_COLOR, 0, zero);
+          gl.DepthFunc(GL_GREATER);
+          draw_depth();
+          depth_fbo = m.fbo_depth;
+          depth_attachment = GL_COLOR_ATTACHMENT0;
+        }
+      }
+      gl.Finish();
+      out.timings.render_s += SecondsSince(t_render);
+      m.context.CheckError("rendering");
+
+      const auto t_read = Clock::now();
+      gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+      gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, color_fbo);
+      gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+      gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, m.rgba.data());
+      const uint8_t* src_all = m.rgba.data();
+      tbb::parallel_for(0, h, [&](int row) {
+        const uint8_t* src = src_all + static_cast<size_t>(row) * w * 4;
+        uint8_t* dst = out.color.At(x0, y0 + row);
+        for (int i = 0; i < w; ++i) {
+          dst[3 * i] = src[4 * i];
+          dst[3 * i + 1] = src[4 * i + 1];
+          dst[3 * i + 2] = src[4 * i + 2];
+        }
+      });
+      if (with_depth) {
+        gl.BindFramebuffer(GL_READ_FRAMEBUFFER, depth_fbo);
+        gl.ReadBuffer(depth_attachment);
+        gl.PixelStorei(GL_PACK_ROW_LENGTH, camera.width);
+        gl.ReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, &out.depth.At(x0, y0));
+        gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
+      }
+      m.context.CheckError("reading pixels back");
+      out.timings.readback_s += SecondsSince(t_read);
+      ++out.timings.tiles;
+    }
+  }
+  gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  gl.BindVertexArray(0);
+}
+
+}  // namespace offsite

@@ -1,0 +1,57 @@
+#include "render/world_texture.h"
+
+#include <cmath>
+
+#include "core/camera.h"
+#include "render/glsl_compat.h"
+
+namespace offsite {
+namespace glsl {
+#define OFFSITE_SHARED_SOURCE(...) __VA_ARGS__
+#include "render/world_texture_shared.inc"
+#undef OFFSITE_SHARED_SOURCE
+}  // namespace glsl
+
+namespace {
+
+#define OFFSITE_SHARED_SOURCE(...) #__VA_ARGS__
+const char* const kWorldTextureGlsl =
+#include "render/world_texture_shared.inc"
+    ;
+#undef OFFSITE_SHARED_SOURCE
+
+glsl::vec3 ToGlsl(const Eigen::Vector3f& v) { return glsl::vec3(v.x(), v.y(), v.z()); }
+Eigen::Vector3f FromGlsl(const glsl::vec3& v) { return Eigen::Vector3f(v.x, v.y, v.z); }
+
+}  // namespace
+
+Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector3f& n,
+                                   SurfaceLabel label, int building_id,
+                                   const Eigen::Vector3f& base, float footprint_m,
+                                   const TextureParams& params) {
+  return FromGlsl(glsl::WtAlbedo(ToGlsl(p), ToGlsl(n), static_cast<int>(label), building_id,
+                                 ToGlsl(base), footprint_m, params.scale, params.contrast));
+}
+
+Eigen::Vector3f DefaultAlbedo(SurfaceLabel label) {
+  return FromGlsl(glsl::WtDefaultAlbedo(static_cast<int>(label)));
+}
+
+Eigen::Vector3f ShadeDiffuse(const Eigen::Vector3f& albedo, const Eigen::Vector3f& n,
+                             const Eigen::Vector3f& sun_dir, float sun, float ambient) {
+  return FromGlsl(glsl::WtShade(ToGlsl(albedo), ToGlsl(n), ToGlsl(sun_dir), sun, ambient));
+}
+
+Eigen::Vector3f LinearToSrgb(const Eigen::Vector3f& linear) {
+  return FromGlsl(glsl::WtLinearToSrgb(ToGlsl(linear)));
+}
+
+Eigen::Vector3f SkyColor() { return FromGlsl(glsl::WtSky()); }
+
+Eigen::Vector3f SunDirection(double azimuth_deg, double elevation_deg) {
+  return ViewDirection(DegToRad(azimuth_deg), DegToRad(elevation_deg)).cast<float>();
+}
+
+const char* WorldTextureGlsl() { return kWorldTextureGlsl; }
+
+}  // namespace offsite

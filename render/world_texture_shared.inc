@@ -1,0 +1,206 @@
+// The world-space procedural texture and the shading, written once in the common subset of
+// GLSL 4.50 and C++17 (see render/glsl_compat.h). world_texture.cc compiles this text as
+// C++ (the CPU twin) and also stringizes it into the fragment shader, so both run the same
+// function. Rules for this file: no swizzles beyond .x/.y/.z, no out parameters, no arrays,
+// float literals with an f suffix, unsigned literals with a u suffix, balanced parentheses,
+// and no preprocessor lines (the text becomes one macro argument).
+//
+// The texture never repeats: every pattern is a hash of integer lattice coordinates of the
+// world position (on a plane chosen from the face orientation), so no two places share a
+// patch. Octaves finer than about two pixel footprints fade out (like mip-mapping), which
+// keeps it free of aliasing at every distance while coarse structure stays the same in
+// every view.
+OFFSITE_SHARED_SOURCE(
+
+uint WtHash(uint x) {
+  x ^= x >> 16u;
+  x *= 0x7feb352du;
+  x ^= x >> 15u;
+  x *= 0x846ca68bu;
+  x ^= x >> 16u;
+  return x;
+}
+
+// Finishes a lattice hash: a value in [0, 1) from mixed coordinate bits.
+float WtUnit(uint h) {
+  h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
+  h = (h ^ (h >> 12u)) * 0x297a2d39u;
+  h ^= h >> 15u;
+  return float(h >> 8u) * (1.0f / 16777216.0f);
+}
+
+// A value in [0, 1) for an integer lattice point and a seed.
+float WtLattice(int x, int y, int seed) {
+  return WtUnit((uint(x) * 0x8da6b343u) ^ (uint(y) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu));
+}
+
+// Value noise in [0, 1] on the unit lattice, smooth (cubic fade) between lattice points.
+float WtValueNoise(float px, float py, int seed) {
+  float fx = floor(px);
+  float fy = floor(py);
+  uint hx = uint(int(fx)) * 0x8da6b343u;
+  uint hy = (uint(int(fy)) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu);
+  uint hy1 = ((uint(int(fy)) + 1u) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu);
+  float tx = px - fx;
+  float ty = py - fy;
+  float ux = tx * tx * (3.0f - 2.0f * tx);
+  float uy = ty * ty * (3.0f - 2.0f * ty);
+  float a = WtUnit(hx ^ hy);
+  float b = WtUnit((hx + 0x8da6b343u) ^ hy);
+  float c = WtUnit(hx ^ hy1);
+  float d = WtUnit((hx + 0x8da6b343u) ^ hy1);
+  return mix(mix(a, b, ux), mix(c, d, ux), uy);
+}
+
+// Ratio of successive octave wavelengths; not a power of two, so lattices of different
+// octaves never line up.
+const float kWtLacunarity = 2.6f;
+
+// Octaves of value noise with wavelengths from coarsest_m shrinking by kWtLacunarity down to
+// finest_m, each octave's amplitude `gain` times the previous one. An octave fades out
+// between four and two pixel footprints. Normalised so that with every octave present the
+// standard deviation is about 0.2 whatever the number of octaves; mean 0.
+float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, float footprint_m,
+            int seed) {
+  float sum = 0.0f;
+  float total_sq = 0.0f;
+  float amp = 1.0f;
+  float wl = coarsest_m;
+  float freq = 1.0f / coarsest_m;
+  float fade = 0.5f / footprint_m;
+  for (int i = 0; i < 16; ++i) {
+    if (wl < finest_m) break;
+    total_sq += amp * amp;
+    float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
+    if (w > 0.0f) sum += amp * w * (WtValueNoise(px * freq, py * freq, seed + 101 * i) - 0.5f);
+    amp *= gain;
+    wl *= 1.0f / kWtLacunarity;
+    freq *= kWtLacunarity;
+  }
+  return 0.5f * sum / sqrt(max(total_sq, 1e-12f));
+}
+
+// Integral over [0, x] of the indicator of lines of width w (cell units) at [k, k + w).
+float WtLineIntegral(float x, float w) {
+  float fl = floor(x);
+  return fl * w + min(x - fl, w);
+}
+
+// Fraction of the filter window [x - f/2, x + f/2] (cell units) covered by lines of width w
+// centred on the integers: an exactly box-filtered stripe pattern, so thin mortar lines and
+// tile gaps fade to their mean cover instead of aliasing.
+float WtLineCover(float x, float w, float f) {
+  float h = max(f, 1e-4f);
+  float a = x + 0.5f * w - 0.5f * h;
+  float b = x + 0.5f * w + 0.5f * h;
+  return clamp((WtLineIntegral(b, w) - WtLineIntegral(a, w)) / h, 0.0f, 1.0f);
+}
+
+// Weight of a per-cell pattern of cell size `cell_m`: 1 while cells span many pixels, 0 once
+// a cell is smaller than two footprints.
+float WtCellWeight(float cell_m, float footprint_m) {
+  return clamp(cell_m / (2.0f * footprint_m) - 1.0f, 0.0f, 1.0f);
+}
+
+// 2-D coordinates on the surface, projected by face orientation: near-horizontal faces use
+// world (x, y), so terrain and flat roofs are seamless; other faces use (along the face
+// horizontally, up the slope), so courses of bricks and rows of tiles stay level.
+vec2 WtSurfaceCoords(vec3 p, vec3 n) {
+  if (abs(n.z) > 0.9f) return vec2(p.x, p.y);
+  vec3 t = normalize(vec3(-n.y, n.x, 0.0f));
+  vec3 b = cross(n, t);
+  return vec2(dot(p, t), dot(p, b));
+}
+
+// Base albedo by surface label for meshes without colours (linear RGB).
+vec3 WtDefaultAlbedo(int label) {
+  if (label == 1) return vec3(0.30f, 0.30f, 0.28f);  // ground
+  if (label == 2) return vec3(0.62f, 0.55f, 0.46f);  // wall
+  if (label == 3) return vec3(0.42f, 0.24f, 0.18f);  // roof
+  if (label == 4) return vec3(0.45f, 0.42f, 0.40f);  // roof detail
+  if (label == 5) return vec3(0.16f, 0.20f, 0.24f);  // window
+  if (label == 6) return vec3(0.50f, 0.50f, 0.48f);  // bridge
+  if (label == 7) return vec3(0.18f, 0.32f, 0.12f);  // vegetation
+  return vec3(0.55f, 0.55f, 0.55f);
+}
+
+// The textured albedo at world point p on a face with unit normal n (either side), label and
+// building id (-1 for none), base albedo `base` (linear RGB), pixel footprint on the surface
+// footprint_m (metres per pixel), a scale multiplying every wavelength and a contrast
+// multiplying every amplitude.
+vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footprint_m,
+              float scale, float contrast) {
+  vec3 q = p / scale;
+  float fp = max(footprint_m / scale, 1e-5f);
+  vec2 uv = WtSurfaceCoords(q, n);
+  float u = uv.x;
+  float v = uv.y;
+  vec3 albedo = base;
+  if (label == 2 || label == 4) {
+    // Walls: brick for one building in three, plaster for the others.
+    uint style = building_id >= 0 ? WtHash(uint(building_id) * 0x9e3779b9u) % 3u : 1u;
+    if (label == 2 && style == 0u && abs(n.z) <= 0.9f) {
+      float row = v / 0.075f;
+      float row_i = floor(row);
+      float col = u / 0.24f + 0.5f * float(int(row_i) & 1);
+      float mortar = 1.0f - (1.0f - WtLineCover(row, 0.16f, fp / 0.075f)) *
+                                (1.0f - WtLineCover(col, 0.05f, fp / 0.24f));
+      float tint = WtLattice(int(floor(col)), int(row_i), 7) - 0.5f;
+      albedo *= 1.0f + contrast * 0.35f * tint * WtCellWeight(0.075f, fp);
+      albedo = mix(albedo, vec3(0.58f, 0.56f, 0.52f), 0.85f * mortar);
+      albedo *= 1.0f + contrast * 1.0f * WtFbm(u, v, 2.0f, 0.004f, 0.9f, fp, 11);
+    } else {
+      albedo *= 1.0f + contrast * 1.4f * WtFbm(u, v, 3.0f, 0.003f, 0.95f, fp, 13);
+    }
+  } else if (label == 3) {
+    if (abs(n.z) > 0.97f) {
+      // Flat roofs: membrane or gravel with stains.
+      albedo *= 1.0f + contrast * 1.5f * WtFbm(u, v, 4.0f, 0.003f, 0.95f, fp, 17);
+    } else {
+      // Sloped roofs: rows of tiles up the slope, shadowed gaps between rows.
+      float row = v / 0.30f;
+      float row_i = floor(row);
+      float col = u / 0.22f + 0.5f * float(int(row_i) & 1);
+      float gap_row = WtLineCover(row, 0.12f, fp / 0.30f);
+      float gap_col = WtLineCover(col, 0.06f, fp / 0.22f);
+      float tint = WtLattice(int(floor(col)), int(row_i), 19) - 0.5f;
+      albedo *= (1.0f - 0.45f * gap_row) * (1.0f - 0.30f * gap_col);
+      albedo *= 1.0f + contrast * 0.40f * tint * WtCellWeight(0.22f, fp);
+      albedo *= 1.0f + contrast * 1.0f * WtFbm(u, v, 2.0f, 0.004f, 0.9f, fp, 23);
+    }
+  } else if (label == 1 || label == 7) {
+    // Ground: asphalt-like speckle, or grass where the base colour is green or vegetation.
+    bool grass = label == 7 || (base.y > 1.15f * base.x && base.y > 1.15f * base.z);
+    float k = grass ? 1.8f : 1.5f;
+    albedo *= 1.0f + contrast * k * WtFbm(u, v, 4.0f, 0.003f, grass ? 1.0f : 0.92f, fp, 29);
+    if (grass) albedo = albedo * vec3(1.0f, 1.0f + contrast * 0.8f * WtFbm(u, v, 1.0f, 0.02f, 0.8f, fp, 31), 1.0f);
+  } else if (label == 5) {
+    albedo *= 1.0f + contrast * 0.8f * WtFbm(u, v, 2.0f, 0.004f, 0.9f, fp, 37);
+  } else {
+    albedo *= 1.0f + contrast * 1.4f * WtFbm(u, v, 3.0f, 0.003f, 0.95f, fp, 41);
+  }
+  return clamp(albedo, 0.0f, 1.0f);
+}
+
+// Diffuse sun plus sky ambient (brighter on faces looking up). n is the unit normal on the
+// side being seen; sun_dir points towards the sun. No specular: nothing depends on the view.
+vec3 WtShade(vec3 albedo, vec3 n, vec3 sun_dir, float sun, float ambient) {
+  float ndl = max(dot(n, sun_dir), 0.0f);
+  float sky = ambient * (0.8f + 0.2f * n.z);
+  return albedo * (sky + sun * ndl);
+}
+
+float WtSrgbChannel(float c) {
+  float x = clamp(c, 0.0f, 1.0f);
+  return x <= 0.0031308f ? 12.92f * x : 1.055f * pow(x, 1.0f / 2.4f) - 0.055f;
+}
+
+// Linear RGB to sRGB in [0, 1].
+vec3 WtLinearToSrgb(vec3 c) {
+  return vec3(WtSrgbChannel(c.x), WtSrgbChannel(c.y), WtSrgbChannel(c.z));
+}
+
+// The sky (linear RGB): one flat colour, featureless so that nothing matches on it.
+vec3 WtSky() { return vec3(0.50f, 0.64f, 0.84f); }
+
+)
