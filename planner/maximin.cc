@@ -1,0 +1,356 @@
+#include "planner/maximin.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <queue>
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "planner/view_similarity.h"
+
+namespace offsite {
+
+bool MaxiMinOptions::Check() const {
+  return support_set_size >= 1 && max_sweeps >= 0 && time_limit_s >= 0 && similarity_eps_m > 0 &&
+         support_radius_factor > 0 && floor_tolerance >= 0 && std::isfinite(time_limit_s);
+}
+
+MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& context,
+                                        const MaxiMinOptions& defaults) {
+  MaxiMinOptions o = defaults;
+  StrictJson r(j, context);
+  r.Get("support_set_size", &o.support_set_size);
+  r.Get("max_sweeps", &o.max_sweeps);
+  r.Get("time_limit_s", &o.time_limit_s);
+  r.Get("similarity_eps_m", &o.similarity_eps_m);
+  r.Get("support_radius_factor", &o.support_radius_factor);
+  r.Get("floor_tolerance", &o.floor_tolerance);
+  r.Finish();
+  OFFSITE_REQUIRE(o.Check(), "{}: needs support_set_size >= 1, max_sweeps >= 0, time_limit_s >= 0, "
+                  "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0", context);
+  return o;
+}
+
+Json MaxiMinOptions::ToJson() const {
+  return Json{{"support_set_size", support_set_size},
+              {"max_sweeps", max_sweeps},
+              {"time_limit_s", time_limit_s},
+              {"similarity_eps_m", similarity_eps_m},
+              {"support_radius_factor", support_radius_factor},
+              {"floor_tolerance", floor_tolerance}};
+}
+
+Json StepFigures::ToJson() const {
+  return Json{{"views", views},     {"H", H},           {"R", R},
+              {"min_h", min_h},     {"mean_h", mean_h}, {"samples_below_threshold", below_threshold},
+              {"samples_below_floor", below_floor}};
+}
+
+StepFigures MeasureStep(const ReconstructabilityState& state, double threshold,
+                        const std::vector<double>& floors, double tolerance) {
+  StepFigures f;
+  f.views = state.num_selected();
+  const size_t n = state.model().num_samples();
+  f.min_h = n ? 1e300 : 0;
+  double sum = 0;
+  for (size_t s = 0; s < n; ++s) {
+    const double h = state.h(s);
+    sum += h;
+    f.min_h = std::min(f.min_h, h);
+    if (h < threshold) ++f.below_threshold;
+    if (!floors.empty() && h < floors[s] - tolerance) ++f.below_floor;
+  }
+  f.H = sum;
+  f.mean_h = n ? sum / n : 0;
+  f.R = state.TotalRedundancy();
+  return f;
+}
+
+Json MaxiMinResult::ToJson() const {
+  Json sweeps = swaps_per_sweep;
+  return Json{{"threshold_t_h", threshold},
+              {"weak_samples", weak_samples},
+              {"unseen_samples", unseen_samples},
+              {"all_candidates", all.ToJson()},
+              {"step1", all.views ? Json{{"figures", step1.ToJson()},
+                                         {"removed", step1_removed},
+                                         {"kept", step1_kept},
+                                         {"heap_pops", step1_heap_pops},
+                                         {"stale_pops", step1_stale}}
+                                  : Json::object()},
+              {"budget", {{"requested", view_budget},
+                          {"removed_without_floor", budget_removed},
+                          {"added", budget_added},
+                          {"figures", budget.ToJson()}}},
+              {"step2", {{"run", step2_run},
+                         {"sweeps", step2_sweeps},
+                         {"swaps", step2_swaps},
+                         {"swaps_per_sweep", sweeps},
+                         {"evaluated", step2_evaluated},
+                         {"positive_gain", step2_positive},
+                         {"positive_gain_blocked_by_floor", step2_blocked_by_floor},
+                         {"stop", step2_stop},
+                         {"figures", step2.ToJson()}}}};
+}
+
+std::vector<double> SampleFloors(const ReconstructabilityState& all, double threshold) {
+  std::vector<double> f(all.model().num_samples());
+  for (size_t s = 0; s < f.size(); ++s) f[s] = std::min(threshold, all.h(s));
+  return f;
+}
+
+namespace {
+
+// Max-heap entry: highest redundancy first, then the lower view index.
+struct HeapItem {
+  double r;
+  uint32_t v;
+  bool operator<(const HeapItem& o) const { return r < o.r || (r == o.r && v > o.v); }
+};
+
+}  // namespace
+
+Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const std::vector<double>& floors,
+                               double tol) {
+  const VisibilityModel& m = state->model();
+  Step1Counts c;
+  std::priority_queue<HeapItem> heap;
+  for (uint32_t v = 0; v < m.num_views(); ++v)
+    if (state->selected(v)) heap.push({state->Redundancy(v), v});
+  Progress progress("MaxiMin step 1 (redundancy minimisation)", heap.size());
+  while (!heap.empty()) {
+    const HeapItem top = heap.top();
+    heap.pop();
+    ++c.pops;
+    const double r = state->Redundancy(top.v);
+    if (r < top.r) {  // stale: h of a sample it sees dropped since the key was pushed
+      ++c.stale;
+      heap.push({r, top.v});
+      continue;
+    }
+    progress.Add();
+    bool removable = true;
+    for (const uint32_t* it = m.ViewEntriesBegin(top.v); it != m.ViewEntriesEnd(top.v); ++it) {
+      const uint32_t s = m.EntrySample(*it);
+      if (state->h(s) - state->contrib(*it) < floors[s] - tol) {
+        removable = false;
+        break;
+      }
+    }
+    if (removable) {
+      state->Remove(top.v);
+      ++c.removed;
+    } else {
+      ++c.kept;  // kept for good: later removals only lower h(s) - contrib(s, v)
+    }
+  }
+  progress.Finish();
+  return c;
+}
+
+void ApplyViewBudget(ReconstructabilityState* state, size_t budget, size_t* removed, size_t* added) {
+  const VisibilityModel& m = state->model();
+  OFFSITE_REQUIRE(budget >= 1 && budget <= m.num_views(),
+                  "view budget {} is impossible: there are {} candidate views", budget,
+                  m.num_views());
+  *removed = *added = 0;
+  if (state->num_selected() > budget) {
+    std::priority_queue<HeapItem> heap;
+    for (uint32_t v = 0; v < m.num_views(); ++v)
+      if (state->selected(v)) heap.push({state->Redundancy(v), v});
+    while (state->num_selected() > budget && !heap.empty()) {
+      const HeapItem top = heap.top();
+      heap.pop();
+      const double r = state->Redundancy(top.v);
+      if (r < top.r) {
+        heap.push({r, top.v});
+        continue;
+      }
+      state->Remove(top.v);
+      ++*removed;
+    }
+  }
+  while (state->num_selected() < budget) {
+    // Gains only grow as views are added, so a lazy heap does not apply; scan.
+    uint32_t best = UINT32_MAX;
+    double best_gain = -1;
+    for (uint32_t v = 0; v < m.num_views(); ++v) {
+      if (state->selected(v)) continue;
+      if (state->view_weight(v) > best_gain) {
+        best_gain = state->view_weight(v);
+        best = v;
+      }
+    }
+    OFFSITE_CHECK(best != UINT32_MAX, "view budget: ran out of candidates");
+    state->Add(best);
+    ++*added;
+  }
+}
+
+Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
+                                       const std::vector<View>& candidates,
+                                       const std::vector<double>& floors, double view_distance_m,
+                                       const MaxiMinOptions& options) {
+  const VisibilityModel& m = state->model();
+  OFFSITE_CHECK(candidates.size() == m.num_views(), "step 2: {} candidates for {} model views",
+                candidates.size(), m.num_views());
+  Step2Counts c;
+  const auto start = std::chrono::steady_clock::now();
+  ViewSimilarityIndex index(candidates, 0.5 * view_distance_m,
+                            options.support_radius_factor * view_distance_m,
+                            options.similarity_eps_m);
+  const double tol = options.floor_tolerance;
+  // Scratch per sample: change of h under the swap being evaluated, and the local index of
+  // the outgoing view in that sample (+1; 0 when it does not see it).
+  std::vector<double> dh(m.num_samples(), 0.0);
+  std::vector<uint32_t> out_local(m.num_samples(), 0);
+  std::vector<char> is_touched(m.num_samples(), 0);
+  std::vector<uint32_t> touched;
+  auto touch = [&](uint32_t s) {
+    if (!is_touched[s]) {
+      is_touched[s] = 1;
+      touched.push_back(s);
+    }
+  };
+  c.stop = "max_sweeps";
+  Progress progress("MaxiMin step 2 (reconstructability maximisation)",
+                    static_cast<size_t>(options.max_sweeps));
+  for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
+    const std::vector<uint32_t> seeds = state->SelectedViews();
+    size_t swaps = 0;
+    bool timed_out = false;
+    for (uint32_t vi : seeds) {
+      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+          options.time_limit_s) {
+        timed_out = true;
+        break;
+      }
+      if (!state->selected(vi)) continue;
+      const std::vector<uint32_t> omega = index.MostSimilar(
+          vi, options.support_set_size, [&](uint32_t j) { return !state->selected(j); });
+      if (omega.empty()) continue;
+      for (const uint32_t* it = m.ViewEntriesBegin(vi); it != m.ViewEntriesEnd(vi); ++it) {
+        const uint32_t s = m.EntrySample(*it);
+        out_local[s] = *it - m.SampleBegin(s) + 1;
+      }
+      double best_gain = 0;
+      uint32_t best = UINT32_MAX;
+      for (uint32_t vj : omega) {
+        ++c.evaluated;
+        touched.clear();
+        for (const uint32_t* it = m.ViewEntriesBegin(vi); it != m.ViewEntriesEnd(vi); ++it) {
+          const uint32_t s = m.EntrySample(*it);
+          touch(s);
+          dh[s] -= state->contrib(*it);
+        }
+        for (const uint32_t* it = m.ViewEntriesBegin(vj); it != m.ViewEntriesEnd(vj); ++it) {
+          const uint32_t s = m.EntrySample(*it);
+          double d = state->contrib(*it);
+          if (out_local[s]) d -= m.QRow(*it)[out_local[s] - 1];
+          touch(s);
+          dh[s] += d;
+        }
+        double gain = 0;
+        bool feasible = true;
+        for (uint32_t s : touched) {
+          gain += dh[s];
+          const double h = state->h(s);
+          if (h + dh[s] < std::min(floors[s], h) - tol) feasible = false;
+        }
+        for (uint32_t s : touched) {
+          dh[s] = 0.0;
+          is_touched[s] = 0;
+        }
+        if (gain > 1e-12) {
+          ++c.positive;
+          if (!feasible) ++c.blocked_by_floor;
+        }
+        if (feasible && gain > best_gain + 1e-12) {
+          best_gain = gain;
+          best = vj;
+        }
+      }
+      for (const uint32_t* it = m.ViewEntriesBegin(vi); it != m.ViewEntriesEnd(vi); ++it)
+        out_local[m.EntrySample(*it)] = 0;
+      if (best != UINT32_MAX) {
+        state->Remove(vi);
+        state->Add(best);
+        ++swaps;
+      }
+    }
+    c.sweeps = sweep + 1;
+    c.swaps += swaps;
+    c.swaps_per_sweep.push_back(swaps);
+    progress.Add();
+    if (timed_out) {
+      c.stop = "time_limit";
+      break;
+    }
+    if (swaps == 0) {
+      c.stop = "converged";
+      break;
+    }
+  }
+  progress.Finish();
+  return c;
+}
+
+MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& candidates,
+                         double threshold, double view_distance_m, int view_budget, bool run_step2,
+                         const MaxiMinOptions& options) {
+  OFFSITE_REQUIRE(options.Check(), "MaxiMin: bad options");
+  OFFSITE_REQUIRE(model.num_views() > 0, "MaxiMin: there are no candidate views");
+  OFFSITE_REQUIRE(view_budget >= 0, "MaxiMin: view budget must be >= 0, got {}", view_budget);
+  MaxiMinResult r;
+  r.threshold = threshold;
+  r.view_budget = view_budget;
+  const double tol = options.floor_tolerance;
+  ReconstructabilityState state(model, true);
+  r.floors = SampleFloors(state, threshold);
+  r.h_all = state.h();
+  for (size_t s = 0; s < model.num_samples(); ++s) {
+    if (state.h(s) < threshold) ++r.weak_samples;
+    if (state.h(s) <= 0) ++r.unseen_samples;
+  }
+  r.all = MeasureStep(state, threshold, r.floors, tol);
+
+  auto t0 = std::chrono::steady_clock::now();
+  const Step1Counts c1 = MinimizeRedundancy(&state, r.floors, tol);
+  r.step1_removed = c1.removed;
+  r.step1_kept = c1.kept;
+  r.step1_heap_pops = c1.pops;
+  r.step1_stale = c1.stale;
+  auto t1 = std::chrono::steady_clock::now();
+  r.step1_time_s = std::chrono::duration<double>(t1 - t0).count();
+  r.step1 = MeasureStep(state, threshold, r.floors, tol);
+
+  if (view_budget > 0)
+    ApplyViewBudget(&state, static_cast<size_t>(view_budget), &r.budget_removed, &r.budget_added);
+  auto t2 = std::chrono::steady_clock::now();
+  r.budget_time_s = std::chrono::duration<double>(t2 - t1).count();
+  r.budget = MeasureStep(state, threshold, r.floors, tol);
+
+  r.step2_run = run_step2;
+  r.step2_stop = "not run";
+  if (run_step2) {
+    const Step2Counts c2 =
+        MaximizeReconstructability(&state, candidates, r.floors, view_distance_m, options);
+    r.step2_sweeps = c2.sweeps;
+    r.step2_swaps = c2.swaps;
+    r.step2_evaluated = c2.evaluated;
+    r.step2_positive = c2.positive;
+    r.step2_blocked_by_floor = c2.blocked_by_floor;
+    r.step2_stop = c2.stop;
+    r.swaps_per_sweep = c2.swaps_per_sweep;
+  }
+  r.step2_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
+  r.step2 = MeasureStep(state, threshold, r.floors, tol);
+  r.selected = state.SelectedViews();
+  for (uint32_t v : r.selected) r.redundancy.push_back(state.Redundancy(v));
+  r.h = state.h();
+  return r;
+}
+
+}  // namespace offsite

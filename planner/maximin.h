@@ -1,0 +1,110 @@
+// MaxiMin view selection (paper Sec. 4.1-4.2, Eq. 5-8; METHOD.md "MaxiMin").
+//
+// Step 1 (redundancy minimisation): repeatedly take the untried view with the highest
+// redundancy r(v) (a max-heap with lazy updates: removals only lower h, so stale keys are
+// upper bounds and a popped key is re-checked before use), remove it when every sample it
+// sees keeps h(s, U) >= floor(s), else keep it for good. floor(s) = t_h, or h(s, V) for a
+// sample that cannot reach t_h even with all of V (the paper is silent; METHOD.md). The
+// paper states the constraint as h > t_h (strict) and Eq. 6 with h(s, V); METHOD.md uses
+// h >= floor and r over the current U, which is what the paper's algorithm does when it
+// "updates the reconstructability of all these samples after v is removed".
+//
+// View budget (METHOD.md): below the step-1 count, keep removing the most redundant view
+// without the floor; above it, add the candidate with the largest gain in H.
+//
+// Step 2 (reconstructability maximisation): each selected view v_i may be swapped for a
+// member of its support set Omega(v_i) (the k unselected candidates most similar by g), the
+// one with the largest gain in H whose swap keeps every affected sample at or above its
+// floor (or, for a sample already below its floor after a budget cut, not lower than now).
+// Sweeps repeat until no swap happens, max_sweeps, or the time limit; |U| is unchanged.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/json_io.h"
+#include "core/plan_io.h"
+#include "planner/recon_state.h"
+
+namespace offsite {
+
+struct MaxiMinOptions {
+  int support_set_size = 16;      // k of Omega(v_i) (paper: not given)
+  int max_sweeps = 20;            // step 2 sweeps (paper: 20)
+  double time_limit_s = 1200;     // seconds for step 2 (paper: 20 minutes)
+  double similarity_eps_m = 0.01;  // metres, eps of g (Eq. 8)
+  double support_radius_factor = 4.0;  // Omega searched within this many d_GSD
+  double floor_tolerance = 1e-9;  // absolute slack on h >= floor (float round-off)
+  bool Check() const;
+  static MaxiMinOptions FromJson(const Json& j, const std::string& context,
+                                 const MaxiMinOptions& defaults);
+  Json ToJson() const;
+};
+
+struct StepFigures {
+  size_t views = 0;
+  double H = 0;          // H(S, U)
+  double R = 0;          // R(U)
+  double min_h = 0, mean_h = 0;
+  size_t below_threshold = 0;  // samples with h < t_h
+  size_t below_floor = 0;      // samples with h < floor - tolerance
+  Json ToJson() const;
+};
+StepFigures MeasureStep(const ReconstructabilityState& state, double threshold,
+                        const std::vector<double>& floors, double tolerance);
+
+struct MaxiMinResult {
+  double threshold = 0;           // t_h
+  size_t weak_samples = 0;        // h(s, V) < t_h: cannot reach t_h even with all of V
+  size_t unseen_samples = 0;      // h(s, V) = 0
+  StepFigures all, step1, budget, step2;
+  size_t step1_removed = 0, step1_kept = 0, step1_heap_pops = 0, step1_stale = 0;
+  int view_budget = 0;            // requested N (0: none)
+  size_t budget_removed = 0, budget_added = 0;
+  bool step2_run = false;
+  int step2_sweeps = 0;
+  size_t step2_swaps = 0, step2_evaluated = 0, step2_positive = 0, step2_blocked_by_floor = 0;
+  std::string step2_stop;         // "converged", "max_sweeps", "time_limit", "not run"
+  std::vector<size_t> swaps_per_sweep;
+  double step1_time_s = 0, budget_time_s = 0, step2_time_s = 0;
+  std::vector<uint32_t> selected;  // ascending candidate indices
+  std::vector<double> redundancy;  // r(v) over the final U, per selected view
+  std::vector<double> floors;      // per sample
+  std::vector<double> h_all;       // h(s, V), per sample
+  std::vector<double> h;           // h(s, U) of the final U, per sample
+  Json ToJson() const;
+};
+
+// floor(s) = min(t_h, h(s, V)), from a state with every view selected.
+std::vector<double> SampleFloors(const ReconstructabilityState& all_selected, double threshold);
+
+// Step 1 on `state` (starting from U = V). Returns (removed, kept, pops, stale pops).
+struct Step1Counts {
+  size_t removed = 0, kept = 0, pops = 0, stale = 0;
+};
+Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const std::vector<double>& floors,
+                               double tolerance);
+
+// Adjusts |U| to exactly `budget` views (see above).
+void ApplyViewBudget(ReconstructabilityState* state, size_t budget, size_t* removed, size_t* added);
+
+struct Step2Counts {
+  int sweeps = 0;
+  size_t swaps = 0, evaluated = 0;
+  size_t positive = 0;          // evaluated swaps that would raise H
+  size_t blocked_by_floor = 0;  // ... but would take a sample below its floor
+  std::string stop;
+  std::vector<size_t> swaps_per_sweep;
+};
+Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
+                                       const std::vector<View>& candidates,
+                                       const std::vector<double>& floors, double view_distance_m,
+                                       const MaxiMinOptions& options);
+
+// The whole of MaxiMin on the candidate model: step 1, the budget (0 = none), step 2.
+MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& candidates,
+                         double threshold, double view_distance_m, int view_budget,
+                         bool run_step2, const MaxiMinOptions& options);
+
+}  // namespace offsite

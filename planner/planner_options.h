@@ -1,0 +1,53 @@
+// Options of a whole planning run, as read from the "planner" object of scene.json (and
+// overridden by the command line). Unknown keys are errors.
+//
+//   "planner": {
+//     "view_distance_m": 35,          d_GSD
+//     "views": 0,                     view budget (0: as many as MaxiMin keeps)
+//     "seed": 1,
+//     "sampling": {...}, "candidates": {...}, "visibility": {...}, "maximin": {...},
+//     "tour": {...}, "oblique": {...}, "nadir": {...}
+//   }
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/json_io.h"
+#include "planner/candidate_views.h"
+#include "planner/grid_planner.h"
+#include "planner/maximin.h"
+#include "planner/surface_sampling.h"
+#include "planner/tour.h"
+#include "planner/visibility.h"
+
+namespace offsite {
+
+enum class PlannerMethod { kOffsite, kMinOnly, kOblique, kNadir, kCandidates };
+PlannerMethod ParsePlannerMethod(const std::string& name);  // throws on unknown names
+const char* PlannerMethodName(PlannerMethod m);
+
+// The nadir baseline's defaults: 80% forward and side overlap, nadir only.
+GridOptions NadirGridDefaults();
+
+struct PlannerOptions {
+  double view_distance_m = 35.0;  // d_GSD: metres from a sample to its candidate view
+  int view_budget = 0;            // --views N; 0 = no budget
+  uint64_t seed = 1;              // sampling and TSP kicks
+  int threads = 0;                // 0 = every core
+  SamplingOptions sampling;
+  CandidateOptions candidates;
+  VisibilityOptions visibility;
+  MaxiMinOptions maximin;
+  TourOptions tour;
+  GridOptions oblique;            // the oblique baseline (nadir + four oblique grids)
+  GridOptions nadir = NadirGridDefaults();  // the nadir baseline
+  bool Check() const;
+  // Fields absent from `j` keep the values of `defaults`.
+  static PlannerOptions FromJson(const Json& j, const std::string& context,
+                                 const PlannerOptions& defaults);
+  static PlannerOptions FromJson(const Json& j, const std::string& context);
+  Json ToJson() const;
+};
+
+}  // namespace offsite

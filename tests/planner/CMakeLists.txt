@@ -1,0 +1,1 @@
+offsite_add_tests(planner LIBS offsite_planner)

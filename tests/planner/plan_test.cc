@@ -1,0 +1,111 @@
+// End to end on a small synthetic town: every planner, the independent safety check, and
+// byte-identical outputs for the same seed (whatever the thread count).
+#include "planner/planner.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/atomic_file.h"
+#include "core/flight_safety.h"
+#include "planner/plan_output.h"
+#include "test_scenes.h"
+
+namespace offsite {
+namespace {
+
+NoFlyOptions TownNoFly() {
+  NoFlyOptions o;
+  o.radius_m = 5;
+  return o;
+}
+
+PlannerOptions TownOptions() {
+  PlannerOptions o;
+  o.view_distance_m = 30;
+  o.seed = 3;
+  return o;
+}
+
+std::string TempDir(const std::string& name) {
+  const std::string d = (std::filesystem::temp_directory_path() / ("offsite_plan_test_" + name)).string();
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+TEST(Plan, EveryPlannerGivesASafeTour) {
+  const Proxy proxy = testing::SmallTown();
+  const NoFlyOptions nf = TownNoFly();
+  for (PlannerMethod m : {PlannerMethod::kOffsite, PlannerMethod::kMinOnly, PlannerMethod::kOblique,
+                          PlannerMethod::kNadir, PlannerMethod::kCandidates}) {
+    const PlanResult r = RunPlanner(proxy, CameraOptions(), nf, m, TownOptions());
+    SCOPED_TRACE(PlannerMethodName(m));
+    ASSERT_FALSE(r.views.empty());
+    EXPECT_EQ(r.tour.path.order.size(), r.views.size());
+    EXPECT_TRUE(r.safety.ok());
+    // Re-check independently here too.
+    EXPECT_TRUE(CheckFlightSafety(proxy, nf, r.views, r.tour.path).ok());
+    EXPECT_GT(r.tour.length_m, 0);
+    EXPECT_TRUE(r.tour.bound_computed);
+    EXPECT_LE(r.tour.lower_bound, r.tour.tour_cost + 1e-6);
+    EXPECT_GT(r.flight_time.total_s, 0);
+    if (m == PlannerMethod::kOffsite || m == PlannerMethod::kMinOnly) {
+      EXPECT_LT(r.views.size(), r.candidates.views.size());
+      EXPECT_EQ(r.maximin.step2.below_floor, 0u);
+    }
+    if (m == PlannerMethod::kOblique) {
+      EXPECT_EQ(r.grid.passes, 5);
+    }
+    if (m == PlannerMethod::kNadir) {
+      EXPECT_EQ(r.grid.passes, 1);
+    }
+    if (m == PlannerMethod::kCandidates) {
+      EXPECT_EQ(r.views.size(), r.candidates.views.size());
+    }
+  }
+  const PlanResult off = RunPlanner(proxy, CameraOptions(), nf, PlannerMethod::kOffsite, TownOptions());
+  const PlanResult min = RunPlanner(proxy, CameraOptions(), nf, PlannerMethod::kMinOnly, TownOptions());
+  EXPECT_EQ(off.views.size(), min.views.size());
+  EXPECT_GE(off.final_figures.H, min.final_figures.H);
+}
+
+TEST(Plan, SameSeedSameBytes) {
+  const Proxy proxy = testing::SmallTown();
+  PlannerOptions o = TownOptions();
+  o.threads = 1;
+  const std::string a = TempDir("a"), b = TempDir("b"), c = TempDir("c");
+  WritePlanOutputs(a, RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Json::object());
+  o.threads = 2;
+  WritePlanOutputs(b, RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Json::object());
+  o.seed = 4;
+  WritePlanOutputs(c, RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Json::object());
+  for (const char* f : {"views.json", "path.json", "samples.ply", "views.ply"})
+    EXPECT_EQ(ReadFileToString(a + "/" + f), ReadFileToString(b + "/" + f)) << f;
+  EXPECT_NE(ReadFileToString(a + "/views.json"), ReadFileToString(c + "/views.json"));
+  for (const char* f : {"plan.json", "views.json", "path.json", "samples.ply", "views.ply"})
+    EXPECT_TRUE(FileExists(a + "/" + f)) << f;
+  const Json plan = ReadJsonFile(a + "/plan.json");
+  EXPECT_EQ(plan["planner"], "offsite");
+  EXPECT_NEAR(plan["derived"]["threshold_t_h"].get<double>(), 1.3006, 5e-5);
+  EXPECT_TRUE(plan["timings_s"].contains("total"));
+  EXPECT_EQ(plan["counts"]["selected_views"].get<size_t>(), ReadViewsJson(a + "/views.json").size());
+  for (const auto& d : {a, b, c}) std::filesystem::remove_all(d);
+}
+
+TEST(Plan, RejectsImpossibleInput) {
+  const Proxy proxy = testing::SmallTown();
+  PlannerOptions o = TownOptions();
+  o.view_budget = 100000;
+  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Error);
+  o.view_budget = 10;
+  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOblique, o), Error);
+  EXPECT_THROW(PlannerOptions::FromJson(Json{{"view_distance_m", 30}, {"bogus", 1}}, "test"), Error);
+  EXPECT_THROW(PlannerOptions::FromJson(Json{{"maximin", {{"support_set_size", 0}}}}, "test"), Error);
+  EXPECT_THROW(ParsePlannerMethod("lkh"), Error);
+  Proxy no_roi = proxy;
+  no_roi.roi = Roi();
+  EXPECT_THROW(RunPlanner(no_roi, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, TownOptions()), Error);
+}
+
+}  // namespace
+}  // namespace offsite
