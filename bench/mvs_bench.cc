@@ -1,0 +1,180 @@
+// The built-in MVS against rendered ground-truth depth: per image and overall, the share
+// of visible, textured pixels with an estimate and the share of those within 1% relative
+// depth error, seconds (wall and CPU) per reference image, and memory.
+//
+//   build/bench/bench_mvs <render-dir> [--out DIR] [--options FILE.json] [--images N]
+//                         [--patch-match-only] [--threads N]
+//   build/bench/bench_mvs --synthetic DIR [--width 1500] [--height 1000]
+//                         [--texture-cell M] [...]   (writes the synthetic scene first)
+//
+// Full mode runs `RunMvs` (as `offsite mvs` does) into --out (default: a temporary folder)
+// and reports the filtered maps; --patch-match-only estimates the first --images maps only
+// (raw, before filtering), for quick tuning. The rendered depth is read for measuring only.
+// CPU seconds are the process's CPU time per image: on a machine shared with other jobs
+// wall time stretches, CPU time does not; with both cores free, wall ~ CPU / 2.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/json_io.h"
+#include "mvs/depth_metrics.h"
+#include "mvs/mvs_dataset.h"
+#include "mvs/mvs_options.h"
+#include "mvs/mvs_pipeline.h"
+#include "mvs/patch_match.h"
+#include "mvs/synthetic_render.h"
+#include "mvs/view_selection.h"
+
+namespace offsite {
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+void PrintRow(const std::string& name, const DepthAccuracy& a, double wall_s, double cpu_s,
+              double mem_mb) {
+  std::printf("%-12s %9.1f%% %9.1f%% %10zu %8.2f %8.2f %9.0f\n", name.c_str(),
+              100 * a.EstimatedShare(), 100 * a.WithinShare(), a.textured, wall_s, cpu_s, mem_mb);
+}
+
+void PrintHeader() {
+  std::printf("%-12s %10s %10s %10s %8s %8s %9s\n", "image", "estimated", "within1%", "textured",
+              "wall_s", "cpu_s", "mem_MB");
+}
+
+int Main(int argc, char** argv) {
+  std::string render_dir, out_dir, options_file, synthetic_dir;
+  int images = 0, threads = 0;
+  bool pm_only = false;
+  SyntheticRenderOptions so;
+  so.width_px = 1500;
+  so.height_px = 1000;
+  so.texture_cell_m = 0.08;
+  so.supersampling = 2;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      OFFSITE_REQUIRE(i + 1 < argc, "{} needs a value", a);
+      return argv[++i];
+    };
+    if (a == "--out") out_dir = next();
+    else if (a == "--options") options_file = next();
+    else if (a == "--images") images = std::atoi(next().c_str());
+    else if (a == "--threads") threads = std::atoi(next().c_str());
+    else if (a == "--patch-match-only") pm_only = true;
+    else if (a == "--synthetic") synthetic_dir = next();
+    else if (a == "--width") so.width_px = std::atoi(next().c_str());
+    else if (a == "--height") so.height_px = std::atoi(next().c_str());
+    else if (a == "--texture-cell") so.texture_cell_m = std::atof(next().c_str());
+    else if (a == "--help" || a == "-h") {
+      std::printf("usage: bench_mvs <render-dir> | --synthetic DIR  [--out DIR] [--options F] "
+                  "[--images N] [--patch-match-only] [--threads N] [--width W --height H "
+                  "--texture-cell M]\n");
+      return 0;
+    } else if (!a.empty() && a[0] != '-' && render_dir.empty()) render_dir = a;
+    else throw Error("unknown argument " + a);
+  }
+  if (!synthetic_dir.empty()) {
+    std::printf("writing the synthetic scene at %dx%d into %s\n", so.width_px, so.height_px,
+                synthetic_dir.c_str());
+    WriteSyntheticRender(synthetic_dir, so);
+    render_dir = synthetic_dir;
+  }
+  OFFSITE_REQUIRE(!render_dir.empty(), "give a render folder or --synthetic DIR");
+  MvsOptions o;
+  if (!options_file.empty()) o = MvsOptions::FromJson(ReadJsonFile(options_file), options_file, o);
+  if (threads > 0) o.threads = threads;
+
+  if (!pm_only) {
+    if (out_dir.empty())
+      out_dir = (std::filesystem::temp_directory_path() / "offsite_bench_mvs").string();
+    const MvsResult r = RunMvs(render_dir, out_dir, o, true);
+    std::printf("\n%s: %d views at %dx%d, %d threads, AVX2 %s; filtered maps vs rendered depth\n",
+                render_dir.c_str(), r.num_views, r.width, r.height, r.threads,
+                r.uses_avx2 ? "yes" : "no");
+    PrintHeader();
+    std::vector<double> wall, cpu;
+    for (const auto& im : r.images) {
+      if (!im.filtered_accuracy) continue;
+      PrintRow(im.name, *im.filtered_accuracy, im.patch_match.time_s, im.patch_match.cpu_s,
+               im.working_set_bytes / 1048576.0);
+      wall.push_back(im.patch_match.time_s);
+      cpu.push_back(im.patch_match.cpu_s);
+    }
+    if (r.filtered_accuracy) {
+      PrintRow("all", *r.filtered_accuracy, Median(wall), Median(cpu), 0);
+      std::printf("raw (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
+                  100 * r.raw_accuracy->EstimatedShare(), 100 * r.raw_accuracy->WithinShare());
+    }
+    std::printf("stages (wall s): view selection %.2f, patch match %.1f, filter %.1f, fusion %.1f, "
+                "workspace %.1f, total %.1f (%.2f per image); CPU %.1f s (%.2f per image)\n",
+                r.view_selection_s, r.patch_match_s, r.filter_s, r.fusion_s, r.write_s, r.total_s,
+                r.total_s / std::max(1, r.num_views), r.cpu_s, r.cpu_s / std::max(1, r.num_views));
+    std::printf("fused points %zu; peak RSS %.0f MB; outputs in %s\n", r.fused_points,
+                r.peak_rss_mb, out_dir.c_str());
+    return 0;
+  }
+
+  // Depth maps only, for tuning.
+  const MvsDataset d = ReadMvsDataset(render_dir, o.max_image_size_px);
+  const ViewSelection sel = SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m);
+  const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
+  const int n = images > 0 ? std::min<int>(images, d.views.size()) : static_cast<int>(d.views.size());
+  std::vector<GreyPyramid> pyr(d.views.size());
+  std::vector<ImageRgb8> rgb(d.views.size());
+  std::printf("%s: %zu views at %dx%d, %d levels; raw depth maps of the first %d\n",
+              render_dir.c_str(), d.views.size(), d.camera.width, d.camera.height, levels, n);
+  PrintHeader();
+  DepthAccuracy total;
+  std::vector<double> wall, cpu;
+  for (int i = 0; i < n; ++i) {
+    if (sel.sources[i].empty()) continue;
+    auto load = [&](int v) {
+      if (pyr[v].levels.empty()) {
+        rgb[v] = LoadViewImage(d, d.views[v]);
+        pyr[v] = MakeGreyPyramid(rgb[v], levels);
+      }
+    };
+    load(i);
+    std::vector<StereoView> src;
+    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < o.view_selection.num_sources; ++s) {
+      const int v = sel.sources[i][s].view;
+      load(v);
+      src.push_back({&pyr[v], d.camera, d.views[v].cam_from_world});
+    }
+    PatchMatchStats st;
+    const DepthNormalMap m = RunPatchMatch({&pyr[i], d.camera, d.views[i].cam_from_world}, src,
+                                           sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
+                                           d.views[i].image_id, &st);
+    const auto gt = LoadGroundTruthDepth(d, d.views[i]);
+    OFFSITE_REQUIRE(gt.has_value(), "{}: no ground-truth depth for {}", render_dir, d.views[i].name);
+    const DepthAccuracy a = CompareDepth(m.depth, *gt, rgb[i], DepthAccuracyOptions());
+    PrintRow(d.views[i].name, a, st.time_s, st.cpu_s, 0);
+    std::printf("             %.1f hypotheses per pixel\n", double(st.hypotheses) / st.pixels);
+    total.Add(a);
+    wall.push_back(st.time_s);
+    cpu.push_back(st.cpu_s);
+  }
+  PrintRow("all", total, Median(wall), Median(cpu), 0);
+  return 0;
+}
+
+}  // namespace
+}  // namespace offsite
+
+int main(int argc, char** argv) {
+  try {
+    return offsite::Main(argc, argv);
+  } catch (const offsite::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}

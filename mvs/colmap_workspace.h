@@ -1,0 +1,34 @@
+// COLMAP's dense workspace layout around our depth and normal maps, so that COLMAP's own
+// `stereo_fusion --workspace_format COLMAP --input_type geometric` can fuse them:
+//   images/NAME                          the images at the working resolution
+//   sparse/cameras.txt, images.txt, points3D.txt   the model at the working resolution,
+//       with a thinned set of our fused points and their tracks: COLMAP 3.8's fusion finds
+//       each image's overlapping images from the shared sparse points, so an empty
+//       points3D.txt (as a render has) would leave every cluster a single pixel.
+//   stereo/depth_maps/NAME.geometric.bin, stereo/normal_maps/NAME.geometric.bin (written
+//       by the pipeline as each map is done)
+//   stereo/patch-match.cfg (each image and its source images), stereo/fusion.cfg (names).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "core/ply_io.h"
+#include "mvs/fusion.h"
+#include "mvs/mvs_dataset.h"
+#include "mvs/view_selection.h"
+
+namespace offsite {
+
+std::string WorkspaceDepthMapPath(const std::string& dir, const MvsView& v, const char* type);
+std::string WorkspaceNormalMapPath(const std::string& dir, const MvsView& v, const char* type);
+
+// Writes images/ (copies, or `load_image` at the working resolution when scaled), sparse/
+// and the two .cfg files. `has_depth[i]` says which views got a depth map.
+void WriteColmapWorkspace(const std::string& dir, const MvsDataset& dataset,
+                          const ViewSelection& selection, int num_sources,
+                          const std::vector<char>& has_depth, const PointCloud& cloud,
+                          const std::vector<FusedTrack>& tracks);
+
+}  // namespace offsite

@@ -1,0 +1,205 @@
+#include "mvs/fusion.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace offsite {
+
+namespace {
+
+struct Claim {
+  int neighbour = 0;   // index into the reference's neighbour list
+  int pixel = 0;       // y * width + x in that view
+  Eigen::Vector3d point;
+  Eigen::Vector3f normal;  // world frame
+  Eigen::Vector3f color;
+  Eigen::Vector2f uv;      // pixel centre
+};
+
+}  // namespace
+
+FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& neighbours,
+                           const FusionViewProvider& provider, const FusionOptions& o,
+                           const std::function<void(int)>& on_view_done) {
+  OFFSITE_CHECK(o.Check(), "invalid FusionOptions");
+  OFFSITE_CHECK(static_cast<int>(neighbours.size()) == num_views, "neighbour lists: {} for {} views",
+                neighbours.size(), num_views);
+  const auto t0 = std::chrono::steady_clock::now();
+  FusionResult res;
+  std::vector<std::vector<uint8_t>> used(num_views);
+  std::vector<char> visited(num_views, 0);
+  const double cos_max = std::cos(o.max_normal_error_deg * 3.14159265358979323846 / 180.0);
+  const double reproj_sq = o.max_reproj_error_px * o.max_reproj_error_px;
+  size_t track_stride = 1;
+  const size_t max_tracks = static_cast<size_t>(o.max_sparse_points);
+  res.cloud.scalars["num_views"];
+
+  for (int i = 0; i < num_views; ++i) {
+    const FusionView ref = provider(i);
+    visited[i] = 1;
+    if (!ref.depth) {
+      if (on_view_done) on_view_done(i);
+      continue;
+    }
+    const int w = ref.depth->width, h = ref.depth->height;
+    if (used[i].empty()) used[i].assign(static_cast<size_t>(w) * h, 0);
+    std::vector<int> js;
+    for (int j : neighbours[i])
+      if (j >= 0 && j < num_views && !visited[j]) js.push_back(j);
+    std::sort(js.begin(), js.end());
+    js.erase(std::unique(js.begin(), js.end()), js.end());
+    struct Nb {
+      int view = -1;
+      FusionView v;
+      Eigen::Isometry3d from_ref, to_ref;
+      Eigen::Isometry3d world_from_cam;
+      std::vector<uint8_t>* used;
+    };
+    std::vector<Nb> nbs;
+    const Eigen::Isometry3d ref_world_from_cam = ref.cam_from_world.inverse();
+    for (int j : js) {
+      Nb nb;
+      nb.view = j;
+      nb.v = provider(j);
+      if (!nb.v.depth) continue;
+      nb.from_ref = nb.v.cam_from_world * ref_world_from_cam;
+      nb.to_ref = nb.from_ref.inverse();
+      nb.world_from_cam = nb.v.cam_from_world.inverse();
+      if (used[j].empty())
+        used[j].assign(static_cast<size_t>(nb.v.depth->width) * nb.v.depth->height, 0);
+      nb.used = &used[j];
+      nbs.push_back(std::move(nb));
+    }
+    const Eigen::Matrix3d ref_rot = ref_world_from_cam.linear();
+    const int step = o.pixel_step;
+    const int band_rows = 32 * step;
+    std::vector<std::vector<Claim>> claims;  // per pixel of the band (in order)
+    for (int y0 = 0; y0 < h; y0 += band_rows) {
+      const int y1 = std::min(h, y0 + band_rows);
+      const int row_pixels = (w + step - 1) / step;
+      const int band_pixels = ((y1 - y0 + step - 1) / step) * row_pixels;
+      claims.assign(band_pixels, {});
+      // Phase 1 (parallel, read-only): the claims each reference pixel would make.
+      tbb::parallel_for(tbb::blocked_range<int>(y0, y1, step), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+          if ((y - y0) % step) continue;
+          for (int x = 0; x < w; x += step) {
+            const size_t pi = static_cast<size_t>(y) * w + x;
+            const float d = ref.depth->At(x, y);
+            if (!(d > 0) || used[i][pi]) continue;
+            auto& out = claims[((y - y0) / step) * row_pixels + x / step];
+            const Eigen::Vector3d p = ref.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * d;
+            const Eigen::Vector3d n(ref.normal->At(x, y, 0), ref.normal->At(x, y, 1), ref.normal->At(x, y, 2));
+            for (size_t k = 0; k < nbs.size(); ++k) {
+              const Nb& nb = nbs[k];
+              const Eigen::Vector3d q = nb.from_ref * p;
+              if (q.z() <= 0) continue;
+              const Eigen::Vector2d uv = nb.v.camera.Project(q);
+              if (!nb.v.camera.InImage(uv)) continue;
+              const int qx = static_cast<int>(uv.x()), qy = static_cast<int>(uv.y());
+              const int qw = nb.v.depth->width;
+              const int qi = qy * qw + qx;
+              if ((*nb.used)[qi]) continue;
+              const float dq = nb.v.depth->At(qx, qy);
+              if (!(dq > 0) || std::abs(q.z() - dq) > o.max_relative_depth_error * dq) continue;
+              const Eigen::Vector3d q2 = nb.v.camera.Unproject(Eigen::Vector2d(qx + 0.5, qy + 0.5)) * dq;
+              const Eigen::Vector3d p2 = nb.to_ref * q2;
+              if (p2.z() <= 0) continue;
+              const Eigen::Vector2d back = ref.camera.Project(p2);
+              const double ex = back.x() - (x + 0.5), ey = back.y() - (y + 0.5);
+              if (ex * ex + ey * ey > reproj_sq) continue;
+              const Eigen::Vector3d nq(nb.v.normal->At(qx, qy, 0), nb.v.normal->At(qx, qy, 1),
+                                       nb.v.normal->At(qx, qy, 2));
+              if ((nb.from_ref.linear() * n).dot(nq) < cos_max) continue;
+              Claim c;
+              c.neighbour = static_cast<int>(k);
+              c.pixel = qi;
+              c.point = nb.world_from_cam * q2;
+              c.normal = (nb.world_from_cam.linear() * nq).cast<float>();
+              const uint8_t* col = nb.v.color->At(qx, qy);
+              c.color = Eigen::Vector3f(col[0], col[1], col[2]);
+              c.uv = Eigen::Vector2f(qx + 0.5f, qy + 0.5f);
+              out.push_back(c);
+            }
+          }
+        }
+      });
+      // Phase 2 (in pixel order): accept claims on pixels nobody took yet.
+      for (int y = y0; y < y1; y += step)
+        for (int x = 0; x < w; x += step) {
+          const size_t pi = static_cast<size_t>(y) * w + x;
+          const float d = ref.depth->At(x, y);
+          if (!(d > 0) || used[i][pi]) continue;
+          used[i][pi] = 1;
+          ++res.clusters;
+          const Eigen::Vector3d p_cam = ref.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * d;
+          Eigen::Vector3d sum_p = ref_world_from_cam * p_cam;
+          Eigen::Vector3f sum_n = (ref_rot * Eigen::Vector3d(ref.normal->At(x, y, 0), ref.normal->At(x, y, 1),
+                                                             ref.normal->At(x, y, 2)))
+                                      .cast<float>();
+          const uint8_t* col = ref.color->At(x, y);
+          Eigen::Vector3f sum_c(col[0], col[1], col[2]);
+          int count = 1;
+          const auto& cl = claims[((y - y0) / step) * row_pixels + x / step];
+          std::vector<const Claim*> accepted;
+          for (const Claim& c : cl) {
+            uint8_t& u = (*nbs[c.neighbour].used)[c.pixel];
+            if (u) continue;
+            u = 1;
+            sum_p += c.point;
+            sum_n += c.normal;
+            sum_c += c.color;
+            ++count;
+            accepted.push_back(&c);
+          }
+          if (count < o.min_views) {
+            ++res.dropped_few_views;
+            continue;
+          }
+          res.pixels_fused += count;
+          const int index = static_cast<int>(res.cloud.points.size());
+          res.cloud.points.push_back(sum_p / count);
+          const float nlen = sum_n.norm();
+          res.cloud.normals.push_back(nlen > 0 ? Eigen::Vector3f(sum_n / nlen) : Eigen::Vector3f::Zero());
+          const Eigen::Vector3f c = sum_c / static_cast<float>(count);
+          res.cloud.colors.push_back(Eigen::Matrix<uint8_t, 3, 1>(
+              static_cast<uint8_t>(std::lround(c.x())), static_cast<uint8_t>(std::lround(c.y())),
+              static_cast<uint8_t>(std::lround(c.z()))));
+          res.cloud.scalars["num_views"].push_back(static_cast<float>(count));
+          if (max_tracks > 0 && index % track_stride == 0) {
+            FusedTrack t;
+            t.point = index;
+            t.observations.push_back({i, Eigen::Vector2f(x + 0.5f, y + 0.5f)});
+            for (const Claim* c : accepted) t.observations.push_back({nbs[c->neighbour].view, c->uv});
+            res.tracks.push_back(std::move(t));
+            if (res.tracks.size() >= 2 * max_tracks) {
+              track_stride *= 2;
+              std::vector<FusedTrack> kept;
+              for (auto& tr : res.tracks)
+                if (tr.point % track_stride == 0) kept.push_back(std::move(tr));
+              res.tracks = std::move(kept);
+            }
+          }
+        }
+    }
+    std::vector<uint8_t>().swap(used[i]);  // never touched again
+    if (on_view_done) on_view_done(i);
+  }
+  while (res.tracks.size() > max_tracks) {
+    track_stride *= 2;
+    std::vector<FusedTrack> kept;
+    for (auto& tr : res.tracks)
+      if (tr.point % track_stride == 0) kept.push_back(std::move(tr));
+    res.tracks = std::move(kept);
+  }
+  res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace offsite

@@ -1,0 +1,55 @@
+// Fusion of filtered depth maps into one point cloud, in the manner of COLMAP's
+// StereoFusion without its recursion: the views are visited in order; each unused pixel of
+// the current view starts a cluster, its 3D point is projected into every neighbour view
+// not yet visited, and the neighbour's pixel joins when its depth agrees (relative error),
+// the point reprojects near it and the normals agree. A cluster of at least min_views
+// pixels becomes one point: mean position, normal and colour. Every pixel joins at most one
+// cluster. Claims are computed in parallel and accepted in pixel order, so the result is
+// the sequential one whatever the thread count.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/image.h"
+#include "core/ply_io.h"
+#include "mvs/mvs_options.h"
+
+namespace offsite {
+
+struct FusionView {
+  std::shared_ptr<const ImageF32> depth;   // 0 = no depth
+  std::shared_ptr<const ImageF32> normal;  // camera frame
+  std::shared_ptr<const ImageRgb8> color;  // same size
+  PinholeCamera camera;
+  Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
+};
+using FusionViewProvider = std::function<FusionView(int view)>;
+
+// A fused point seen in several views (pixel centres in continuous coordinates).
+struct FusedTrack {
+  int point = -1;  // index into the cloud
+  std::vector<std::pair<int, Eigen::Vector2f>> observations;  // (view, pixel)
+};
+
+struct FusionResult {
+  PointCloud cloud;                 // points, normals, colours, scalar "num_views"
+  std::vector<FusedTrack> tracks;   // an evenly thinned subset (<= max_sparse_points)
+  size_t clusters = 0;              // clusters started
+  size_t dropped_few_views = 0;     // clusters below min_views (not written)
+  size_t pixels_fused = 0;          // pixels in written points
+  double time_s = 0;
+};
+
+// `neighbours[i]`: the views pixels of view i may join with (any order).
+// `on_view_done(i)` (optional) is called after each view, for progress.
+FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& neighbours,
+                           const FusionViewProvider& provider, const FusionOptions& options,
+                           const std::function<void(int)>& on_view_done = nullptr);
+
+}  // namespace offsite

@@ -1,0 +1,102 @@
+// Options of the built-in multi-view stereo: one struct per algorithm (source-view
+// selection, PatchMatch depth estimation, geometric-consistency filtering, fusion) and the
+// pipeline options that hold them. All load from JSON strictly (an unknown key is an error).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/json_io.h"
+
+namespace offsite {
+
+// Source views per reference image, scored from the known poses alone.
+struct ViewSelectionOptions {
+  int num_sources = 5;             // source views kept per reference image
+  int grid_cols = 24;              // probe rays across the reference image (columns)
+  int grid_rows = 16;              // probe rays across the reference image (rows)
+  int depth_samples = 4;           // probe points per ray, spread over its depth range
+  double min_parallax_deg = 1.0;   // deg, probe points with less parallax do not count
+  double max_parallax_deg = 60.0;  // deg, probe points with more parallax do not count
+  double min_shared_fraction = 0.05;  // share of probe points a source must also see
+  bool Check() const;
+  Json ToJson() const;
+  static ViewSelectionOptions FromJson(const Json& j, const std::string& context,
+                                       const ViewSelectionOptions& defaults);
+};
+
+// PatchMatch stereo with slanted planes, coarse to fine.
+struct PatchMatchOptions {
+  int window_samples = 5;          // samples per side of the matching window (all levels)
+  int window_step_px = 2;          // px, stride between window samples
+  int finest_window_samples = 4;   // samples per side at the finest level (0 = as above)
+  double sigma_spatial_px = 4.0;   // px, spatial sigma of the bilateral weights
+  double sigma_color = 0.1;        // intensity units (0..1), colour sigma of the weights
+  int top_k = 2;                   // best source costs averaged per hypothesis
+  int num_levels = 0;              // pyramid levels; 0 = automatic (coarsest >= min_level_px)
+  int min_level_px = 320;          // px, automatic levels stop above this longer side
+  int coarse_iterations = 6;       // red-black iterations at the coarsest level
+  int fine_iterations = 2;         // iterations at each finer level but the finest
+  int finest_iterations = 1;       // iterations at the finest level
+  int far_propagation_px = 15;     // px, longest checkerboard propagation reach
+  bool finest_far_propagation = false;  // also propagate along the long lines at the finest level
+  int num_refinements = 3;         // random perturbations tried per pixel and iteration
+  double depth_perturbation = 0.02;   // relative depth perturbation at the finest level
+  double normal_perturbation = 0.1;   // normal perturbation (unit vector units), finest
+  double min_texture_std = 0.004;  // intensity units, windows flatter than this are skipped
+  double max_cost = 0.5;           // 1 - NCC, estimates costlier than this are dropped
+  double depth_range_margin = 0.05;  // relative margin added around the depth range
+  uint64_t seed = 1;               // random initialisation and perturbations
+  bool Check() const;
+  Json ToJson() const;
+  static PatchMatchOptions FromJson(const Json& j, const std::string& context,
+                                    const PatchMatchOptions& defaults);
+};
+
+// Forward-backward geometric consistency of each depth map against its sources'.
+struct ConsistencyFilterOptions {
+  int min_consistent_views = 1;     // other views that must agree for a pixel to be kept
+  double max_reproj_error_px = 1.0;  // px, forward-backward reprojection error
+  double max_relative_depth_error = 0.01;  // |d_src - z_src| / d_src
+  double max_normal_error_deg = 30.0;      // deg, angle between the two normals
+  int num_check_views = 8;          // views checked per reference (best scored first)
+  bool Check() const;
+  Json ToJson() const;
+  static ConsistencyFilterOptions FromJson(const Json& j, const std::string& context,
+                                           const ConsistencyFilterOptions& defaults);
+};
+
+// Fusion of the filtered depth maps into one point cloud.
+struct FusionOptions {
+  int min_views = 3;                 // views (pixels) that must agree for a point
+  double max_reproj_error_px = 2.0;  // px, of the cluster's first point in another view
+  double max_relative_depth_error = 0.01;  // relative, as above
+  double max_normal_error_deg = 15.0;      // deg
+  int pixel_step = 1;                // fuse every n-th pixel in x and y of each reference
+  int max_sparse_points = 20000;     // points with tracks written to the workspace model
+  bool Check() const;
+  Json ToJson() const;
+  static FusionOptions FromJson(const Json& j, const std::string& context,
+                                const FusionOptions& defaults);
+};
+
+struct MvsOptions {
+  int max_image_size_px = 0;   // px, longer image side is scaled down to this; 0 = native
+  int threads = 0;             // worker threads; 0 = all cores
+  double depth_min_m = 0;      // m, depth range override (both or neither); 0 = automatic
+  double depth_max_m = 0;      // m
+  int cache_mb = 2048;         // MB, images and depth maps held in memory at once
+  bool keep_photometric = false;  // keep the unfiltered *.photometric.bin maps
+  bool write_workspace = true;    // write the COLMAP dense workspace layout
+  ViewSelectionOptions view_selection;
+  PatchMatchOptions patch_match;
+  ConsistencyFilterOptions filter;
+  FusionOptions fusion;
+  bool Check() const;
+  Json ToJson() const;
+  // Keys absent from `j` keep `defaults`; unknown keys throw naming `context`.
+  static MvsOptions FromJson(const Json& j, const std::string& context,
+                             const MvsOptions& defaults);
+};
+
+}  // namespace offsite

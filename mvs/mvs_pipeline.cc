@@ -1,0 +1,339 @@
+#include "mvs/mvs_pipeline.h"
+
+#include <sys/resource.h>
+#include <tbb/global_control.h>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <thread>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/image.h"
+#include "core/ply_io.h"
+#include "core/progress.h"
+#include "mvs/colmap_workspace.h"
+#include "mvs/fusion.h"
+#include "mvs/lru_cache.h"
+#include "mvs/mvs_dataset.h"
+#include "mvs/photo_consistency.h"
+#include "mvs/view_selection.h"
+
+namespace offsite {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double PeakRssMb() {
+  rusage u;
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;  // KB on Linux
+}
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct ViewData {
+  ImageRgb8 rgb;
+  GreyPyramid pyramid;
+  size_t Bytes() const { return rgb.data.size() + pyramid.Bytes(); }
+};
+
+struct Maps {
+  ImageF32 depth, normal;
+  size_t Bytes() const { return (depth.data.size() + normal.data.size()) * sizeof(float); }
+};
+
+Json AccuracyJson(const std::optional<DepthAccuracy>& a) { return a ? a->ToJson() : Json(nullptr); }
+
+}  // namespace
+
+Json MvsResult::ToJson() const {
+  Json j = Provenance(1);
+  j["render_dir"] = render_dir;
+  j["options"] = options.ToJson();
+  j["seed"] = options.patch_match.seed;
+  j["resolution"] = {width, height};
+  j["num_views"] = num_views;
+  j["depth_range_source"] = depth_range_source;
+  j["uses_avx2"] = uses_avx2;
+  j["threads"] = threads;
+  size_t textured = 0;
+  for (const auto& im : images) textured += im.patch_match.textured;
+  j["counts"] = {{"pixels", pixels},
+                 {"pixels_textured", textured},
+                 {"pixels_estimated", pixels_estimated},
+                 {"pixels_kept_after_filter", pixels_kept},
+                 {"fused_points", fused_points},
+                 {"fusion_clusters", fusion_clusters},
+                 {"fusion_dropped_few_views", fusion_dropped_few_views},
+                 {"views_without_sources", views_without_sources},
+                 {"sparse_points_in_workspace", sparse_points_written}};
+  std::vector<double> per_image;
+  size_t max_ws = 0;
+  for (const auto& im : images) {
+    if (im.patch_match.pixels) per_image.push_back(im.patch_match.time_s);
+    max_ws = std::max(max_ws, im.working_set_bytes);
+  }
+  std::sort(per_image.begin(), per_image.end());
+  const double median = per_image.empty() ? 0 : per_image[per_image.size() / 2];
+  j["timings_s"] = {{"view_selection", view_selection_s},
+                    {"patch_match", patch_match_s},
+                    {"patch_match_median_per_image", median},
+                    {"filter", filter_s},
+                    {"fusion", fusion_s},
+                    {"write_workspace", write_s},
+                    {"total", total_s},
+                    {"total_per_image", num_views ? total_s / num_views : 0.0},
+                    {"cpu", cpu_s}};
+  j["memory"] = {{"peak_rss_mb", peak_rss_mb},
+                 {"max_working_set_per_image_mb", max_ws / 1048576.0}};
+  Json ims = Json::array();
+  for (const auto& im : images) {
+    Json e = {{"name", im.name},
+              {"sources", im.sources},
+              {"depth_range_m", {im.depth_min_m, im.depth_max_m}},
+              {"pixels", im.patch_match.pixels},
+              {"textured", im.patch_match.textured},
+              {"estimated", im.patch_match.estimated},
+              {"kept_after_filter", im.filter.kept},
+              {"hypotheses", im.patch_match.hypotheses},
+              {"levels", im.patch_match.levels},
+              {"patch_match_s", im.patch_match.time_s},
+              {"filter_s", im.filter_time_s},
+              {"working_set_mb", im.working_set_bytes / 1048576.0}};
+    if (im.raw_accuracy) e["ground_truth_raw"] = im.raw_accuracy->ToJson();
+    if (im.filtered_accuracy) e["ground_truth_filtered"] = im.filtered_accuracy->ToJson();
+    ims.push_back(e);
+  }
+  j["images"] = ims;
+  if (raw_accuracy || filtered_accuracy)
+    j["ground_truth_check"] = {
+        {"note", "measurement only: rendered depth is never used by the reconstruction"},
+        {"relative_threshold", DepthAccuracyOptions().relative_threshold},
+        {"raw", AccuracyJson(raw_accuracy)},
+        {"filtered", AccuracyJson(filtered_accuracy)}};
+  return j;
+}
+
+MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
+                 const MvsOptions& o, bool check_ground_truth) {
+  OFFSITE_REQUIRE(o.Check(), "invalid MVS options");
+  const auto t_total = Clock::now();
+  const double cpu0 = ProcessCpuSeconds();
+  const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads);
+
+  MvsResult res;
+  res.render_dir = render_dir;
+  res.out_dir = out_dir;
+  res.options = o;
+  res.threads = threads;
+  res.uses_avx2 = WindowCostUsesAvx2();
+
+  // Inputs first: nothing is written before they pass.
+  const MvsDataset d = ReadMvsDataset(render_dir, o.max_image_size_px);
+  const int n = static_cast<int>(d.views.size());
+  res.num_views = n;
+  res.width = d.camera.width;
+  res.height = d.camera.height;
+  auto t = Clock::now();
+  const ViewSelection sel =
+      SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m, o.filter.num_check_views);
+  res.view_selection_s = Since(t);
+  res.depth_range_source = sel.depth_range_source;
+  res.views_without_sources = sel.views_without_sources;
+  OFFSITE_REQUIRE(sel.views_without_sources < n,
+                  "{}: no view shares enough of its scene, with parallax, with another view: "
+                  "nothing to match (check the poses or give depth_min_m/depth_max_m)",
+                  render_dir);
+  spdlog::info("mvs: {} views at {}x{}, depth range from {}, {} without sources", n,
+               d.camera.width, d.camera.height, sel.depth_range_source, sel.views_without_sources);
+
+  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps"})
+    MakeDirectories(out_dir + "/" + sub);
+  const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
+  const size_t cache_bytes = static_cast<size_t>(o.cache_mb) << 20;
+  LruCache<ViewData> images(
+      cache_bytes / 2,
+      [&](int i) {
+        auto v = std::make_shared<ViewData>();
+        v->rgb = LoadViewImage(d, d.views[i]);
+        v->pyramid = MakeGreyPyramid(v->rgb, levels);
+        return std::shared_ptr<const ViewData>(std::move(v));
+      },
+      [](const ViewData& v) { return v.Bytes(); });
+  auto map_loader = [&](const char* type) {
+    return [&d, &out_dir, type](int i) {
+      auto m = std::make_shared<Maps>();
+      m->depth = ReadColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], type));
+      m->normal = ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], type));
+      return std::shared_ptr<const Maps>(std::move(m));
+    };
+  };
+  LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric"), [](const Maps& m) { return m.Bytes(); });
+  LruCache<Maps> filtered(cache_bytes / 4, map_loader("geometric"), [](const Maps& m) { return m.Bytes(); });
+
+  // 1. Depth and normal maps.
+  res.images.resize(n);
+  std::vector<char> has_depth(n, 0);
+  const int k_src = o.view_selection.num_sources;
+  t = Clock::now();
+  {
+    Progress progress("mvs depth maps", n);
+    for (int i = 0; i < n; ++i) {
+      MvsImageReport& rep = res.images[i];
+      rep.name = d.views[i].name;
+      rep.depth_min_m = sel.depth_min_m[i];
+      rep.depth_max_m = sel.depth_max_m[i];
+      const auto& srcs = sel.sources[i];
+      if (srcs.empty() || sel.depth_max_m[i] <= 0) {
+        spdlog::warn("mvs: {} has no source view; no depth map", rep.name);
+        progress.Add();
+        continue;
+      }
+      const auto ref = images.Get(i);
+      std::vector<std::shared_ptr<const ViewData>> held;
+      std::vector<StereoView> sv;
+      size_t ws = ref->Bytes();
+      for (size_t s = 0; s < srcs.size() && static_cast<int>(s) < k_src; ++s) {
+        held.push_back(images.Get(srcs[s].view));
+        sv.push_back({&held.back()->pyramid, d.camera, d.views[srcs[s].view].cam_from_world});
+        rep.sources.push_back(d.views[srcs[s].view].name);
+        ws += held.back()->Bytes();
+      }
+      const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
+      const DepthNormalMap m = RunPatchMatch(rv, sv, sel.depth_min_m[i], sel.depth_max_m[i],
+                                             o.patch_match, static_cast<uint64_t>(d.views[i].image_id),
+                                             &rep.patch_match);
+      // State of the finest and next level plus the output maps.
+      rep.working_set_bytes = ws + m.Bytes() + m.Bytes() / 4 * 2;
+      WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], "photometric"), m.depth);
+      WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], "photometric"), m.normal);
+      auto maps = std::make_shared<Maps>();
+      maps->depth = m.depth;
+      maps->normal = m.normal;
+      raw.Put(i, maps);
+      has_depth[i] = 1;
+      res.pixels += rep.patch_match.pixels;
+      res.pixels_estimated += rep.patch_match.estimated;
+      if (check_ground_truth) {
+        if (auto gt = LoadGroundTruthDepth(d, d.views[i])) {
+          rep.raw_accuracy = CompareDepth(m.depth, *gt, ref->rgb, DepthAccuracyOptions());
+          if (!res.raw_accuracy) res.raw_accuracy = DepthAccuracy();
+          res.raw_accuracy->Add(*rep.raw_accuracy);
+        }
+      }
+      spdlog::debug("mvs: {} {:.2f}s, {} of {} px estimated", rep.name, rep.patch_match.time_s,
+                    rep.patch_match.estimated, rep.patch_match.pixels);
+      progress.Add();
+    }
+  }
+  res.patch_match_s = Since(t);
+
+  // 2. Geometric consistency filtering.
+  t = Clock::now();
+  std::vector<std::vector<int>> check(n);
+  for (int i = 0; i < n; ++i)
+    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < o.filter.num_check_views; ++s)
+      if (has_depth[sel.sources[i][s].view]) check[i].push_back(sel.sources[i][s].view);
+  {
+    Progress progress("mvs filter", n);
+    for (int i = 0; i < n; ++i) {
+      if (!has_depth[i]) {
+        progress.Add();
+        continue;
+      }
+      const auto t_img = Clock::now();
+      const auto mine = raw.Get(i);
+      std::vector<std::shared_ptr<const Maps>> held;
+      std::vector<DepthView> others;
+      for (int j : check[i]) {
+        held.push_back(raw.Get(j));
+        others.push_back({&held.back()->depth, &held.back()->normal, d.camera, d.views[j].cam_from_world});
+      }
+      const DepthView me{&mine->depth, &mine->normal, d.camera, d.views[i].cam_from_world};
+      auto out = std::make_shared<Maps>();
+      MvsImageReport& rep = res.images[i];
+      FilterDepthMap(me, others, o.filter, &out->depth, &out->normal, &rep.filter);
+      res.pixels_kept += rep.filter.kept;
+      const MvsView& v = d.views[i];
+      WritePfm(out_dir + "/depth/" + v.stem + ".pfm", out->depth);
+      WritePfm(out_dir + "/normal/" + v.stem + ".pfm", out->normal);
+      WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
+      WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);
+      if (check_ground_truth) {
+        if (auto gt = LoadGroundTruthDepth(d, v)) {
+          rep.filtered_accuracy = CompareDepth(out->depth, *gt, images.Get(i)->rgb, DepthAccuracyOptions());
+          if (!res.filtered_accuracy) res.filtered_accuracy = DepthAccuracy();
+          res.filtered_accuracy->Add(*rep.filtered_accuracy);
+        }
+      }
+      filtered.Put(i, out);
+      rep.filter_time_s = Since(t_img);
+      progress.Add();
+    }
+  }
+  raw.Clear();
+  res.filter_s = Since(t);
+
+  // 3. Fusion.
+  t = Clock::now();
+  std::vector<std::vector<int>> neighbours(n);
+  for (int i = 0; i < n; ++i)
+    for (int j : check[i]) {
+      neighbours[i].push_back(j);
+      neighbours[j].push_back(i);
+    }
+  FusionResult fused;
+  {
+    Progress progress("mvs fusion", n);
+    fused = FuseDepthMaps(
+        n, neighbours,
+        [&](int i) {
+          FusionView fv;
+          fv.camera = d.camera;
+          fv.cam_from_world = d.views[i].cam_from_world;
+          if (!has_depth[i]) return fv;
+          const auto m = filtered.Get(i);
+          fv.depth = std::shared_ptr<const ImageF32>(m, &m->depth);
+          fv.normal = std::shared_ptr<const ImageF32>(m, &m->normal);
+          const auto img = images.Get(i);
+          fv.color = std::shared_ptr<const ImageRgb8>(img, &img->rgb);
+          return fv;
+        },
+        o.fusion, [&](int) { progress.Add(); });
+  }
+  res.fused_points = fused.cloud.size();
+  res.fusion_clusters = fused.clusters;
+  res.fusion_dropped_few_views = fused.dropped_few_views;
+  WritePointCloudPly(out_dir + "/fused.ply", fused.cloud);
+  res.fusion_s = Since(t);
+
+  // 4. The COLMAP workspace; the unfiltered maps go unless asked to stay.
+  t = Clock::now();
+  if (o.write_workspace) {
+    WriteColmapWorkspace(out_dir, d, sel, k_src, has_depth, fused.cloud, fused.tracks);
+    res.sparse_points_written = fused.tracks.size();
+  }
+  if (!o.keep_photometric) {
+    for (const MvsView& v : d.views) {
+      std::error_code ec;
+      fs::remove(WorkspaceDepthMapPath(out_dir, v, "photometric"), ec);
+      fs::remove(WorkspaceNormalMapPath(out_dir, v, "photometric"), ec);
+    }
+  }
+  res.write_s = Since(t);
+  res.total_s = Since(t_total);
+  res.cpu_s = ProcessCpuSeconds() - cpu0;
+  res.peak_rss_mb = PeakRssMb();
+  WriteJsonFile(out_dir + "/mvs.json", res.ToJson());
+  return res;
+}
+
+}  // namespace offsite

@@ -1,0 +1,55 @@
+// The whole built-in MVS on a render folder: source-view selection from the poses,
+// PatchMatch depth and normal maps, geometric-consistency filtering, fusion, and the outputs
+// (fused.ply, depth/ and normal/ PFMs, the COLMAP dense workspace, mvs.json).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/json_io.h"
+#include "mvs/consistency_filter.h"
+#include "mvs/depth_metrics.h"
+#include "mvs/mvs_options.h"
+#include "mvs/patch_match.h"
+
+namespace offsite {
+
+struct MvsImageReport {
+  std::string name;
+  std::vector<std::string> sources;   // PatchMatch sources, best first
+  double depth_min_m = 0, depth_max_m = 0;
+  PatchMatchStats patch_match;
+  FilterStats filter;
+  double filter_time_s = 0;
+  size_t working_set_bytes = 0;  // images, pyramids and maps held while estimating it
+  std::optional<DepthAccuracy> raw_accuracy, filtered_accuracy;  // vs depth/ if present
+};
+
+struct MvsResult {
+  std::string render_dir, out_dir;
+  MvsOptions options;
+  int width = 0, height = 0;   // working resolution
+  int num_views = 0;
+  std::string depth_range_source;
+  int views_without_sources = 0;
+  std::vector<MvsImageReport> images;
+  size_t pixels = 0, pixels_estimated = 0, pixels_kept = 0;
+  size_t fused_points = 0, fusion_clusters = 0, fusion_dropped_few_views = 0;
+  size_t sparse_points_written = 0;
+  bool uses_avx2 = false;
+  int threads = 0;
+  // Timings (wall seconds) and process CPU seconds.
+  double view_selection_s = 0, patch_match_s = 0, filter_s = 0, fusion_s = 0, write_s = 0,
+         total_s = 0, cpu_s = 0;
+  double peak_rss_mb = 0;
+  std::optional<DepthAccuracy> raw_accuracy, filtered_accuracy;  // over all images
+  Json ToJson() const;
+};
+
+// Runs everything; `out_dir` is created. Inputs are validated before anything is written.
+// `check_ground_truth`: compare with the render's depth/ when present (measurement only).
+MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
+                 const MvsOptions& options, bool check_ground_truth = true);
+
+}  // namespace offsite

@@ -1,0 +1,560 @@
+#include "mvs/patch_match.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+
+#include "core/error.h"
+#include "core/random.h"
+#include "mvs/photo_consistency.h"
+
+namespace offsite {
+
+size_t GreyPyramid::Bytes() const {
+  size_t b = 0;
+  for (const auto& l : levels) b += l.data.size() * sizeof(float);
+  for (const auto& q : quads) b += q.size() * sizeof(uint64_t);
+  return b;
+}
+
+size_t DepthNormalMap::Bytes() const {
+  return (depth.data.size() + normal.data.size() + cost.data.size()) * sizeof(float);
+}
+
+int PatchMatchLevels(int width, int height, const PatchMatchOptions& o) {
+  if (o.num_levels > 0) return o.num_levels;
+  int levels = 1;
+  int longer = std::max(width, height);
+  while (longer / 2 >= o.min_level_px && levels < 8) {
+    longer /= 2;
+    ++levels;
+  }
+  return levels;
+}
+
+GreyPyramid MakeGreyPyramid(const ImageRgb8& rgb, int num_levels) {
+  OFFSITE_CHECK(rgb.width > 0 && rgb.height > 0 && num_levels >= 1, "empty image");
+  GreyPyramid p;
+  ImageF32 base(rgb.width, rgb.height, 1);
+  const size_t n = static_cast<size_t>(rgb.width) * rgb.height;
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* c = &rgb.data[i * 3];
+    base.data[i] = (0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2]) * (1.0f / 255.0f);
+  }
+  p.levels.push_back(std::move(base));
+  for (int l = 1; l < num_levels; ++l) {
+    const ImageF32& prev = p.levels.back();
+    const int w = std::max(1, (prev.width + 1) / 2), h = std::max(1, (prev.height + 1) / 2);
+    cv::Mat src(prev.height, prev.width, CV_32F, const_cast<float*>(prev.data.data()));
+    ImageF32 next(w, h, 1);
+    cv::Mat dst(h, w, CV_32F, next.data.data());
+    cv::resize(src, dst, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    p.levels.push_back(std::move(next));
+  }
+  for (const auto& l : p.levels) p.quads.push_back(MakeBilinearQuads(l.data.data(), l.width, l.height));
+  return p;
+}
+
+double ProcessCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+namespace {
+
+// Intrinsics in pixel index coordinates (integer = pixel centre) at one pyramid level.
+struct LevelCamera {
+  int width = 0, height = 0;
+  float fx = 0, fy = 0, cx = 0, cy = 0;
+  void Ray(float x, float y, float r[3]) const {
+    r[0] = (x - cx) / fx;
+    r[1] = (y - cy) / fy;
+    r[2] = 1.0f;
+  }
+};
+
+LevelCamera MakeLevelCamera(const PinholeCamera& c, int w, int h) {
+  const double sx = static_cast<double>(w) / c.width, sy = static_cast<double>(h) / c.height;
+  LevelCamera l;
+  l.width = w;
+  l.height = h;
+  l.fx = static_cast<float>(c.fx * sx);
+  l.fy = static_cast<float>(c.fy * sy);
+  l.cx = static_cast<float>(c.cx * sx - 0.5);
+  l.cy = static_cast<float>(c.cy * sy - 0.5);
+  return l;
+}
+
+// Source geometry at one level: H(plane) = A + b m^T with A = K_s R K_r^-1, b = K_s t.
+struct SourceLevel {
+  GreyView view;
+  float a[9];
+  float b[3];
+};
+
+struct Hypothesis {
+  float d = 0;
+  float n[3] = {0, 0, 0};
+  float cost = kInvalidCost;
+};
+
+struct LevelState {
+  int width = 0, height = 0;
+  std::vector<float> d, nx, ny, nz, cost;
+  void Resize(int w, int h) {
+    width = w;
+    height = h;
+    const size_t n = static_cast<size_t>(w) * h;
+    d.assign(n, 0);
+    nx.assign(n, 0);
+    ny.assign(n, 0);
+    nz.assign(n, 0);
+    cost.assign(n, kInvalidCost);
+  }
+  size_t Index(int x, int y) const { return static_cast<size_t>(y) * width + x; }
+};
+
+inline void Normalize(float n[3]) {
+  const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (len > 0) {
+    n[0] /= len;
+    n[1] /= len;
+    n[2] /= len;
+  }
+}
+
+class LevelSolver {
+ public:
+  LevelSolver(const LevelCamera& cam, GreyView ref, std::vector<SourceLevel> src,
+              const WindowPattern& pattern, const float* lut, int lut_size,
+              const PatchMatchOptions& o, float dmin, float dmax)
+      : cam_(cam),
+        ref_(ref),
+        src_(std::move(src)),
+        pattern_(pattern),
+        lut_(lut),
+        lut_size_(lut_size),
+        o_(o),
+        dmin_(dmin),
+        dmax_(dmax),
+        top_k_(std::min<int>(o.top_k, static_cast<int>(src_.size()))) {
+    for (const auto& sl : src_) views_.push_back(sl.view);
+  }
+
+  bool Prepare(int x, int y, RefWindow* rw) const {
+    return PrepareRefWindow(ref_, x, y, pattern_, lut_, lut_size_,
+                            static_cast<float>(o_.min_texture_std), rw);
+  }
+
+  // Aggregated cost of plane (d, n) at pixel (x, y).
+  float Evaluate(int x, int y, const RefWindow& rw, float d, const float n[3]) const {
+    float r[3];
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
+    if (!(ndr < -1e-3f) || !(d > 0)) return kInvalidCost;
+    const float q = d * ndr;
+    const float m0 = n[0] / cam_.fx / q, m1 = n[1] / cam_.fy / q;
+    const float m2 = (n[2] - n[0] * cam_.cx / cam_.fx - n[1] * cam_.cy / cam_.fy) / q;
+    const int ns = static_cast<int>(src_.size());
+    float hs[32 * 9];
+    for (int j = 0; j < ns; ++j) {
+      const SourceLevel& s = src_[j];
+      float* h = hs + 9 * j;
+      for (int row = 0; row < 3; ++row) {
+        h[row * 3 + 0] = s.a[row * 3 + 0] + s.b[row] * m0;
+        h[row * 3 + 1] = s.a[row * 3 + 1] + s.b[row] * m1;
+        h[row * 3 + 2] = s.a[row * 3 + 2] + s.b[row] * m2;
+      }
+    }
+    float costs[32];
+    WindowCosts(views_.data(), hs, ns, static_cast<float>(x), static_cast<float>(y), pattern_, rw,
+                costs);
+    // Mean of the top_k smallest (insertion into a short sorted list).
+    float best[32];
+    int nb = 0;
+    for (int j = 0; j < ns; ++j) {
+      const float c = costs[j];
+      if (nb == top_k_ && c >= best[nb - 1]) continue;
+      int pos = nb < top_k_ ? nb++ : nb - 1;
+      while (pos > 0 && best[pos - 1] > c) {
+        best[pos] = best[pos - 1];
+        --pos;
+      }
+      best[pos] = c;
+    }
+    float sum = 0;
+    for (int k = 0; k < top_k_; ++k) sum += best[k];
+    return sum / top_k_;
+  }
+
+  // Depth at (x, y) of the plane through neighbour (px, py) at depth pd with normal n.
+  bool Transfer(int px, int py, float pd, const float n[3], int x, int y, float* d) const {
+    float rp[3], r[3];
+    cam_.Ray(static_cast<float>(px), static_cast<float>(py), rp);
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    const float q = pd * (n[0] * rp[0] + n[1] * rp[1] + n[2]);
+    const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
+    if (!(ndr < -1e-3f)) return false;
+    *d = q / ndr;
+    return *d >= dmin_ && *d <= dmax_;
+  }
+
+  float RandomDepth(Random* rng) const {
+    const double inv = 1.0 / dmax_ + rng->Uniform() * (1.0 / dmin_ - 1.0 / dmax_);
+    return static_cast<float>(1.0 / inv);
+  }
+
+  // A random unit normal facing the camera at (x, y).
+  void RandomNormal(int x, int y, Random* rng, float n[3]) const {
+    float r[3];
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    for (int attempt = 0; attempt < 16; ++attempt) {
+      // Uniform on the sphere: a point of the unit ball, normalised.
+      float len2;
+      do {
+        n[0] = static_cast<float>(rng->Uniform(-1, 1));
+        n[1] = static_cast<float>(rng->Uniform(-1, 1));
+        n[2] = static_cast<float>(rng->Uniform(-1, 1));
+        len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+      } while (len2 > 1.0f || len2 < 1e-6f);
+      Normalize(n);
+      float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
+      if (ndr > 0) {
+        n[0] = -n[0];
+        n[1] = -n[1];
+        n[2] = -n[2];
+        ndr = -ndr;
+      }
+      if (ndr < -0.1f * std::sqrt(r[0] * r[0] + r[1] * r[1] + 1.0f)) return;
+    }
+    n[0] = 0;  // fronto-parallel
+    n[1] = 0;
+    n[2] = -1;
+  }
+
+  bool PerturbNormal(int x, int y, const float n[3], float scale, Random* rng, float out[3]) const {
+    out[0] = n[0] + scale * static_cast<float>(rng->Uniform(-1, 1));
+    out[1] = n[1] + scale * static_cast<float>(rng->Uniform(-1, 1));
+    out[2] = n[2] + scale * static_cast<float>(rng->Uniform(-1, 1));
+    Normalize(out);
+    float r[3];
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    return out[0] * r[0] + out[1] * r[1] + out[2] < -0.05f;
+  }
+
+  // One red (colour 0) or black (colour 1) half-sweep.
+  void HalfSweep(LevelState* st, int colour, int level, int iter, float depth_scale,
+                 float normal_scale, bool coarsest, std::atomic<size_t>* counter) const {
+    const int w = st->width, h = st->height;
+    const int far = level > 0 || o_.finest_far_propagation ? std::max(3, o_.far_propagation_px) : 0;
+    tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y) {
+        for (int x = (y + colour) & 1; x < w; x += 2) {
+          const size_t i = st->Index(x, y);
+          if (!Prepare(x, y, &rw)) continue;  // textureless: left without estimate
+          Hypothesis best;
+          best.d = st->d[i];
+          best.n[0] = st->nx[i];
+          best.n[1] = st->ny[i];
+          best.n[2] = st->nz[i];
+          best.cost = st->cost[i];
+          Hypothesis tried[12];
+          int num_tried = 0;
+          auto consider = [&](float d, const float n[3]) {
+            for (int t = 0; t < num_tried; ++t)
+              if (std::abs(tried[t].d - d) <= 1e-6f * d && tried[t].n[0] == n[0] &&
+                  tried[t].n[1] == n[1] && tried[t].n[2] == n[2])
+                return;
+            if (num_tried < 12) {
+              tried[num_tried].d = d;
+              std::copy(n, n + 3, tried[num_tried].n);
+              ++num_tried;
+            }
+            ++evals;
+            const float c = Evaluate(x, y, rw, d, n);
+            if (c < best.cost) {
+              best.d = d;
+              std::copy(n, n + 3, best.n);
+              best.cost = c;
+            }
+          };
+          if (best.d > 0) {
+            tried[0] = best;
+            num_tried = 1;
+          }
+          // Propagation: 4 adjacent neighbours and the best of 4 longer lines.
+          static const int kDir[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+          for (const auto& dir : kDir) {
+            const int nx1 = x + dir[0], ny1 = y + dir[1];
+            if (nx1 >= 0 && ny1 >= 0 && nx1 < w && ny1 < h) {
+              const size_t j = st->Index(nx1, ny1);
+              float d;
+              const float n[3] = {st->nx[j], st->ny[j], st->nz[j]};
+              if (st->d[j] > 0 && Transfer(nx1, ny1, st->d[j], n, x, y, &d)) consider(d, n);
+            }
+            int best_k = -1;
+            float best_c = kInvalidCost;
+            for (int k = 3; k <= far; k += 2) {
+              const int px = x + k * dir[0], py = y + k * dir[1];
+              if (px < 0 || py < 0 || px >= w || py >= h) break;
+              const size_t j = st->Index(px, py);
+              if (st->d[j] > 0 && st->cost[j] < best_c) {
+                best_c = st->cost[j];
+                best_k = k;
+              }
+            }
+            if (best_k > 0) {
+              const int px = x + best_k * dir[0], py = y + best_k * dir[1];
+              const size_t j = st->Index(px, py);
+              float d;
+              const float n[3] = {st->nx[j], st->ny[j], st->nz[j]};
+              if (Transfer(px, py, st->d[j], n, x, y, &d)) consider(d, n);
+            }
+          }
+          // Refinement: random perturbations around the best plane.
+          Random rng(Random::Derive(o_.seed, (((static_cast<uint64_t>(level) * 1024 + iter) * 2 +
+                                                colour) << 40) ^ i));
+          if (coarsest || best.d <= 0) {
+            float n[3];
+            RandomNormal(x, y, &rng, n);
+            consider(RandomDepth(&rng), n);
+          }
+          if (best.d > 0) {
+            const Hypothesis base = best;
+            for (int k = 0; k < o_.num_refinements; ++k) {
+              const int type = k % 3;
+              float d = base.d, n[3] = {base.n[0], base.n[1], base.n[2]};
+              if (type != 2)
+                d = base.d * (1.0f + depth_scale * static_cast<float>(rng.Uniform(-1, 1)));
+              if (type != 1 && !PerturbNormal(x, y, base.n, normal_scale, &rng, n)) continue;
+              if (d < dmin_ || d > dmax_) continue;
+              consider(d, n);
+            }
+          }
+          st->d[i] = best.d;
+          st->nx[i] = best.n[0];
+          st->ny[i] = best.n[1];
+          st->nz[i] = best.n[2];
+          st->cost[i] = best.cost;
+        }
+      }
+      counter->fetch_add(evals, std::memory_order_relaxed);
+    });
+  }
+
+  // Random hypotheses everywhere (coarsest level).
+  void RandomInit(LevelState* st, std::atomic<size_t>* counter,
+                  std::atomic<size_t>* textured) const {
+    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st->width; ++x) {
+          const size_t i = st->Index(x, y);
+          Random rng(Random::Derive(o_.seed ^ 0x5EED, i));
+          float n[3];
+          RandomNormal(x, y, &rng, n);
+          const float d = RandomDepth(&rng);
+          st->d[i] = d;
+          st->nx[i] = n[0];
+          st->ny[i] = n[1];
+          st->nz[i] = n[2];
+          st->cost[i] = kInvalidCost;
+          if (Prepare(x, y, &rw)) {
+            st->cost[i] = Evaluate(x, y, rw, d, n);
+            ++evals;
+          }
+        }
+      counter->fetch_add(evals, std::memory_order_relaxed);
+      textured->fetch_add(evals, std::memory_order_relaxed);
+    });
+  }
+
+  // Plane-exact upsampling of `coarse` (camera `ccam`) into `st`, costs evaluated here.
+  void Upsample(const LevelState& coarse, const LevelCamera& ccam, LevelState* st,
+                std::atomic<size_t>* counter, std::atomic<size_t>* textured) const {
+    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st->width; ++x) {
+          const size_t i = st->Index(x, y);
+          const int px = std::min(coarse.width - 1, (2 * x + 1) * coarse.width / (2 * st->width));
+          const int py = std::min(coarse.height - 1, (2 * y + 1) * coarse.height / (2 * st->height));
+          const size_t j = coarse.Index(px, py);
+          float n[3] = {coarse.nx[j], coarse.ny[j], coarse.nz[j]};
+          float d = 0;
+          bool ok = false;
+          if (coarse.d[j] > 0) {
+            float rp[3], r[3];
+            ccam.Ray(static_cast<float>(px), static_cast<float>(py), rp);
+            cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+            const float q = coarse.d[j] * (n[0] * rp[0] + n[1] * rp[1] + n[2]);
+            const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
+            if (ndr < -1e-3f) {
+              d = q / ndr;
+              ok = d >= dmin_ && d <= dmax_;
+            }
+          }
+          if (!ok) {
+            Random rng(Random::Derive(o_.seed ^ 0xC0A5E, i));
+            RandomNormal(x, y, &rng, n);
+            d = RandomDepth(&rng);
+          }
+          st->d[i] = d;
+          st->nx[i] = n[0];
+          st->ny[i] = n[1];
+          st->nz[i] = n[2];
+          st->cost[i] = kInvalidCost;
+          if (Prepare(x, y, &rw)) {
+            st->cost[i] = Evaluate(x, y, rw, d, n);
+            ++evals;
+          }
+        }
+      counter->fetch_add(evals, std::memory_order_relaxed);
+      textured->fetch_add(evals, std::memory_order_relaxed);
+    });
+  }
+
+ private:
+  LevelCamera cam_;
+  GreyView ref_;
+  std::vector<SourceLevel> src_;
+  std::vector<GreyView> views_;
+  const WindowPattern& pattern_;
+  const float* lut_;
+  int lut_size_;
+  const PatchMatchOptions& o_;
+  float dmin_, dmax_;
+  int top_k_;
+};
+
+std::vector<SourceLevel> MakeSourceLevels(const StereoView& ref, const std::vector<StereoView>& sources,
+                                          const LevelCamera& rcam, int level) {
+  std::vector<SourceLevel> out;
+  Eigen::Matrix3d kr_inv = Eigen::Matrix3d::Identity();
+  kr_inv(0, 0) = 1.0 / rcam.fx;
+  kr_inv(1, 1) = 1.0 / rcam.fy;
+  kr_inv(0, 2) = -rcam.cx / rcam.fx;
+  kr_inv(1, 2) = -rcam.cy / rcam.fy;
+  for (const StereoView& s : sources) {
+    const ImageF32& img = s.image->levels.at(level);
+    const LevelCamera scam = MakeLevelCamera(s.camera, img.width, img.height);
+    Eigen::Matrix3d ks = Eigen::Matrix3d::Identity();
+    ks(0, 0) = scam.fx;
+    ks(1, 1) = scam.fy;
+    ks(0, 2) = scam.cx;
+    ks(1, 2) = scam.cy;
+    const Eigen::Isometry3d src_from_ref = s.cam_from_world * ref.cam_from_world.inverse();
+    const Eigen::Matrix3d a = ks * src_from_ref.linear() * kr_inv;
+    const Eigen::Vector3d b = ks * src_from_ref.translation();
+    SourceLevel sl;
+    sl.view = GreyView{img.data.data(), img.width, img.height, s.image->quads.at(level).data()};
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) sl.a[r * 3 + c] = static_cast<float>(a(r, c));
+      sl.b[r] = static_cast<float>(b[r]);
+    }
+    out.push_back(sl);
+  }
+  return out;
+}
+
+}  // namespace
+
+DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView>& sources,
+                             double depth_min_m, double depth_max_m, const PatchMatchOptions& o,
+                             uint64_t image_key, PatchMatchStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ProcessCpuSeconds();
+  OFFSITE_CHECK(o.Check(), "invalid PatchMatchOptions");
+  OFFSITE_CHECK(!sources.empty() && sources.size() <= 32, "PatchMatch needs 1..32 sources, got {}",
+                sources.size());
+  OFFSITE_CHECK(depth_min_m > 0 && depth_max_m > depth_min_m, "bad depth range [{}, {}]",
+                depth_min_m, depth_max_m);
+  const int levels = static_cast<int>(ref.image->levels.size());
+  for (const auto& s : sources)
+    OFFSITE_CHECK(static_cast<int>(s.image->levels.size()) >= levels, "source pyramid too short");
+  PatchMatchOptions opt = o;
+  opt.seed = Random::Derive(o.seed, image_key);
+  const float dmin = static_cast<float>(depth_min_m / (1 + o.depth_range_margin));
+  const float dmax = static_cast<float>(depth_max_m * (1 + o.depth_range_margin));
+  const WindowPattern pattern = MakeWindowPattern(o.window_samples, o.window_step_px, o.sigma_spatial_px);
+  const WindowPattern finest_pattern =
+      o.finest_window_samples > 0
+          ? MakeWindowPattern(o.finest_window_samples, o.window_step_px, o.sigma_spatial_px)
+          : pattern;
+  constexpr int kLut = 1024;
+  std::vector<float> lut(kLut);
+  MakeColorWeightLut(o.sigma_color, kLut, lut.data());
+
+  std::atomic<size_t> evals{0};
+  size_t textured_finest = 0;
+  LevelState state, coarse;
+  LevelCamera coarse_cam;
+  for (int level = levels - 1; level >= 0; --level) {
+    const ImageF32& img = ref.image->levels[level];
+    const LevelCamera cam = MakeLevelCamera(ref.camera, img.width, img.height);
+    LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
+                       MakeSourceLevels(ref, sources, cam, level),
+                       level == 0 ? finest_pattern : pattern, lut.data(), kLut, opt,
+                       dmin, dmax);
+    state.Resize(img.width, img.height);
+    const bool coarsest = level == levels - 1;
+    std::atomic<size_t> textured{0};
+    if (coarsest)
+      solver.RandomInit(&state, &evals, &textured);
+    else
+      solver.Upsample(coarse, coarse_cam, &state, &evals, &textured);
+    if (level == 0) textured_finest = textured;
+    const int iterations = coarsest ? o.coarse_iterations : (level == 0 ? o.finest_iterations : o.fine_iterations);
+    for (int it = 0; it < iterations; ++it) {
+      const float scale = std::ldexp(1.0f, level + iterations - 1 - it);
+      const float ds = std::min(0.5f, static_cast<float>(o.depth_perturbation) * scale);
+      const float ns = std::min(1.0f, static_cast<float>(o.normal_perturbation) * scale);
+      for (int colour = 0; colour < 2; ++colour)
+        solver.HalfSweep(&state, colour, level, it, ds, ns, coarsest, &evals);
+    }
+    coarse = std::move(state);
+    coarse_cam = cam;
+  }
+
+  // Output at the finest level.
+  const LevelState& st = coarse;
+  DepthNormalMap out;
+  out.depth = ImageF32(st.width, st.height, 1, 0.f);
+  out.normal = ImageF32(st.width, st.height, 3, 0.f);
+  out.cost = ImageF32(st.width, st.height, 1, kInvalidCost);
+  PatchMatchStats s;
+  s.pixels = static_cast<size_t>(st.width) * st.height;
+  s.levels = levels;
+  s.textured = textured_finest;
+  for (size_t i = 0; i < s.pixels; ++i) {
+    out.cost.data[i] = st.cost[i];
+    if (st.cost[i] <= o.max_cost) {
+      out.depth.data[i] = st.d[i];
+      out.normal.data[i * 3 + 0] = st.nx[i];
+      out.normal.data[i * 3 + 1] = st.ny[i];
+      out.normal.data[i * 3 + 2] = st.nz[i];
+      ++s.estimated;
+    }
+  }
+  s.dropped_cost = s.textured >= s.estimated ? s.textured - s.estimated : 0;
+  s.hypotheses = evals;
+  s.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.cpu_s = ProcessCpuSeconds() - cpu0;
+  if (stats) *stats = s;
+  return out;
+}
+
+}  // namespace offsite

@@ -1,0 +1,224 @@
+#include "mvs/view_selection.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+
+namespace offsite {
+
+double ParallaxWeight(double alpha) {
+  const double w1 = 1.0 / (1.0 + std::exp(-32.0 * (alpha - kPi / 16.0)));
+  const double w3 = 1.0 - 1.0 / (1.0 + std::exp(-8.0 * (alpha - kPi / 4.0)));
+  return w1 * w3;
+}
+
+namespace {
+
+struct Ray {
+  Eigen::Vector3d origin, dir;  // dir has unit z in the camera frame: t = depth
+};
+
+std::vector<Ray> ProbeRays(const MvsView& v, const PinholeCamera& cam, int cols, int rows) {
+  std::vector<Ray> rays;
+  const Eigen::Matrix3d world_from_cam = v.WorldFromCamRotation();
+  const Eigen::Vector3d c = v.Center();
+  for (int r = 0; r < rows; ++r)
+    for (int q = 0; q < cols; ++q) {
+      const Eigen::Vector2d uv((q + 0.5) * cam.width / cols, (r + 0.5) * cam.height / rows);
+      rays.push_back({c, world_from_cam * cam.Unproject(uv)});
+    }
+  return rays;
+}
+
+// Slab test: the parameter interval of the ray inside the box, t >= 0.
+bool RayBox(const Ray& ray, const Eigen::AlignedBox3d& box, double* t0, double* t1) {
+  double lo = 0, hi = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const double o = ray.origin[k], d = ray.dir[k];
+    if (std::abs(d) < 1e-15) {
+      if (o < box.min()[k] || o > box.max()[k]) return false;
+      continue;
+    }
+    double a = (box.min()[k] - o) / d, b = (box.max()[k] - o) / d;
+    if (a > b) std::swap(a, b);
+    lo = std::max(lo, a);
+    hi = std::min(hi, b);
+  }
+  if (!(hi > lo) || hi <= 0) return false;
+  *t0 = lo;
+  *t1 = hi;
+  return true;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+// Depths along each view's optical axis where it passes closest to another view's axis
+// (both in front, axes 3..90 deg apart): the points the views look at.
+std::vector<double> AxisMeetingDepths(const MvsDataset& d) {
+  std::vector<double> depths;
+  const double min_angle = DegToRad(3.0);
+  for (size_t i = 0; i < d.views.size(); ++i) {
+    const Eigen::Vector3d ci = d.views[i].Center();
+    const Eigen::Vector3d ai = d.views[i].WorldFromCamRotation().col(2);
+    for (size_t j = 0; j < d.views.size(); ++j) {
+      if (j == i) continue;
+      const Eigen::Vector3d cj = d.views[j].Center();
+      const Eigen::Vector3d aj = d.views[j].WorldFromCamRotation().col(2);
+      const double cosang = ai.dot(aj);
+      if (cosang > std::cos(min_angle) || cosang < 0) continue;
+      // Closest points of ci + s ai and cj + t aj.
+      const Eigen::Vector3d w = ci - cj;
+      const double b = cosang, dd = ai.dot(w), e = aj.dot(w);
+      const double den = 1 - b * b;
+      const double s = (b * e - dd) / den, t = (e - b * dd) / den;
+      if (s > 0 && t > 0) depths.push_back(s);
+    }
+  }
+  return depths;
+}
+
+}  // namespace
+
+ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, double dmin_opt,
+                          double dmax_opt, int keep_at_least) {
+  const size_t keep = static_cast<size_t>(std::max(o.num_sources, keep_at_least));
+  OFFSITE_CHECK(o.Check(), "invalid ViewSelectionOptions");
+  const size_t n = d.views.size();
+  const PinholeCamera& cam = d.camera;
+  ViewSelection sel;
+  sel.sources.resize(n);
+  sel.depth_min_m.assign(n, 0);
+  sel.depth_max_m.assign(n, 0);
+
+  // Per view: probe rays and the interval of each ray that may hold the scene.
+  std::vector<std::vector<Ray>> rays(n);
+  std::vector<std::vector<std::pair<double, double>>> spans(n);
+  double global_lo = 0, global_hi = 0;
+  enum class Source { kOptions, kBounds, kPoints, kPoses } source;
+  if (dmin_opt > 0 && dmax_opt > dmin_opt) {
+    source = Source::kOptions;
+    global_lo = dmin_opt;
+    global_hi = dmax_opt;
+    sel.depth_range_source = "options";
+  } else if (d.scene_bounds) {
+    source = Source::kBounds;
+    sel.depth_range_source = "render.json bounds";
+  } else if (d.sparse_points.size() >= 10) {
+    source = Source::kPoints;
+    sel.depth_range_source = "sparse points";
+  } else {
+    source = Source::kPoses;
+    sel.depth_range_source = "poses";
+    const std::vector<double> meet = AxisMeetingDepths(d);
+    OFFSITE_REQUIRE(meet.size() >= 2,
+                    "{}: no depth range: render.json has no scene bounds, sparse/points3D.txt "
+                    "no points and the optical axes do not meet; give depth_min_m and "
+                    "depth_max_m in --options",
+                    d.dir);
+    global_lo = 0.5 * Percentile(meet, 0.05);
+    global_hi = 2.0 * Percentile(meet, 0.95);
+  }
+
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    const MvsView& v = d.views[i];
+    rays[i] = ProbeRays(v, cam, o.grid_cols, o.grid_rows);
+    double lo = global_lo, hi = global_hi;
+    if (source == Source::kPoints) {
+      std::vector<double> z;
+      for (const auto& p : d.sparse_points) {
+        const Eigen::Vector3d pc = v.cam_from_world * p;
+        if (pc.z() > 0 && cam.InImage(cam.Project(pc))) z.push_back(pc.z());
+      }
+      if (z.size() >= 5) {
+        lo = Percentile(z, 0.01) / 1.25;
+        hi = Percentile(z, 0.99) * 1.25;
+      }
+    }
+    double vmin = std::numeric_limits<double>::infinity(), vmax = 0;
+    for (const Ray& ray : rays[i]) {
+      double t0 = lo, t1 = hi;
+      if (source == Source::kBounds) {
+        if (!RayBox(ray, *d.scene_bounds, &t0, &t1)) {
+          spans[i].push_back({0, 0});
+          continue;
+        }
+        t0 = std::max(t0, 0.02 * t1);
+      }
+      if (!(t1 > t0)) {
+        spans[i].push_back({0, 0});
+        continue;
+      }
+      spans[i].push_back({t0, t1});
+      vmin = std::min(vmin, t0);
+      vmax = std::max(vmax, t1);
+    }
+    if (vmax > 0) {
+      sel.depth_min_m[i] = vmin;
+      sel.depth_max_m[i] = vmax;
+    }
+  });
+
+  const double min_alpha = DegToRad(o.min_parallax_deg), max_alpha = DegToRad(o.max_parallax_deg);
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    if (sel.depth_max_m[i] <= 0) return;  // the scene is not in front of this view
+    const Eigen::Vector3d ci = d.views[i].Center();
+    std::vector<Eigen::Vector3d> probes;
+    for (size_t r = 0; r < rays[i].size(); ++r) {
+      const auto [t0, t1] = spans[i][r];
+      if (!(t1 > t0)) continue;
+      for (int k = 0; k < o.depth_samples; ++k) {  // evenly in inverse depth
+        const double f = (k + 0.5) / o.depth_samples;
+        const double inv = (1 - f) / t0 + f / t1;
+        probes.push_back(rays[i][r].origin + rays[i][r].dir / inv);
+      }
+    }
+    if (probes.empty()) return;
+    std::vector<SourceView> cands;
+    std::vector<double> parallax;
+    for (size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const MvsView& vj = d.views[j];
+      const Eigen::Vector3d cj = vj.Center();
+      double score = 0;
+      int seen = 0;
+      parallax.clear();
+      for (const auto& p : probes) {
+        const Eigen::Vector3d pc = vj.cam_from_world * p;
+        if (pc.z() <= 0 || !cam.InImage(cam.Project(pc))) continue;
+        ++seen;
+        const Eigen::Vector3d a = ci - p, b = cj - p;
+        const double da = a.norm(), db = b.norm();
+        if (da <= 0 || db <= 0) continue;
+        const double alpha = std::acos(std::clamp(a.dot(b) / (da * db), -1.0, 1.0));
+        parallax.push_back(alpha);
+        if (alpha < min_alpha || alpha > max_alpha) continue;
+        score += ParallaxWeight(alpha) * std::min(da, db) / std::max(da, db);
+      }
+      SourceView s;
+      s.view = static_cast<int>(j);
+      s.shared_fraction = static_cast<double>(seen) / probes.size();
+      s.score = score / probes.size();
+      s.median_parallax_deg = RadToDeg(Percentile(parallax, 0.5));
+      if (s.shared_fraction >= o.min_shared_fraction && s.score > 0) cands.push_back(s);
+    }
+    std::sort(cands.begin(), cands.end(), [](const SourceView& a, const SourceView& b) {
+      return a.score != b.score ? a.score > b.score : a.view < b.view;
+    });
+    if (cands.size() > keep) cands.resize(keep);
+    sel.sources[i] = std::move(cands);
+  });
+  for (size_t i = 0; i < n; ++i)
+    if (sel.sources[i].empty()) ++sel.views_without_sources;
+  return sel;
+}
+
+}  // namespace offsite

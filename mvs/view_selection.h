@@ -1,0 +1,44 @@
+// Depth ranges and source views per reference image, from the known poses alone.
+//
+// Probe points: a grid of rays across each reference image, sampled along the part of each
+// ray inside the scene (the scene bounds of render.json, a depth range option, sparse
+// points, or, failing those, the depths where the optical axes of the views meet). A
+// source view scores, over the probe points it sees, the reconstructability weighting of
+// the planner (w1(alpha) * w3(alpha), Zhou et al. Sec. 4) times the ratio of the two
+// viewing distances, so that views with good parallax at a similar scale come first.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mvs/mvs_dataset.h"
+#include "mvs/mvs_options.h"
+
+namespace offsite {
+
+struct SourceView {
+  int view = -1;                  // index into dataset.views
+  double score = 0;               // mean weighted probe score (see above)
+  double shared_fraction = 0;     // share of the reference's probe points it sees
+  double median_parallax_deg = 0; // over the shared probe points
+};
+
+struct ViewSelection {
+  std::vector<std::vector<SourceView>> sources;  // per reference view, best first (see keep)
+  std::vector<double> depth_min_m, depth_max_m;   // per view, along the optical axis
+  std::string depth_range_source;  // "options", "render.json bounds", "sparse points", "poses"
+  int views_without_sources = 0;   // reference views no source qualified for
+};
+
+// Throws offsite::Error when no depth range can be found (no bounds, points or meeting
+// optical axes: set depth_min_m/depth_max_m then).
+// Keeps the best max(num_sources, keep_at_least) sources per view (the consistency filter
+// checks against more views than PatchMatch matches with).
+ViewSelection SelectViews(const MvsDataset& dataset, const ViewSelectionOptions& options,
+                          double depth_min_m = 0, double depth_max_m = 0, int keep_at_least = 0);
+
+// The reconstructability parallax weight w1(alpha) * w3(alpha) (k1 = 32, a1 = pi/16,
+// k3 = 8, a3 = pi/4), in [0, 1].
+double ParallaxWeight(double alpha_rad);
+
+}  // namespace offsite
