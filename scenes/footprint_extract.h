@@ -42,9 +42,10 @@ struct TraceStats {
 std::vector<Polygon> TraceMaskOutlines(const CellMask& mask, const HeightMap& map,
                                        double min_hole_area_m2, TraceStats* stats = nullptr);
 
-// A traced outline at a level of detail: bbox = MinAreaRectangle of the outer ring, hull =
-// ConvexHull of it (both without holes), detailed = each ring simplified by SimplifyRing
-// with `tolerance_m` (holes kept; holes that collapse are dropped). Counter-clockwise.
+// A traced outline at a level of detail: detailed = each ring simplified by SimplifyRing with
+// `tolerance_m` (holes kept; holes that collapse are dropped; the tolerance is halved until
+// the result is simple); bbox = MinAreaRectangle and hull = ConvexHull of the simplified
+// outer ring (without holes). tolerance_m = 0 uses the outline as it is. Counter-clockwise.
 Polygon FootprintAtDetail(const Polygon& outline, FootprintDetail detail, double tolerance_m);
 
 }  // namespace offsite

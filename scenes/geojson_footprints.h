@@ -87,6 +87,7 @@ struct GeoJsonReadStats {
   int skipped_polygons = 0;    // fewer than 3 points, NaN, zero or tiny area after repair
   int skipped_holes = 0;       // hole rings that were invalid or outside their polygon
   int skipped_features = 0;    // no usable polygon (or not a polygon geometry)
+  int dropped_fragments = 0;   // pieces of a repaired polygon below min_area_m2
   std::vector<std::string> messages;  // "feature 12: ring with 2 points", at most 20
 };
 

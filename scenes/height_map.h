@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "core/image.h"
 #include "core/mesh.h"
@@ -26,6 +27,12 @@ struct HeightMapOptions {
 // the north edge, as in an image.
 struct HeightMap {
   ImageF32 z_m;                 // top surface z (local frame, metres); NaN where nothing is hit
+  // Building id of the triangle hit per cell (row-major like z_m; -1 where none), filled only
+  // when the mesh carries triangle_building_ids; empty otherwise.
+  std::vector<int32_t> building_id;
+  // 1 where the triangle hit is labelled kGround (row-major like z_m), filled only when the
+  // mesh carries triangle labels; empty otherwise.
+  std::vector<uint8_t> ground_hit;
   Vec2 origin = Vec2::Zero();   // local (x, y) of the map's south-west corner, metres
   double cell_m = 0.5;          // metres
   int64_t empty_cells = 0;      // cells whose ray hit nothing
