@@ -130,13 +130,30 @@ ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
   cv::Mat img(h + title_h + bottom, canvas_w, CV_8UC3, kBackground);
   cv::Mat map = img(cv::Rect(margin, title_h, w, h));
   map.setTo(cv::Scalar(255, 255, 255));
+  // Hill shading from the top heights (light from the north-west, 45 deg up) so that
+  // buildings show; a level surface keeps the exact colour of the scale.
+  const Eigen::Vector3d light = Eigen::Vector3d(-1, 1, std::sqrt(2.0)).normalized();
+  const double level = light.z();
+  auto height = [&](int x, int y, float fallback) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return fallback;
+    const size_t k = static_cast<size_t>(y) * w + x;
+    return who[k] >= 0 ? top[k] : fallback;
+  };
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      const int64_t i = who[static_cast<size_t>(y) * w + x];
+      const size_t k = static_cast<size_t>(y) * w + x;
+      const int64_t i = who[k];
       if (i < 0) continue;
       uint8_t rgb[3];
       DistanceColor(values[i], color_max_m, rgb);
-      map.at<cv::Vec3b>(y, x) = cv::Vec3b(rgb[2], rgb[1], rgb[0]);
+      const float z = top[k];
+      const double dz_east = (height(x + 1, y, z) - height(x - 1, y, z)) * px_per_m / 2;
+      const double dz_north = (height(x, y - 1, z) - height(x, y + 1, z)) * px_per_m / 2;
+      const Eigen::Vector3d n = Eigen::Vector3d(-dz_east, -dz_north, 1).normalized();
+      const double shade = std::clamp(0.45 + 0.55 * std::max(0.0, n.dot(light)) / level, 0.3, 1.15);
+      cv::Vec3b& out = map.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c)
+        out[c] = static_cast<uint8_t>(std::clamp(std::lround(rgb[2 - c] * shade), 0L, 255L));
     }
   cv::rectangle(img, cv::Rect(margin - 1, title_h - 1, w + 2, h + 2), cv::Scalar(120, 120, 120));
   Text(img, title, cv::Point(margin, 27), 0.6, kText, 1);

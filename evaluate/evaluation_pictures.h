@@ -17,7 +17,9 @@ void DistanceColor(double distance_m, double color_max_m, uint8_t rgb[3]);
 
 // Top-down orthographic splat of `points` (local frame, north up) over `extent`: each pixel
 // shows the highest point falling in it, coloured by its value; pixels left empty between
-// points are filled from their highest neighbour (2 px at most). A colour bar with the
+// points are filled from their highest neighbour (2 px at most). Colours are hill-shaded
+// by the slope of the top heights so that structures show (a level surface keeps the
+// scale's exact colour). A colour bar with the
 // thresholds marked, a scale bar and `title` are drawn beside it. `long_side_px` is the
 // map's long side.
 ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,

@@ -1,0 +1,274 @@
+// The evaluator at scale: 10 million reconstructed points against a 1-million-triangle
+// ground truth, end to end through `offsite evaluate` (read, evaluate, write every output),
+// and the same job through Open3D (bench/evaluate_open3d.py) side by side.
+//
+//   build/bench/bench_evaluate [--points 10000000] [--triangles 1000000] [--runs 3]
+//                              [--open3d-runs 1] [--offsite build/offsite]
+//                              [--python /usr/bin/python3] [--no-open3d] [--work DIR]
+//                              [--threads 0]
+//
+// The ground truth is a procedural city (a subdivided ground and 100 subdivided blocks,
+// 10 to 40 m tall); the reconstruction samples its surface uniformly with 1 cm isotropic
+// Gaussian noise, leaving the eastern eighth uncovered. Each job runs as a child process:
+// wall time from the parent, peak memory from wait4's rusage of that child (ru_maxrss).
+// Figures are medians over the runs.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/json_io.h"
+#include "core/mesh.h"
+#include "core/ply_io.h"
+#include "core/random.h"
+#include "evaluate/surface_sampling.h"
+
+extern char** environ;
+
+namespace offsite {
+namespace {
+
+namespace fs = std::filesystem;
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// An n x n grid of quads over the rectangle spanned by origin + [0,1] u + [0,1] v.
+void AddGrid(TriangleMesh* m, const Eigen::Vector3f& origin, const Eigen::Vector3f& u,
+             const Eigen::Vector3f& v, int nu, int nv) {
+  const int base = static_cast<int>(m->vertices.size());
+  for (int j = 0; j <= nv; ++j)
+    for (int i = 0; i <= nu; ++i)
+      m->vertices.push_back(origin + u * (static_cast<float>(i) / nu) + v * (static_cast<float>(j) / nv));
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      const int a = base + j * (nu + 1) + i, b = a + 1, c = a + nu + 2, d = a + nu + 1;
+      m->triangles.emplace_back(a, b, c);
+      m->triangles.emplace_back(a, c, d);
+    }
+}
+
+// A 400 m x 400 m city: the ground as a grid and 10 x 10 blocks of 25 m x 25 m, 10-40 m
+// tall, walls and roofs subdivided so that the total is about `triangles`.
+TriangleMesh BenchCity(size_t triangles) {
+  TriangleMesh m;
+  const int per_face = 21;  // quads along each side of a building face
+  const size_t building_tris = 100 * 5 * 2 * per_face * per_face;
+  const size_t ground_tris = triangles > building_tris ? triangles - building_tris : 2;
+  const int g = std::max(1, static_cast<int>(std::ceil(std::sqrt(ground_tris / 2.0))));
+  AddGrid(&m, Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(400, 0, 0), Eigen::Vector3f(0, 400, 0), g, g);
+  Random rng(7);
+  for (int by = 0; by < 10; ++by)
+    for (int bx = 0; bx < 10; ++bx) {
+      const float x0 = 40.0f * bx + 7.5f, y0 = 40.0f * by + 7.5f, s = 25.0f;
+      const float h = static_cast<float>(rng.Uniform(10, 40));
+      const Eigen::Vector3f up(0, 0, h), ex(s, 0, 0), ey(0, s, 0);
+      const Eigen::Vector3f p0(x0, y0, 0), p1(x0 + s, y0, 0), p2(x0 + s, y0 + s, 0), p3(x0, y0 + s, 0);
+      AddGrid(&m, p0, ex, up, per_face, per_face);   // south wall
+      AddGrid(&m, p1, ey, up, per_face, per_face);   // east wall
+      AddGrid(&m, p2, -ex, up, per_face, per_face);  // north wall
+      AddGrid(&m, p3, -ey, up, per_face, per_face);  // west wall
+      AddGrid(&m, p0 + up, ex, ey, per_face, per_face);  // roof
+    }
+  return m;
+}
+
+struct ChildRun {
+  double wall_s = 0;
+  double cpu_s = 0;  // user + system time of the child
+  double peak_rss_gb = 0;
+  int exit_code = -1;
+};
+
+// Runs argv with stdout and stderr to `log`; wall time and the child's own peak memory.
+ChildRun RunChild(const std::vector<std::string>& args, const std::string& log) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  const auto t0 = std::chrono::steady_clock::now();
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  OFFSITE_REQUIRE(rc == 0, "bench: cannot start {}: {}", args[0], std::strerror(rc));
+  int status = 0;
+  struct rusage usage;
+  OFFSITE_REQUIRE(wait4(pid, &status, 0, &usage) == pid, "bench: wait4 failed");
+  ChildRun r;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.peak_rss_gb = usage.ru_maxrss / 1024.0 / 1024.0;  // ru_maxrss is in KiB on Linux
+  r.cpu_s = usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
+            usage.ru_stime.tv_usec * 1e-6;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+std::string Arg(int argc, char** argv, const char* name, const std::string& fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (!std::strcmp(argv[i], name)) return argv[i + 1];
+  return fallback;
+}
+
+bool Flag(int argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], name)) return true;
+  return false;
+}
+
+int Main(int argc, char** argv) {
+  const size_t num_points = std::stoull(Arg(argc, argv, "--points", "10000000"));
+  const size_t num_triangles = std::stoull(Arg(argc, argv, "--triangles", "1000000"));
+  const int runs = std::stoi(Arg(argc, argv, "--runs", "3"));
+  const int o3d_runs = std::stoi(Arg(argc, argv, "--open3d-runs", "1"));
+  const std::string threads = Arg(argc, argv, "--threads", "0");
+  const fs::path exe_dir = fs::absolute(fs::path(argv[0])).parent_path();
+  const std::string offsite = Arg(argc, argv, "--offsite", (exe_dir.parent_path() / "offsite").string());
+  const std::string python = Arg(argc, argv, "--python", "/usr/bin/python3");
+  const std::string work = Arg(argc, argv, "--work", (fs::temp_directory_path() / "offsite_bench_evaluate").string());
+  OFFSITE_REQUIRE(fs::exists(offsite), "bench: no offsite binary at {} (build target offsite, or "
+                  "pass --offsite)", offsite);
+  MakeDirectories(work);
+
+  // Inputs.
+  const TriangleMesh gt = BenchCity(num_triangles);
+  const std::string gt_path = (fs::path(work) / "gt.ply").string();
+  WriteMeshPly(gt_path, gt);
+  Json scene = {{"name", "bench-city"}, {"mesh", {{"path", gt_path}}},
+                {"roi", {{"min", {0.0, 0.0}}, {"max", {400.0, 400.0}}}}};
+  const std::string scene_path = (fs::path(work) / "scene.json").string();
+  WriteJsonFile(scene_path, scene);
+  // Reconstruction: exactly num_points noisy samples west of x = 350 m.
+  const double area = gt.SurfaceArea();
+  const double covered = 0.875;  // share of the area kept (roughly: x < 350 of 400)
+  const double spacing = std::sqrt(area * covered / (num_points * 1.02));
+  SurfaceSamples s = SampleSurface(gt, spacing, 31, nullptr, 0);
+  Random rng(32);
+  PointCloud cloud;
+  cloud.points.reserve(num_points);
+  for (const auto& p : s.points) {
+    if (p.x() >= 350) continue;
+    cloud.points.push_back(p + Eigen::Vector3d(rng.Normal(0, 0.01), rng.Normal(0, 0.01), rng.Normal(0, 0.01)));
+    if (cloud.points.size() == num_points) break;
+  }
+  s.points.clear();
+  s.points.shrink_to_fit();
+  const std::string rec_path = (fs::path(work) / "recon.ply").string();
+  WritePointCloudPly(rec_path, cloud);
+  std::printf("ground truth: %zu triangles, %.0f m^2; reconstruction: %zu points (float PLY, %.0f MB)\n",
+              gt.num_triangles(), area, cloud.size(), fs::file_size(rec_path) / 1e6);
+  cloud = PointCloud();
+
+  // offsite, end to end.
+  std::vector<double> walls, cpus, evaluate_s, read_s, error_s, index_s, comp_s;
+  double peak = 0;
+  Json metrics;
+  const std::string out = (fs::path(work) / "offsite_out").string();
+  for (int r = 0; r < runs; ++r) {
+    const ChildRun c = RunChild({offsite, "evaluate", rec_path, scene_path, "--out", out, "--threads", threads},
+                                (fs::path(work) / "offsite.log").string());
+    OFFSITE_REQUIRE(c.exit_code == 0, "bench: offsite evaluate failed (exit {}); see {}/offsite.log",
+                    c.exit_code, work);
+    const Json t = ReadJsonFile(out + "/timings.json").at("timings_s");
+    walls.push_back(c.wall_s);
+    read_s.push_back(t.at("read"));
+    evaluate_s.push_back(t.at("total_after_read"));
+    error_s.push_back(t.at("error"));
+    index_s.push_back(t.at("index"));
+    comp_s.push_back(t.at("completeness"));
+    peak = std::max(peak, c.peak_rss_gb);
+    double load[1] = {0};
+    getloadavg(load, 1);
+    std::printf("  offsite run %d: %.2f s wall, %.2f s cpu, peak %.2f GB (load average %.1f)\n",
+                r + 1, c.wall_s, c.cpu_s, c.peak_rss_gb, load[0]);
+    cpus.push_back(c.cpu_s);
+  }
+  metrics = ReadJsonFile(out + "/metrics.json");
+  const size_t gt_samples = metrics.at("completeness").at("count");
+  std::printf("\noffsite evaluate (%d runs, medians): %.2f s wall end to end (read %.2f, "
+              "evaluate %.2f [error %.2f, kd-tree %.2f, completeness %.2f], the rest: scene "
+              "load and outputs); %.2f s cpu; peak memory %.2f GB\n",
+              runs, Median(walls), Median(read_s), Median(evaluate_s), Median(error_s),
+              Median(index_s), Median(comp_s), Median(cpus), peak);
+  std::printf("  %zu points scored, %zu GT samples at %.3f m spacing (capped: %s)\n",
+              metrics.at("roi_treatment").at("reconstruction_points_evaluated").get<size_t>(),
+              gt_samples, metrics.at("completeness").at("gt_spacing_m").get<double>(),
+              metrics.at("completeness").at("gt_spacing_capped").get<bool>() ? "yes" : "no");
+  std::printf("  Err90 %.5f m, Err95 %.5f m, Comp@0.02 %.2f%%, Comp@0.075 %.2f%%, AvgD %.5f m\n",
+              metrics.at("error").at("percentiles_m").at("90").get<double>(),
+              metrics.at("error").at("percentiles_m").at("95").get<double>(),
+              100 * metrics.at("completeness").at("completeness")[0].get<double>(),
+              100 * metrics.at("completeness").at("completeness")[2].get<double>(),
+              metrics.at("average_distance_m").get<double>());
+  std::printf("  target: < 15 s and < 6 GB: %s\n",
+              Median(walls) < 15 && peak < 6 ? "met" : "NOT met");
+
+  if (Flag(argc, argv, "--no-open3d")) return 0;
+  const std::string script = (fs::path(OFFSITE_SOURCE_DIR) / "bench" / "evaluate_open3d.py").string();
+  std::vector<double> o3d_walls;
+  double o3d_peak = 0;
+  const std::string o3d_json = (fs::path(work) / "open3d.json").string();
+  for (int r = 0; r < o3d_runs; ++r) {
+    const ChildRun c = RunChild({python, script, "--gt", gt_path, "--recon", rec_path, "--roi", "0,0,400,400",
+                                 "--gt-samples", std::to_string(gt_samples), "--thresholds",
+                                 "0.02,0.05,0.075", "--out", o3d_json},
+                                (fs::path(work) / "open3d.log").string());
+    if (c.exit_code == 77) {
+      std::printf("\nOpen3D: not importable by %s; skipped\n", python.c_str());
+      return 0;
+    }
+    OFFSITE_REQUIRE(c.exit_code == 0, "bench: the Open3D job failed (exit {}); see {}/open3d.log",
+                    c.exit_code, work);
+    o3d_walls.push_back(c.wall_s);
+    o3d_peak = std::max(o3d_peak, c.peak_rss_gb);
+    double load[1] = {0};
+    getloadavg(load, 1);
+    std::printf("  Open3D run %d: %.2f s wall, %.2f s cpu, peak %.2f GB (load average %.1f)\n",
+                r + 1, c.wall_s, c.cpu_s, c.peak_rss_gb, load[0]);
+  }
+  const Json o = ReadJsonFile(o3d_json);
+  std::printf("\nOpen3D %s, same job (%d runs, medians): %.2f s wall (read %.2f, point-to-mesh "
+              "%.2f, sampling %.2f, point-to-point %.2f); peak memory %.2f GB\n",
+              o.at("open3d_version").get<std::string>().c_str(), o3d_runs, Median(o3d_walls),
+              o.at("timings_s").at("read").get<double>(), o.at("timings_s").at("error").get<double>(),
+              o.at("timings_s").at("sampling").get<double>(),
+              o.at("timings_s").at("completeness").get<double>(), o3d_peak);
+  std::printf("  Err90 %.5f m, Err95 %.5f m, Comp@0.02 %.2f%%, Comp@0.075 %.2f%%, AvgD %.5f m\n",
+              o.at("err90_m").get<double>(), o.at("err95_m").get<double>(),
+              100 * o.at("completeness")[0].get<double>(), 100 * o.at("completeness")[2].get<double>(),
+              o.at("average_distance_m").get<double>());
+  std::printf("\nratio Open3D / offsite wall time: %.2f (offsite writes its PLYs and pictures too; "
+              "Open3D writes only figures)\n",
+              Median(o3d_walls) / Median(walls));
+  return 0;
+}
+
+}  // namespace
+}  // namespace offsite
+
+int main(int argc, char** argv) {
+  try {
+    return offsite::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
