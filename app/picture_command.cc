@@ -38,7 +38,7 @@ int Run(int argc, char** argv) {
   app.add_option("--pitch-deg", options.view_pitch_deg, "elevation of the overview's axis, deg")
       ->capture_default_str();
   app.add_option("--frustum-m", options.frustum_depth_m,
-                 "frustum depth, m (0 = 2% of the scene diagonal)")
+                 "frustum depth, m (0 = 1.5% of the scene diagonal)")
       ->capture_default_str();
   app.add_option("--point-px", options.point_size_px, "sample disc size, px")->capture_default_str();
   app.add_option("--line-px", options.line_width_px, "line width, px")->capture_default_str();

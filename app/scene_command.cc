@@ -49,12 +49,31 @@ Json SceneInfoJson(const Scene& scene) {
   j["buildings"] = scene.num_buildings;
   const MeshStats stats = ComputeMeshStats(m);
   if (!stats.buildings.empty()) {
-    std::vector<double> tops;
-    for (const auto& b : stats.buildings) tops.push_back(b.top_z_m - scene.config.ground_z_m);
-    std::sort(tops.begin(), tops.end());
-    j["building_height_m"] = {{"min", tops.front()},
-                              {"median", tops[tops.size() / 2]},
-                              {"max", tops.back()}};
+    // Height of each building: its top above its own lowest point (where it meets the
+    // ground, which need not be flat); and its top above the scene's ground_z_m.
+    std::vector<double> heights, tops;
+    for (const auto& b : stats.buildings) {
+      heights.push_back(b.top_z_m - b.base_z_m);
+      tops.push_back(b.top_z_m - scene.config.ground_z_m);
+    }
+    auto range = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return Json{{"min", v.front()}, {"median", v[v.size() / 2]}, {"max", v.back()}};
+    };
+    j["building_height_m"] = range(heights);
+    j["building_top_above_ground_z_m"] = range(tops);
+  }
+  {
+    // Where the ground surface lies (a terrain need not be flat): triangle centroid heights.
+    std::vector<double> gz;
+    for (size_t t = 0; t < m.num_triangles(); ++t)
+      if (!m.triangle_labels.empty() && m.triangle_labels[t] == SurfaceLabel::kGround)
+        gz.push_back((m.vertices[m.triangles[t][0]].z() + m.vertices[m.triangles[t][1]].z() +
+                      m.vertices[m.triangles[t][2]].z()) / 3.0);
+    if (!gz.empty()) {
+      std::sort(gz.begin(), gz.end());
+      j["ground_surface_z_m"] = {{"min", gz.front()}, {"median", gz[gz.size() / 2]}, {"max", gz.back()}};
+    }
   }
   Json area = Json::object(), tris = Json::object();
   for (const auto& [label, a] : stats.area_by_label_m2) area[label] = a;

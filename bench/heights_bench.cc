@@ -126,7 +126,7 @@ int RunScene(const std::string& name, const Args& args) {
   std::vector<DirectionCandidate> ranked;
   if (run.directions)
     ranked = RankShadowDirections(*run.directions, run.mask, run.parts_px, run.building_index,
-                                  HeightsOptions{}.heights);
+                                  HeightsOptions{}.heights, HeightsOptions{}.direction.scan_step_deg);
 
   // Shadow mask against the renderer's exact shadow (ground pixels only).
   int64_t tp = 0, fp = 0, fn = 0;
@@ -182,11 +182,22 @@ int RunScene(const std::string& name, const Args& args) {
     const double hough_shadow_az =
         PixelDirectionToAzimuth(georef, Vec2(sat.image.width / 2.0, sat.image.height / 2.0),
                                 ImageAngleToDirection(ranked[0].image_angle_deg));
-    std::printf("- Hough: best shadow azimuth %.2f deg (truth %.2f deg, error %+.2f deg), score "
-                "%.3f; %zu dominant orientations\n",
-                hough_shadow_az, WrapDeg360(so.sun_azimuth_deg + 180.0),
-                WrapDeg180(hough_shadow_az - (so.sun_azimuth_deg + 180.0)), ranked[0].score,
-                run.directions->dominant.size());
+    double best_hough = -1, best_hough_az = 0;
+    for (const DirectionCandidate& c : ranked) {
+      if (c.origin == "hough" && c.score > best_hough) {
+        best_hough = c.score;
+        best_hough_az = PixelDirectionToAzimuth(
+            georef, Vec2(sat.image.width / 2.0, sat.image.height / 2.0),
+            ImageAngleToDirection(c.image_angle_deg));
+      }
+    }
+    const double truth_az = WrapDeg360(so.sun_azimuth_deg + 180.0);
+    std::printf("- automatic shadow azimuth: %.2f deg (truth %.2f deg, error %+.2f deg; from %s, "
+                "score %.3f); best Hough peak alone: %.2f deg (error %+.2f deg); %zu dominant "
+                "Hough orientations\n",
+                hough_shadow_az, truth_az, WrapDeg180(hough_shadow_az - truth_az),
+                ranked[0].origin.c_str(), ranked[0].score, best_hough_az,
+                WrapDeg180(best_hough_az - truth_az), run.directions->dominant.size());
   } else {
     std::printf("- Hough: %s\n", run.directions_error.c_str());
   }

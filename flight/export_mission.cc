@@ -31,6 +31,7 @@ ExportOptions ExportOptions::FromJson(const Json& j, const std::string& context)
     s.Get("transit_margin_m", &o.sorties.transit_margin_m);
     s.Get("home_clearance_m", &o.sorties.home_clearance_m);
     s.Get("home_step_m", &o.sorties.home_step_m);
+    s.Get("home_search_m", &o.sorties.home_search_m);
     s.Finish();
   }
   if (r.Has("safety")) {
@@ -194,7 +195,9 @@ ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
   std::vector<PathLeg> legs;
   int rotated = -1;
   OpenTour(in.views, in.path, o.time, &ordered, &legs, &rotated);
-  Eigen::Vector3d home = in.home ? *in.home : DefaultHome(in.proxy, in.nofly, ordered, o.sorties);
+  double home_outside_m = 0;
+  Eigen::Vector3d home =
+      in.home ? *in.home : DefaultHome(in.proxy, in.nofly, ordered, o.sorties, &home_outside_m);
   home.z() = in.proxy.ground_z_m;
   res.plan = PlanSorties(ordered, legs, home, in.proxy, in.nofly, o.time, o.sorties);
   res.plan.rotated_to_view = rotated;
@@ -299,7 +302,13 @@ ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
                {"lat_deg", home_geo.lat_deg},
                {"lon_deg", home_geo.lon_deg},
                {"h_m", home_geo.h_m},
-               {"source", in.home ? in.home_source : std::string("default: ROI edge nearest the views")}};
+               {"source", in.home ? in.home_source
+                                  : home_outside_m > 0
+                                      ? fmt::format("default: {} m outside the ROI edge (the edge itself "
+                                                    "is within {} m of the no-fly zone), nearest the views",
+                                                    home_outside_m, o.sorties.home_clearance_m)
+                                      : std::string("default: ROI edge nearest the views")},
+               {"prism_clearance_m", PrismClearance(in.proxy, in.nofly, home)}};
   j["georeference"] = in.georef.ToJson();
   j["altitude_reference"] = "metres above the take-off (home) point";
   j["safety"] = {{"ok", res.safety.ok()},

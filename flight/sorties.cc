@@ -14,7 +14,8 @@ namespace offsite {
 bool SortieOptions::Check() const {
   return std::isfinite(battery_min) && battery_min > 0 && reserve_fraction >= 0 &&
          reserve_fraction < 1 && std::isfinite(transit_margin_m) && transit_margin_m >= 0 &&
-         std::isfinite(home_clearance_m) && home_clearance_m >= 0 && home_step_m > 0;
+         std::isfinite(home_clearance_m) && home_clearance_m >= 0 && home_step_m > 0 &&
+         std::isfinite(home_search_m) && home_search_m >= 0;
 }
 
 Json SortieOptions::ToJson() const {
@@ -23,7 +24,8 @@ Json SortieOptions::ToJson() const {
               {"budget_s", BudgetS()},
               {"transit_margin_m", transit_margin_m},
               {"home_clearance_m", home_clearance_m},
-              {"home_step_m", home_step_m}};
+              {"home_step_m", home_step_m},
+              {"home_search_m", home_search_m}};
 }
 
 const char* MissionPointKindName(MissionPoint::Kind kind) {
@@ -107,7 +109,8 @@ double PrismClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen
 }
 
 Eigen::Vector3d DefaultHome(const Proxy& proxy, const NoFlyOptions& nofly,
-                            const std::vector<View>& views, const SortieOptions& options) {
+                            const std::vector<View>& views, const SortieOptions& options,
+                            double* outside_roi_m) {
   OFFSITE_REQUIRE(proxy.roi.valid(), "home: the proxy has no valid region of interest");
   const Proxy floorless = WithoutAltitudeFloor(proxy);
   Vec2 centre = 0.5 * (proxy.roi.min + proxy.roi.max);
@@ -116,28 +119,34 @@ Eigen::Vector3d DefaultHome(const Proxy& proxy, const NoFlyOptions& nofly,
     for (const auto& v : views) centre += Xy(v.position);
     centre /= static_cast<double>(views.size());
   }
-  const Vec2 lo = proxy.roi.min, hi = proxy.roi.max;
-  const Vec2 corners[4] = {lo, Vec2(hi.x(), lo.y()), hi, Vec2(lo.x(), hi.y())};
-  double best_d = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d best = Eigen::Vector3d::Zero();
-  for (int e = 0; e < 4; ++e) {
-    const Vec2 a = corners[e], b = corners[(e + 1) % 4];
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / options.home_step_m)));
-    for (int s = 0; s < n; ++s) {
-      const Vec2 q = a + (b - a) * (static_cast<double>(s) / n);
-      const Eigen::Vector3d p(q.x(), q.y(), proxy.ground_z_m);
-      if (NoFlyClearance(floorless, nofly, p) < options.home_clearance_m) continue;
-      const double d = (q - centre).norm();
-      if (d < best_d - 1e-9) {
-        best_d = d;
-        best = p;
+  // The ROI's edge first; where buildings crowd it, rectangles further out.
+  for (double grow = 0; grow <= options.home_search_m + 1e-9; grow += options.home_step_m) {
+    const Vec2 lo = proxy.roi.min - Vec2(grow, grow), hi = proxy.roi.max + Vec2(grow, grow);
+    const Vec2 corners[4] = {lo, Vec2(hi.x(), lo.y()), hi, Vec2(lo.x(), hi.y())};
+    double best_d = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d best = Eigen::Vector3d::Zero();
+    for (int e = 0; e < 4; ++e) {
+      const Vec2 a = corners[e], b = corners[(e + 1) % 4];
+      const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / options.home_step_m)));
+      for (int s = 0; s < n; ++s) {
+        const Vec2 q = a + (b - a) * (static_cast<double>(s) / n);
+        const Eigen::Vector3d p(q.x(), q.y(), proxy.ground_z_m);
+        if (NoFlyClearance(floorless, nofly, p) < options.home_clearance_m) continue;
+        const double d = (q - centre).norm();
+        if (d < best_d - 1e-9) {
+          best_d = d;
+          best = p;
+        }
       }
     }
+    if (std::isfinite(best_d)) {
+      if (outside_roi_m) *outside_roi_m = grow;
+      return best;
+    }
   }
-  OFFSITE_REQUIRE(std::isfinite(best_d),
-                  "home: no point on the region's edge lies {} m outside the no-fly zone; give --home",
-                  options.home_clearance_m);
-  return best;
+  throw Error(fmt::format("home: no point on or up to {} m outside the region's edge lies {} m outside "
+                          "the no-fly zone; give --home",
+                          options.home_search_m, options.home_clearance_m));
 }
 
 // ---------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ struct SortieOptions {
   double transit_margin_m = 5.0;    // m, clearance kept above a prism when crossing it
   double home_clearance_m = 5.0;    // m, a default home point keeps this far outside the zone
   double home_step_m = 2.0;         // m, spacing of candidate home points on the ROI edge
+  double home_search_m = 200.0;     // m, how far outside the ROI edge a default home may lie
   bool Check() const;
   double BudgetS() const { return battery_min * 60.0 * (1.0 - reserve_fraction); }
   Json ToJson() const;
@@ -77,10 +78,13 @@ std::vector<Eigen::Vector3d> TransitRoute(const Eigen::Vector3d& home, const Eig
                                           const Proxy& proxy, const NoFlyOptions& nofly,
                                           double margin_m, double* transit_z_m = nullptr);
 
-// A default home point: on the ROI edge (sampled every step), at least `clearance_m` outside
-// every dilated footprint, nearest the centroid of the views. Throws when none qualifies.
+// A default home point: on the ROI edge (sampled every home_step_m), at least
+// home_clearance_m outside every dilated footprint, nearest the centroid of the views. Where
+// buildings crowd the edge, the edge of the ROI grown by one step at a time (up to
+// home_search_m) is searched; `outside_roi_m` receives how far out. Throws when none qualifies.
 Eigen::Vector3d DefaultHome(const Proxy& proxy, const NoFlyOptions& nofly,
-                            const std::vector<View>& views, const SortieOptions& options);
+                            const std::vector<View>& views, const SortieOptions& options,
+                            double* outside_roi_m = nullptr);
 
 // Horizontal clearance of a ground point from the dilated prisms (the altitude floor does
 // not apply to take-off and landing).

@@ -52,6 +52,24 @@ void FramePoints(const std::vector<Eigen::Vector3d>& points, const PictureOption
     d = std::max({d, std::abs(q.x()) / tx - q.z(), std::abs(q.y()) / ty - q.z(), 1e-3 - q.z()});
   }
   d = std::max(d, 1.0);
+  // Perspective makes the projected content lopsided: zoom and shift the principal point so
+  // that it fills the image up to the margin, centred.
+  double x_lo = 1e30, x_hi = -1e30, y_lo = 1e30, y_hi = -1e30;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = r.transpose() * (p - centre);
+    const double z = q.z() + d;
+    x_lo = std::min(x_lo, q.x() / z);
+    x_hi = std::max(x_hi, q.x() / z);
+    y_lo = std::min(y_lo, q.y() / z);
+    y_hi = std::max(y_hi, q.y() / z);
+  }
+  const double half_x = std::max(0.5 * (x_hi - x_lo), 1e-9);
+  const double half_y = std::max(0.5 * (y_hi - y_lo), 1e-9);
+  const double f = std::min((1.0 - 2.0 * options.margin) * 0.5 * cam.width / half_x,
+                            (1.0 - 2.0 * options.margin) * 0.5 * cam.height / half_y);
+  cam.fx = cam.fy = f;
+  cam.cx = 0.5 * cam.width - f * 0.5 * (x_lo + x_hi);
+  cam.cy = 0.5 * cam.height - f * 0.5 * (y_lo + y_hi);
   *camera = cam;
   world_from_cam->setIdentity();
   world_from_cam->linear() = r;
@@ -88,7 +106,7 @@ PlanPictureResult RenderPlanPicture(const PlanPictureInput& input, const Picture
   const Eigen::AlignedBox3d mesh_box = input.mesh->Bounds();
   const double diagonal = mesh_box.diagonal().norm();
   const double frustum_depth =
-      options.frustum_depth_m > 0 ? options.frustum_depth_m : 0.02 * diagonal;
+      options.frustum_depth_m > 0 ? options.frustum_depth_m : 0.015 * diagonal;
   Overlays overlays;
   overlays.point_size_px = options.point_size_px;
   overlays.line_width_px = options.line_width_px;

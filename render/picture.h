@@ -28,8 +28,8 @@ struct PictureOptions {
   double fov_deg = 40.0;            // deg, horizontal field of view (top view: top_fov_deg)
   double top_fov_deg = 25.0;        // deg, narrower for the top view (less lean of walls)
   double margin = 0.04;             // fraction of the image kept free around the framed bounds
-  double frustum_depth_m = 0;       // m, depth of each view's frustum; 0 = 2% of the diagonal
-  double point_size_px = 3.0;       // px, sample discs
+  double frustum_depth_m = 0;       // m, depth of each view's frustum; 0 = 1.5% of the diagonal
+  double point_size_px = 4.0;       // px, sample discs
   double line_width_px = 1.5;       // px, frusta and tour
   bool show_views = true;
   bool show_path = true;
@@ -40,7 +40,8 @@ struct PictureOptions {
 };
 
 // A camera of width_px x height_px looking along (yaw, pitch) (or down, for top_view) placed
-// so that every point of `points` lies inside the image with the options' margin.
+// so that every point of `points` lies inside the image with the options' margin; focal
+// length and principal point are then set so that they fill it, centred.
 void FramePoints(const std::vector<Eigen::Vector3d>& points, const PictureOptions& options,
                  PinholeCamera* camera, Eigen::Isometry3d* world_from_cam);
 

@@ -30,7 +30,12 @@ struct ProxyOptions {
   int max_layers = 4;                // layers per building at most
   double layer_min_step_m = 3.0;     // metres an upper layer must stand above the one below
   double layer_min_area_m2 = 25.0;   // m^2; smaller high parts stay roof detail
+  bool split_by_building_id = true;  // when the mesh has per-triangle building ids, regions
+                                     // follow them (touching buildings stay apart, as on a map)
   std::optional<double> ground_z_m;  // metres, local frame; unset = the scene's ground_z_m
+  std::string ground = "auto";       // building cells stand min_height_m above: "terrain" (the
+                                     // nearest ground-labelled cell), "plane" (ground_z_m), or
+                                     // "auto" (terrain when the mesh labels ground triangles)
   double raster_margin_m = 0.0;      // metres; the height map covers the ROI grown by this
   bool skip_vegetation = true;       // rays pass through vegetation-labelled triangles
   double height_noise = 0.0;         // E_r of Eq. 10; 0 = exact heights
@@ -74,8 +79,12 @@ struct ProxyBuildResult {
   int skipped_no_height = 0;        // GeoJSON: buildings without a usable height
   HeightNoiseStats noise;           // what ApplyHeightNoise did
 
-  // Timings, seconds.
-  double raster_s = 0, regions_s = 0, outlines_s = 0, total_s = 0;
+  bool used_building_ids = false;   // regions followed the mesh's building ids
+  std::string ground_model;         // "terrain" or "plane": what heights were measured from
+  double terrain_min_z_m = 0, terrain_max_z_m = 0;  // range of the terrain (terrain model)
+
+  // Timings, seconds (read_s: GeoJSON parsing and repair; raster_s: the height map).
+  double read_s = 0, raster_s = 0, regions_s = 0, outlines_s = 0, total_s = 0;
 
   int num_buildings() const { return static_cast<int>(proxy.buildings.size()); }
   int num_layers() const { return static_cast<int>(proxy.NumLayers()); }

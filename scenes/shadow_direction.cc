@@ -23,7 +23,8 @@ bool ShadowDirectionOptions::Check() const {
          theta_deg <= 10 && std::isfinite(min_line_length_m) && min_line_length_m > 0 &&
          std::isfinite(footprint_exclusion_px) && footprint_exclusion_px >= 0 && max_lines > 0 &&
          num_directions > 0 && std::isfinite(peak_separation_deg) && peak_separation_deg > 0 &&
-         peak_separation_deg < 90;
+         peak_separation_deg < 90 && std::isfinite(scan_step_deg) && scan_step_deg >= 0 &&
+         scan_step_deg <= 90;
 }
 
 ShadowDirectionOptions ShadowDirectionOptions::FromJson(const Json& j, const std::string& context,
@@ -37,6 +38,7 @@ ShadowDirectionOptions ShadowDirectionOptions::FromJson(const Json& j, const std
   r.Get("max_lines", &o.max_lines);
   r.Get("num_directions", &o.num_directions);
   r.Get("peak_separation_deg", &o.peak_separation_deg);
+  r.Get("scan_step_deg", &o.scan_step_deg);
   r.Finish();
   OFFSITE_REQUIRE(o.Check(), "{}: invalid shadow direction options", context);
   return o;
@@ -49,7 +51,8 @@ Json ShadowDirectionOptions::ToJson() const {
               {"footprint_exclusion_px", footprint_exclusion_px},
               {"max_lines", max_lines},
               {"num_directions", num_directions},
-              {"peak_separation_deg", peak_separation_deg}};
+              {"peak_separation_deg", peak_separation_deg},
+              {"scan_step_deg", scan_step_deg}};
 }
 
 Json ShadowDirections::SummaryJson() const {

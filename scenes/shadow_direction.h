@@ -22,6 +22,8 @@ struct ShadowDirectionOptions {
   int max_lines = 400;                 // strongest Hough lines accumulated
   int num_directions = 4;              // dominant orientations reported
   double peak_separation_deg = 10.0;   // degrees between reported orientations at least
+  double scan_step_deg = 5.0;          // choosing the azimuth automatically: also score every
+                                       // direction at this step (0 = Hough candidates only)
 
   bool Check() const;
   static ShadowDirectionOptions FromJson(const Json& j, const std::string& context,

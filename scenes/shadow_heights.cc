@@ -266,23 +266,93 @@ ShadowHeightResult MeasureShadowHeights(const ShadowMask& mask,
   return out;
 }
 
+double ShadowExplanationScore(const ShadowMask& mask, const std::vector<Polygon>& footprints_px,
+                              const std::vector<int32_t>& building_index,
+                              const ShadowHeightResult& result, const ShadowHeightOptions& options) {
+  const int w = mask.width, h = mask.height;
+  const Vec2 d = result.shadow_dir_px;
+  std::vector<uint8_t> predicted(static_cast<size_t>(w) * h, 0), region(predicted.size(), 0);
+  bool any = false;
+  for (const BuildingShadow& b : result.buildings) {
+    if (!b.measured) continue;
+    any = true;
+    const Ring& ring = footprints_px[b.index].outer;
+    const double orientation = SignedArea(ring) >= 0 ? 1.0 : -1.0;
+    const double reach = 1.5 * b.shadow_length_px + 3.0;
+    for (size_t e = 0; e < ring.size(); ++e) {
+      const Vec2 a = ring[e], c = ring[(e + 1) % ring.size()];
+      const double len = (c - a).norm();
+      if (len < 1e-9) continue;
+      const Vec2 t = (c - a) / len;
+      const double facing = (orientation * Vec2(t.y(), -t.x())).dot(d);
+      const int samples = std::max(1, static_cast<int>(std::ceil(len / options.ray_spacing_px)));
+      for (int s = 0; s <= samples; ++s) {
+        const Vec2 p = a + (c - a) * (static_cast<double>(s) / samples);
+        // The region where shadows of this building could be: a band around it.
+        for (double u = 0; u <= reach; u += 0.5) {
+          for (double side : {-1.0, 1.0}) {
+            if (side < 0 && u > 3.0) continue;
+            const Vec2 q = p + side * u * d;
+            const int x = static_cast<int>(std::floor(q.x())), y = static_cast<int>(std::floor(q.y()));
+            if (x >= 0 && y >= 0 && x < w && y < h) region[static_cast<size_t>(y) * w + x] = 1;
+          }
+        }
+        if (facing < options.min_facing_cos) continue;
+        for (double u = 0; u <= b.shadow_length_px; u += 0.5) {
+          const Vec2 q = p + u * d;
+          const int x = static_cast<int>(std::floor(q.x())), y = static_cast<int>(std::floor(q.y()));
+          if (x < 0 || y < 0 || x >= w || y >= h) break;
+          predicted[static_cast<size_t>(y) * w + x] = 1;
+        }
+      }
+    }
+  }
+  if (!any) return 0;
+  int64_t inter = 0, uni = 0;
+  for (size_t i = 0; i < predicted.size(); ++i) {
+    if (building_index[i] >= 0) continue;
+    const bool p = predicted[i], m = mask.mask[i] && region[i];
+    inter += p && m;
+    uni += p || m;
+  }
+  return uni > 0 ? static_cast<double>(inter) / uni : 0.0;
+}
+
 std::vector<DirectionCandidate> RankShadowDirections(const ShadowDirections& directions,
                                                      const ShadowMask& mask,
                                                      const std::vector<Polygon>& footprints_px,
                                                      const std::vector<int32_t>& building_index,
-                                                     const ShadowHeightOptions& options) {
+                                                     const ShadowHeightOptions& options,
+                                                     double scan_step_deg) {
+  auto evaluate = [&](double angle, const std::string& origin, double votes) {
+    DirectionCandidate c;
+    c.image_angle_deg = std::fmod(std::fmod(angle, 360.0) + 360.0, 360.0);
+    c.origin = origin;
+    c.hough_votes = votes;
+    const ShadowHeightResult r =
+        MeasureShadowHeights(mask, footprints_px, building_index,
+                             ImageAngleToDirection(c.image_angle_deg), 1.0, 45.0, options);
+    c.ray_agreement = r.Score();
+    c.measured = r.measured;
+    c.score = ShadowExplanationScore(mask, footprints_px, building_index, r, options);
+    return c;
+  };
   std::vector<DirectionCandidate> out;
-  for (const LineOrientation& o : directions.dominant) {
-    for (double sense : {0.0, 180.0}) {
-      DirectionCandidate c;
-      c.image_angle_deg = std::fmod(o.image_angle_deg + sense, 360.0);
-      c.hough_votes = o.votes;
-      const ShadowHeightResult r =
-          MeasureShadowHeights(mask, footprints_px, building_index,
-                               ImageAngleToDirection(c.image_angle_deg), 1.0, 45.0, options);
-      c.score = r.Score();
-      c.measured = r.measured;
-      out.push_back(c);
+  for (const LineOrientation& o : directions.dominant)
+    for (double sense : {0.0, 180.0}) out.push_back(evaluate(o.image_angle_deg + sense, "hough", o.votes));
+  if (scan_step_deg > 0)
+    for (double a = 0; a < 360.0 - 1e-9; a += scan_step_deg) out.push_back(evaluate(a, "scan", 0));
+  auto best = [&]() {
+    return *std::max_element(out.begin(), out.end(), [](const DirectionCandidate& a, const DirectionCandidate& b) {
+      return a.score < b.score;
+    });
+  };
+  if (!out.empty()) {
+    for (double step : {1.0, 0.25}) {
+      const DirectionCandidate b = best();
+      const double span = step == 1.0 ? std::max(2.0, scan_step_deg) : 1.0;
+      for (double a = b.image_angle_deg - span; a <= b.image_angle_deg + span + 1e-9; a += step)
+        if (std::abs(a - b.image_angle_deg) > 1e-9) out.push_back(evaluate(a, "refined", 0));
     }
   }
   std::stable_sort(out.begin(), out.end(), [](const DirectionCandidate& a, const DirectionCandidate& b) {

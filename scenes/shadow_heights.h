@@ -105,17 +105,32 @@ ShadowHeightResult MeasureShadowHeights(const ShadowMask& mask,
 // A candidate shadow direction from a Hough orientation and its score.
 struct DirectionCandidate {
   double image_angle_deg = 0;  // direction (with sense), clockwise from image up, [0, 360)
-  double hough_votes = 0;
-  double score = 0;            // ShadowHeightResult::Score along it
+  std::string origin;          // "hough" (a dominant orientation), "scan" or "refined"
+  double hough_votes = 0;      // of its Hough orientation (0 for scanned directions)
+  double score = 0;            // ShadowExplanationScore along it
+  double ray_agreement = 0;    // ShadowHeightResult::Score along it
   int measured = 0;
 };
 
-// Both senses of each dominant orientation, scored by measuring along them; the best first.
+// How well a direction and the lengths measured along it explain the detected shadows: the
+// intersection over union of the mask (within reach of the measured footprints) and the
+// shadow predicted by sweeping every measured footprint's sun-opposite walls by its L_s.
+// In [0, 1]; 0 when nothing was measured.
+double ShadowExplanationScore(const ShadowMask& mask, const std::vector<Polygon>& footprints_px,
+                              const std::vector<int32_t>& building_index,
+                              const ShadowHeightResult& result, const ShadowHeightOptions& options);
+
+// Candidate shadow directions, best first: both senses of each dominant Hough orientation
+// and, when scan_step_deg > 0, a scan of all directions at that step; the best is refined
+// to 0.25 deg. Scored by ShadowExplanationScore (the side edges of a grid city's shadows are
+// often outvoted in the Hough accumulator by edges parallel to the streets, so the Hough
+// peaks alone can miss the sun's direction: the scan keeps the choice honest).
 std::vector<DirectionCandidate> RankShadowDirections(const ShadowDirections& directions,
                                                      const ShadowMask& mask,
                                                      const std::vector<Polygon>& footprints_px,
                                                      const std::vector<int32_t>& building_index,
-                                                     const ShadowHeightOptions& options);
+                                                     const ShadowHeightOptions& options,
+                                                     double scan_step_deg = 5.0);
 
 // Unit image direction of an image angle (clockwise from up) and back.
 Vec2 ImageAngleToDirection(double image_angle_deg);

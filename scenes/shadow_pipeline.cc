@@ -73,12 +73,17 @@ Json ShadowHeightsRun::SunJson() const {
   }
   if (!candidates.empty()) {
     Json c = Json::array();
-    for (const DirectionCandidate& d : candidates)
+    for (size_t i = 0; i < candidates.size() && i < 12; ++i) {
+      const DirectionCandidate& d = candidates[i];
       c.push_back({{"shadow_image_angle_deg", d.image_angle_deg},
+                   {"origin", d.origin},
                    {"hough_votes", d.hough_votes},
                    {"score", d.score},
+                   {"ray_agreement", d.ray_agreement},
                    {"measured_buildings", d.measured}});
-    j["direction_candidates"] = c;
+    }
+    j["direction_candidates"] = c;  // the best 12
+    j["direction_candidates_scored"] = candidates.size();
   }
   return j;
 }
@@ -236,7 +241,8 @@ ShadowHeightsRun RunShadowHeights(const ImageF32& image, const Georef& georef,
       run.azimuth_source = "hough";
       OFFSITE_REQUIRE(run.directions.has_value(), "{}: {}", image_name, run.directions_error);
       run.candidates = RankShadowDirections(*run.directions, run.mask, run.parts_px,
-                                            run.building_index, options.heights);
+                                            run.building_index, options.heights,
+                                            options.direction.scan_step_deg);
       OFFSITE_REQUIRE(!run.candidates.empty() && run.candidates[0].score > 0,
                       "{}: no Hough direction lets a footprint's rays run through shadow; give "
                       "the sun's azimuth with --sun-azimuth-deg",

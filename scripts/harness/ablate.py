@@ -121,8 +121,8 @@ def write_ablation(kind, run_dir, rows, meta, args):
             md.append("|---|---|---|%s---|---|---|---|" % ("---|---|" if extra else ""))
             groups, vals = [], []
             for r in srows:
-                H = _plan_figure(r["job"], run_dir, "reconstructability.H_final")
-                R = _plan_figure(r["job"], run_dir, "reconstructability.R_final")
+                H = _plan_figure(r["job"], run_dir, "final.H")
+                R = _plan_figure(r["job"], run_dir, "final.R")
                 comp = " / ".join("%.2f" % (100 * c) for c in r["completeness"]) if r["completeness"] else "-"
                 md.append("| %s | %s | %s | %s%s | %s | %s | %s |" % (
                     r[key], r["views"], "%.0f" % r["path_m"] if r["path_m"] else "-",

@@ -74,6 +74,7 @@ TEST(MeshFiles, PlyRoundTripKeepsTrianglesLabelsAndColours) {
   ASSERT_EQ(r.num_vertices(), m.num_vertices());
   ExpectSameTriangles(m, r);
   EXPECT_EQ(r.triangle_labels, m.triangle_labels);
+  EXPECT_EQ(r.triangle_building_ids, m.triangle_building_ids);
   ASSERT_EQ(r.vertex_colors.size(), m.vertex_colors.size());
   for (size_t i = 0; i < m.vertex_colors.size(); ++i)
     EXPECT_NEAR((r.vertex_colors[i] - m.vertex_colors[i]).cwiseAbs().maxCoeff(), 0, 1.0 / 255);
@@ -294,8 +295,12 @@ TEST(Scenes, RoiFromConfigOrMeshBoundsWithMargin) {
   }
   const Scene b = LoadScene((dir / "b.json").string());
   EXPECT_NEAR(b.roi.Area(), 24, 1e-9);
-  // PLY keeps labels but not building ids: buildings come from connected components.
-  EXPECT_EQ(b.num_buildings, 3);  // the box wall+roof, the loose wall triangle, the detail
+  EXPECT_EQ(b.num_buildings, 2);  // the ids stored in the PLY
+  // Without stored ids (STL), buildings are the connected components of non-ground faces:
+  // the box's wall and roof, the loose wall triangle, the loose detail triangle.
+  WriteMeshFile((dir / "m.stl").string(), SmallMesh());
+  const Scene c = LoadScene((dir / "m.stl").string());
+  EXPECT_EQ(c.num_buildings, 3);
 }
 
 TEST(Scenes, LabelsAreInferredWhenAFileHasNone) {
