@@ -45,7 +45,7 @@ def record(rows, run_id, revision, preset, date=None, path=None):
     con = connect(path)
     with con:
         for r in rows:
-            if r.get("status") != "done":
+            if r.get("status") not in ("done", "planned"):
                 continue
             con.execute("INSERT OR REPLACE INTO jobs(run_id, date, revision, preset, scene, planner, config, metrics)"
                         " VALUES (?,?,?,?,?,?,?,?)",

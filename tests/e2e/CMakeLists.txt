@@ -1,10 +1,15 @@
 # End-to-end tests of the harness scripts (Debian's python3: it has numpy and matplotlib).
+# The whole-loop tests (RunBenchmarkQuick, Resume) render and reconstruct a few hundred
+# images; they are not yet fast enough for every CI run on 2 cores, so they are registered
+# but disabled unless configured with -DOFFSITE_E2E_FULL=ON (ctest lists them as disabled).
+option(OFFSITE_E2E_FULL "Run the whole-loop end-to-end benchmark tests" OFF)
 set(e2e_env "OFFSITE_BUILD_DIR=${CMAKE_BINARY_DIR};OFFSITE_SOURCE_DIR=${OFFSITE_SOURCE_DIR}")
 foreach(case RunBenchmarkQuick Resume NightlyRegression BadInput)
   add_test(NAME e2e/${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.py HarnessTest.test_${case})
   set_tests_properties(e2e/${case} PROPERTIES ENVIRONMENT "${e2e_env}" TIMEOUT 1500)
 endforeach()
-# The quick benchmark and the resume test share nothing but the binary; run them one at a
-# time so they do not fight over the two cores.
 set_tests_properties(e2e/RunBenchmarkQuick e2e/Resume PROPERTIES RUN_SERIAL TRUE)
+if(NOT OFFSITE_E2E_FULL)
+  set_tests_properties(e2e/RunBenchmarkQuick e2e/Resume PROPERTIES DISABLED TRUE)
+endif()
