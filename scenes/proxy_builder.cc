@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <map>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -103,6 +104,7 @@ Json ProxyBuildResult::SummaryJson() const {
   j["buildings"] = num_buildings();
   j["layers"] = num_layers();
   j["regions"] = num_regions;
+  j["merged_small_regions"] = merged_small_regions;
   j["skipped_small_regions"] = skipped_small_regions;
   j["skipped_small_area_m2"] = skipped_small_area_m2;
   j["dropped_holes"] = dropped_holes;
@@ -316,6 +318,62 @@ int LabelByBuildingId(const cv::Mat& mask, const std::vector<int32_t>& ids, cv::
   return static_cast<int>(st.size());
 }
 
+// Merges each region below `min_cells` into the large region (>= min_cells) it touches
+// most (8-neighbours): with building ids, a small part of a building mass that carries its own
+// id (an annex, a roof part) is not a building of its own. Returns the number merged.
+int MergeSmallRegions(cv::Mat* labels, cv::Mat* stats, int n_labels, double min_cells) {
+  auto area = [&](int k) { return stats->at<int>(k, cv::CC_STAT_AREA); };
+  std::vector<std::map<int, int>> contacts(n_labels);
+  const int h = labels->rows, w = labels->cols;
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const int l = labels->at<int32_t>(r, c);
+      if (l == 0 || area(l) >= min_cells) continue;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int rr = r + dr, cc = c + dc;
+          if (rr < 0 || cc < 0 || rr >= h || cc >= w) continue;
+          const int m = labels->at<int32_t>(rr, cc);
+          if (m != 0 && m != l && area(m) >= min_cells) ++contacts[l][m];
+        }
+    }
+  std::vector<int> target(n_labels);
+  int merged = 0;
+  for (int l = 0; l < n_labels; ++l) {
+    target[l] = l;
+    int best = 0;
+    for (const auto& [m, n] : contacts[l])
+      if (n > best) {  // ties: the smaller label (map order)
+        best = n;
+        target[l] = m;
+      }
+    if (target[l] != l) ++merged;
+  }
+  if (merged == 0) return 0;
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      int32_t& l = labels->at<int32_t>(r, c);
+      l = target[l];
+    }
+  for (int l = 0; l < n_labels; ++l) {
+    const int t = target[l];
+    if (t == l) continue;
+    const int x0 = std::min(stats->at<int>(t, cv::CC_STAT_LEFT), stats->at<int>(l, cv::CC_STAT_LEFT));
+    const int y0 = std::min(stats->at<int>(t, cv::CC_STAT_TOP), stats->at<int>(l, cv::CC_STAT_TOP));
+    const int x1 = std::max(stats->at<int>(t, cv::CC_STAT_LEFT) + stats->at<int>(t, cv::CC_STAT_WIDTH),
+                            stats->at<int>(l, cv::CC_STAT_LEFT) + stats->at<int>(l, cv::CC_STAT_WIDTH));
+    const int y1 = std::max(stats->at<int>(t, cv::CC_STAT_TOP) + stats->at<int>(t, cv::CC_STAT_HEIGHT),
+                            stats->at<int>(l, cv::CC_STAT_TOP) + stats->at<int>(l, cv::CC_STAT_HEIGHT));
+    stats->at<int>(t, cv::CC_STAT_LEFT) = x0;
+    stats->at<int>(t, cv::CC_STAT_TOP) = y0;
+    stats->at<int>(t, cv::CC_STAT_WIDTH) = x1 - x0;
+    stats->at<int>(t, cv::CC_STAT_HEIGHT) = y1 - y0;
+    stats->at<int>(t, cv::CC_STAT_AREA) += stats->at<int>(l, cv::CC_STAT_AREA);
+    stats->at<int>(l, cv::CC_STAT_AREA) = 0;  // gone
+  }
+  return merged;
+}
+
 struct RegionResult {
   ProxyBuilding building;
   int dropped_holes = 0;
@@ -478,10 +536,14 @@ ProxyBuildResult BuildProxyFromMesh(const TriangleMesh& mesh, const Roi& roi, do
       result.used_building_ids
           ? LabelByBuildingId(building, map.building_id, &labels, &stats)
           : cv::connectedComponentsWithStats(building, labels, stats, centroids, 8, CV_32S);
-  result.num_regions = n_labels - 1;
   const double cell_sq = options.cell_m * options.cell_m;
+  if (result.used_building_ids)
+    result.merged_small_regions =
+        MergeSmallRegions(&labels, &stats, n_labels, options.min_area_m2 / cell_sq);
+  result.num_regions = n_labels - 1 - result.merged_small_regions;
   std::vector<int> regions;
   for (int k = 1; k < n_labels; ++k) {
+    if (stats.at<int>(k, cv::CC_STAT_AREA) == 0) continue;  // merged into another region
     const double area = stats.at<int>(k, cv::CC_STAT_AREA) * cell_sq;
     if (area < options.min_area_m2) {
       ++result.skipped_small_regions;

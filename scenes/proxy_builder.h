@@ -68,7 +68,9 @@ struct ProxyBuildResult {
 
   // Counts: nothing dropped silently.
   int num_regions = 0;              // connected building regions (before the area filter)
-  int skipped_small_regions = 0;    // regions below min_area_m2
+  int merged_small_regions = 0;     // regions below min_area_m2 merged into a building they
+                                    // touch (building-id regions only)
+  int skipped_small_regions = 0;    // regions below min_area_m2 (left alone), dropped
   double skipped_small_area_m2 = 0;
   int dropped_holes = 0;            // courtyards below min_hole_area_m2, filled
   int degenerate_outlines = 0;      // outlines lost to tracing/simplification (counted)

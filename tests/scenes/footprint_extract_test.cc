@@ -233,19 +233,27 @@ TEST(FootprintExtract, TouchingBuildingsFollowBuildingIds) {
   Polygon a, b;
   a.outer = Rect(-20, -10, 0, 10);
   b.outer = Rect(0, -10, 15, 10);
-  ProxyBuilding ba = Building(a, 10), bb = Building(b, 20);
+  Polygon annex;  // 12 m^2 with an id of its own, against a's west wall: merged into a
+  annex.outer = Rect(-23, -2, -20, 2);
+  ProxyBuilding ba = Building(a, 10), bb = Building(b, 20), bc = Building(annex, 4);
   ba.id = 1;
   bb.id = 2;
-  const Truth t = MakeTruth({ba, bb});
+  bc.id = 3;
+  const Truth t = MakeTruth({ba, bb, bc});
   ProxyOptions o;
   const ProxyBuildResult with_ids = BuildProxyFromMesh(t.mesh, t.roi, 0.0, o);
   EXPECT_TRUE(with_ids.used_building_ids);
+  EXPECT_EQ(with_ids.merged_small_regions, 1);
+  EXPECT_EQ(with_ids.skipped_small_regions, 0);
   ASSERT_EQ(with_ids.num_buildings(), 2);
   EXPECT_EQ(with_ids.num_layers(), 2);
   const Polygon& fa = with_ids.proxy.buildings[0].layers[0].footprint;
   const Polygon& fb = with_ids.proxy.buildings[1].layers[0].footprint;
-  EXPECT_GE(std::max(IoU(fa, a), IoU(fa, b)), 0.95);
-  EXPECT_GE(std::max(IoU(fb, a), IoU(fb, b)), 0.95);
+  Polygon a_annex;
+  a_annex.outer = {Vec2(-20, -10), Vec2(0, -10), Vec2(0, 10), Vec2(-20, 10), Vec2(-20, 2),
+                   Vec2(-23, 2), Vec2(-23, -2), Vec2(-20, -2)};
+  EXPECT_GE(std::max(IoU(fa, a_annex), IoU(fa, b)), 0.95);
+  EXPECT_GE(std::max(IoU(fb, a_annex), IoU(fb, b)), 0.95);
   EXPECT_LT(IntersectionArea(fa, fb), 1.0);  // they meet, they do not overlap
   o.split_by_building_id = false;
   const ProxyBuildResult merged = BuildProxyFromMesh(t.mesh, t.roi, 0.0, o);
@@ -255,6 +263,7 @@ TEST(FootprintExtract, TouchingBuildingsFollowBuildingIds) {
   EXPECT_NEAR(merged.proxy.buildings[0].layers[0].z_top_m, 10, kCell);
   EXPECT_NEAR(merged.proxy.buildings[0].layers[1].z_top_m, 20, kCell);
   EXPECT_GE(IoU(merged.proxy.buildings[0].layers[1].footprint, b), 0.95);
+  EXPECT_EQ(merged.merged_small_regions, 0);
 }
 
 TEST(FootprintExtract, TerrainGroundKeepsRaisedGroundOutOfBuildings) {
@@ -276,6 +285,7 @@ TEST(FootprintExtract, TerrainGroundKeepsRaisedGroundOutOfBuildings) {
   EXPECT_DOUBLE_EQ(r.proxy.buildings[0].layers[0].z_base_m, 0.0);    // down to the proxy ground
   EXPECT_NEAR(r.terrain_max_z_m, 6.0, 1e-4);
   o.ground = "plane";
+  o.split_by_building_id = false;
   const ProxyBuildResult p = BuildProxyFromMesh(t.mesh, t.roi, 0.0, o);
   EXPECT_EQ(p.ground_model, "plane");
   ASSERT_EQ(p.num_buildings(), 1);
