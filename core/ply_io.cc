@@ -278,12 +278,14 @@ PlyData ReadPly(const std::string& path) {
         }
       }
     } else if (e.name == "face") {
-      int il = -1;
-      for (size_t k = 0; k < e.props.size(); ++k)
+      int il = -1, ib = -1;
+      for (size_t k = 0; k < e.props.size(); ++k) {
         if (e.props[k].name == "label") il = k;
+        if (e.props[k].name == "building") ib = k;  // as WriteMeshPly writes it
+      }
       for (size_t i = 0; i < e.count; ++i) {
         std::vector<int> idx;
-        int label = 0;
+        int label = 0, building = -1;
         for (size_t k = 0; k < e.props.size(); ++k) {
           const Property& p = e.props[k];
           if (p.is_list) {
@@ -294,11 +296,13 @@ PlyData ReadPly(const std::string& path) {
           } else {
             const double v = reader.Read(p.type);
             if (static_cast<int>(k) == il) label = static_cast<int>(v);
+            if (static_cast<int>(k) == ib) building = static_cast<int>(v);
           }
         }
         for (size_t j = 1; j + 1 < idx.size(); ++j) {
           out.triangles.emplace_back(idx[0], idx[j], idx[j + 1]);
           if (il >= 0) out.face_labels.push_back(label);
+          if (ib >= 0) out.face_building_ids.push_back(building);
         }
       }
     } else {

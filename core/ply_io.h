@@ -33,6 +33,7 @@ struct PlyData {
   PointCloud vertices;
   std::vector<Eigen::Vector3i> triangles;
   std::vector<int32_t> face_labels;  // from a "label" face property, if present
+  std::vector<int32_t> face_building_ids;  // from a "building" face property, if present
 };
 PlyData ReadPly(const std::string& path);
 

@@ -1,5 +1,5 @@
-// Mesh files: PLY through core's strict reader/writer (keeps labels, building ids (read
-// here) and colours, and detects truncation exactly), OBJ written here (vertex colours, one object per building
+// Mesh files: PLY through core's strict reader/writer (keeps labels, building ids and
+// colours, and detects truncation exactly), OBJ written here (vertex colours, one object per building
 // and label), everything else through assimp (import: any format it knows; export: glb,
 // gltf-embedded, stl).
 #include <assimp/Exporter.hpp>
@@ -11,10 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <map>
 #include <regex>
 #include <tuple>
@@ -56,82 +53,6 @@ bool ParseGroupName(const std::string& name, int* building, SurfaceLabel* label)
   return false;
 }
 
-// Building ids from a binary little-endian PLY with a fixed-size face record (as WriteMeshPly
-// writes: "list uchar int vertex_indices" with 3 indices, then scalar properties including
-// "int building"). core's ReadPly keeps labels but not this property. Returns empty when
-// the file has no such property or another layout (nothing to recover then).
-std::vector<int32_t> ReadPlyBuildingIds(const std::string& path, size_t num_faces) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  bool binary_le = false, in_face = false, in_vertex = false, fixed = true;
-  size_t vertex_bytes = 0, face_bytes = 0, building_offset = 0, nv = 0, nf = 0;
-  bool has_building = false;
-  auto type_size = [](const std::string& t) -> size_t {
-    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-    if (t == "double" || t == "float64") return 8;
-    return 0;
-  };
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream ls(line);
-    std::string kw;
-    ls >> kw;
-    if (kw == "format") {
-      std::string f;
-      ls >> f;
-      binary_le = f == "binary_little_endian";
-    } else if (kw == "element") {
-      std::string name;
-      size_t count = 0;
-      ls >> name >> count;
-      in_vertex = name == "vertex";
-      in_face = name == "face";
-      if (in_vertex) nv = count;
-      if (in_face) nf = count;
-      if (!in_vertex && !in_face) fixed = false;
-    } else if (kw == "property") {
-      std::string t;
-      ls >> t;
-      if (t == "list") {
-        std::string ct, it, name;
-        ls >> ct >> it >> name;
-        if (!in_face || name.rfind("vertex_ind", 0) != 0 || ct != "uchar" || type_size(it) == 0) fixed = false;
-        face_bytes += 1 + 3 * type_size(it);  // triangles only (checked by the file size below)
-      } else {
-        std::string name;
-        ls >> name;
-        const size_t sz = type_size(t);
-        if (sz == 0) fixed = false;
-        if (in_vertex) vertex_bytes += sz;
-        if (in_face) {
-          if (name == "building" && sz == 4 && (t == "int" || t == "int32")) {
-            has_building = true;
-            building_offset = face_bytes;
-          }
-          face_bytes += sz;
-        }
-      }
-    } else if (kw == "end_header") {
-      break;
-    }
-  }
-  if (!binary_le || !fixed || !has_building || nf != num_faces) return {};
-  const std::streamoff data_start = in.tellg();
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size - data_start != static_cast<std::streamoff>(nv * vertex_bytes + nf * face_bytes)) return {};
-  std::vector<int32_t> ids(nf);
-  std::vector<char> record(face_bytes);
-  in.seekg(data_start + static_cast<std::streamoff>(nv * vertex_bytes));
-  for (size_t f = 0; f < nf; ++f) {
-    if (!in.read(record.data(), static_cast<std::streamsize>(face_bytes)) || record[0] != 3) return {};
-    std::memcpy(&ids[f], record.data() + building_offset, 4);
-  }
-  return ids;
-}
-
 TriangleMesh MeshFromPly(const std::string& path, std::vector<Eigen::Vector3d>* positions) {
   PlyData ply = ReadPly(path);
   TriangleMesh mesh;
@@ -142,7 +63,8 @@ TriangleMesh MeshFromPly(const std::string& path, std::vector<Eigen::Vector3d>* 
     for (const auto& c : ply.vertices.colors) mesh.vertex_colors.push_back(c.cast<float>() / 255.f);
   if (ply.vertices.normals.size() == ply.vertices.size()) mesh.vertex_normals = ply.vertices.normals;
   mesh.triangles = std::move(ply.triangles);
-  mesh.triangle_building_ids = ReadPlyBuildingIds(path, mesh.triangles.size());
+  if (ply.face_building_ids.size() == mesh.triangles.size())
+    mesh.triangle_building_ids = std::move(ply.face_building_ids);
   if (ply.face_labels.size() == mesh.triangles.size()) {
     mesh.triangle_labels.reserve(ply.face_labels.size());
     for (int l : ply.face_labels)

@@ -92,15 +92,15 @@ ProceduralScene GenerateBridge1(uint64_t seed, const Json& params, const std::st
   const Polygon a = RectPolygon(-45 + jx, -20 + jy, -15 + jx, 20 + jy);
   const int ida = b.NewBuilding();
   const Palette pal_a = RandomPalette(&rng);
-  FlatBlock(&b, a, 0, 36, 1.1, 6, ida, pal_a, office, &rng);
+  FlatBlock(&b, a, 36, 1.1, 6, ida, pal_a, office, &rng);
   b.Cylinder(Vec2(-40 + jx, 15 + jy), 0.35, 36, 48, 6, SurfaceLabel::kRoofDetail, ida, pal_a.detail);
   const int idb = b.NewBuilding();
   std::vector<Tier> tiers_b = {{RectPolygon(15 + jx, -15 + jy, 45 + jx, 25 + jy), 20},
                                {RectPolygon(19 + jx, -11 + jy, 41 + jx, 19 + jy), 30}};
-  SteppedTower(&b, tiers_b, 1.0, 4, idb, RandomPalette(&rng), office, &rng);
+  TieredBlock(&b, tiers_b, 1.0, true, 4, idb, RandomPalette(&rng), office, &rng);
   const int idc = b.NewBuilding();
   const Polygon c = RectPolygon(-48 + jx, 45 + jy, -20 + jx, 70 + jy);
-  FlatBlock(&b, c, 0, 16, 0.9, 3, idc, RandomPalette(&rng), office, &rng);
+  FlatBlock(&b, c, 16, 0.9, 3, idc, RandomPalette(&rng), office, &rng);
 
   // The glazed sky bridge A -> B: floor at 14 m, roof at 18 m (below B's 20 m podium
   // roof, so both ends meet walls); not a building (id -1).
@@ -160,7 +160,7 @@ ProceduralScene GenerateConcave1(uint64_t seed, const Json& params, const std::s
                  Vec2(30, 20),     Vec2(sw, 20),     Vec2(sw, slot_end),
                  Vec2(-sw, slot_end), Vec2(-sw, 20), Vec2(-30, 20)};
   const int id = b.NewBuilding();
-  LayeredBlock(&b, {{lower, cave_h}, {upper, 30}}, 1.1, 6, id, RandomPalette(&rng), office, &rng);
+  TieredBlock(&b, {{lower, cave_h}, {upper, 30}}, 1.1, false, 6, id, RandomPalette(&rng), office, &rng);
   Surroundings(&b, RoiOf(p.size_m), {upper}, 24, 14, p.surround_fill, HouseFacade(p.common.windows),
                &rng);
   return Finish(&b, p);
@@ -176,7 +176,7 @@ ProceduralScene GenerateConcave2(uint64_t seed, const Json& params, const std::s
   const double w = 70, d = 56, arm = 18 + rng.Uniform(-1, 1), base = 20;
   const Polygon u = Placed(UShape(w, d, arm, base), Vec2(0, 0), 0);
   const int id = b.NewBuilding();
-  FlatBlock(&b, u, 0, 24, 1.1, 8, id, RandomPalette(&rng), office, &rng);
+  FlatBlock(&b, u, 24, 1.1, 8, id, RandomPalette(&rng), office, &rng);
   Surroundings(&b, RoiOf(p.size_m), {u}, 24, 14, p.surround_fill, HouseFacade(p.common.windows),
                &rng);
   return Finish(&b, p);
@@ -195,7 +195,7 @@ ProceduralScene GenerateT1(uint64_t seed, const Json& params, const std::string&
                                    {RectPolygon(-hw + 3, -hw + 3, hw - 3, hw - 3), 112},
                                    {RectPolygon(-hw + 6, -hw + 6, hw - 6, hw - 6), 118}};
   const Palette pal = RandomPalette(&rng);
-  SteppedTower(&b, tiers, 1.0, 2, id, pal, office, &rng);
+  TieredBlock(&b, tiers, 1.0, true, 2, id, pal, office, &rng);
   b.Cylinder(Vec2(0, 0), 0.6, 118, 135, 8, SurfaceLabel::kRoofDetail, id, pal.detail);
   Surroundings(&b, RoiOf(p.size_m), {tiers[0].footprint}, 26, 15, p.surround_fill,
                HouseFacade(p.common.windows), &rng);

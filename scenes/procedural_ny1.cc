@@ -150,7 +150,7 @@ ProceduralScene GenerateNy1(uint64_t seed, const Json& params, const std::string
       } else {
         tiers.push_back({shaft, top});
       }
-      SteppedTower(&b, tiers, 1.1, rng.UniformInt(2, 5), id, pal, tower_facade, &rng);
+      TieredBlock(&b, tiers, 1.1, true, rng.UniformInt(2, 5), id, pal, tower_facade, &rng);
     } else if (kind == Kind::kMidRise) {
       const double h = rng.Uniform(15, 35);
       Polygon fp = site;
@@ -161,13 +161,14 @@ ProceduralScene GenerateNy1(uint64_t seed, const Json& params, const std::string
                            0.5 * (hi.y() - lo.y())),
                     (lo + hi) / 2, rng.Uniform() < 0.5 ? 0 : kPi);
       }
-      FlatBlock(&b, fp, 0, h, 1.0, rng.UniformInt(3, 7), id, pal, low_facade, &rng);
+      FlatBlock(&b, fp, h, 1.0, rng.UniformInt(3, 7), id, pal, low_facade, &rng);
       if (rng.Uniform() < 0.6) {
         // A water tank on legs-like base (a short drum on a wide drum), New York style.
         Vec2 lo, hi;
         BoundsOf(Inset(fp, 4).outer, &lo, &hi);
         if (hi.x() > lo.x() && hi.y() > lo.y()) {
-          const Vec2 c(rng.Uniform(lo.x(), hi.x()), rng.Uniform(lo.y(), hi.y()));
+          const double tx = rng.Uniform(lo.x(), hi.x());
+          const Vec2 c(tx, rng.Uniform(lo.y(), hi.y()));
           if (Contains(Inset(fp, 3.5), c)) {
             b.Cylinder(c, 1.0, h, h + 2.0, 8, SurfaceLabel::kRoofDetail, id, pal.detail);
             b.Cylinder(c, 2.2, h + 2.0, h + 5.5, 12, SurfaceLabel::kRoofDetail, id,
@@ -179,7 +180,7 @@ ProceduralScene GenerateNy1(uint64_t seed, const Json& params, const std::string
       // The lowest building (no roof units) tops out at min_height_m with its parapet.
       const bool lowest = k == lowest_lot;
       const double h = lowest ? min_height_m - 0.8 : rng.Uniform(min_height_m, 15);
-      FlatBlock(&b, site, 0, h, 0.8, lowest ? 0 : rng.UniformInt(1, 4), id, pal, low_facade,
+      FlatBlock(&b, site, h, 0.8, lowest ? 0 : rng.UniformInt(1, 4), id, pal, low_facade,
                 &rng);
     }
   }

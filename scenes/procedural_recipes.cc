@@ -22,7 +22,8 @@ int RoofClutter(MeshBuilder* b, const Polygon& area, double z, int count, double
   int placed = 0;
   for (int attempt = 0; attempt < count * 8 && placed < count; ++attempt) {
     Rect r;
-    r.centre = Vec2(rng->Uniform(lo.x(), hi.x()), rng->Uniform(lo.y(), hi.y()));
+    const double cx = rng->Uniform(lo.x(), hi.x());
+    r.centre = Vec2(cx, rng->Uniform(lo.y(), hi.y()));
     const double kind = rng->Uniform();
     double h;
     if (kind < 0.6) {  // AC unit
@@ -43,63 +44,40 @@ int RoofClutter(MeshBuilder* b, const Polygon& area, double z, int count, double
   return placed;
 }
 
-void FlatBlock(MeshBuilder* b, const Polygon& footprint, double z0, double top_z,
-               double parapet_m, int clutter, int building, const Palette& pal,
-               const FacadeStyle& facade, Random* rng, bool on_ground) {
-  b->Walls(footprint, z0, top_z, SurfaceLabel::kWall, building, pal.wall, &facade);
-  if (parapet_m > 0)
-    b->Walls(footprint, top_z, top_z + parapet_m, SurfaceLabel::kWall, building, pal.wall);
-  const double t = 0.3;
-  b->FlatRoof(footprint, top_z, parapet_m, t, building, pal.roof, pal.wall);
-  RoofClutter(b, footprint, top_z, clutter, t + 1.0, building, pal.detail, rng);
-  if (on_ground) b->AddGroundFootprint(footprint);
-}
-
-void SteppedTower(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m,
-                  int clutter_top, int building, const Palette& pal, const FacadeStyle& facade,
-                  Random* rng) {
+void TieredBlock(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m,
+                 bool terrace_parapets, int clutter, int building, const Palette& pal,
+                 const FacadeStyle& facade, Random* rng) {
   double z0 = 0;
-  const double t = 0.3;
+  const double t = 0.3;  // parapet thickness, metres
   for (size_t k = 0; k < tiers.size(); ++k) {
     const Tier& tier = tiers[k];
     const bool last = k + 1 == tiers.size();
+    const Polygon* up = last ? nullptr : &tiers[k + 1].footprint;
     b->Walls(tier.footprint, z0, tier.top_z_m, SurfaceLabel::kWall, building, pal.wall, &facade);
-    if (parapet_m > 0)
-      b->Walls(tier.footprint, tier.top_z_m, tier.top_z_m + parapet_m, SurfaceLabel::kWall,
-               building, pal.wall);
-    b->FlatRoof(tier.footprint, tier.top_z_m, parapet_m, t, building, pal.roof, pal.wall,
-                last ? nullptr : &tiers[k + 1].footprint);
-    if (last) RoofClutter(b, tier.footprint, tier.top_z_m, clutter_top, t + 1.0, building,
-                          pal.detail, rng);
-    z0 = tier.top_z_m;
-  }
-  if (!tiers.empty()) b->AddGroundFootprint(tiers.front().footprint);
-}
-
-void LayeredBlock(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m, int clutter,
-                  int building, const Palette& pal, const FacadeStyle& facade, Random* rng) {
-  double z0 = 0;
-  const double t = 0.3;
-  for (size_t k = 0; k < tiers.size(); ++k) {
-    const Tier& tier = tiers[k];
-    const bool last = k + 1 == tiers.size();
-    b->Walls(tier.footprint, z0, tier.top_z_m, SurfaceLabel::kWall, building, pal.wall, &facade);
-    if (last) {
+    if (last || terrace_parapets) {
       if (parapet_m > 0)
         b->Walls(tier.footprint, tier.top_z_m, tier.top_z_m + parapet_m, SurfaceLabel::kWall,
                  building, pal.wall);
-      b->FlatRoof(tier.footprint, tier.top_z_m, parapet_m, t, building, pal.roof, pal.wall);
+      b->FlatRoof(tier.footprint, tier.top_z_m, parapet_m, t, building, pal.roof, pal.wall, up);
+    } else {
+      for (const auto& terrace : Difference(tier.footprint, {*up}))
+        b->Cap(terrace, tier.top_z_m, true, SurfaceLabel::kRoof, building, pal.roof);
+    }
+    if (last) {
       RoofClutter(b, tier.footprint, tier.top_z_m, clutter, t + 1.0, building, pal.detail, rng);
     } else {
-      const Polygon& up = tiers[k + 1].footprint;
-      for (const auto& terrace : Difference(tier.footprint, {up}))
-        b->Cap(terrace, tier.top_z_m, true, SurfaceLabel::kRoof, building, pal.roof);
-      for (const auto& ceiling : Difference(up, {tier.footprint}))
+      for (const auto& ceiling : Difference(*up, {tier.footprint}))
         b->Cap(ceiling, tier.top_z_m, false, SurfaceLabel::kWall, building, pal.wall);
     }
     z0 = tier.top_z_m;
   }
   if (!tiers.empty()) b->AddGroundFootprint(tiers.front().footprint);
+}
+
+void FlatBlock(MeshBuilder* b, const Polygon& footprint, double top_z, double parapet_m,
+               int clutter, int building, const Palette& pal, const FacadeStyle& facade,
+               Random* rng) {
+  TieredBlock(b, {{footprint, top_z}}, parapet_m, false, clutter, building, pal, facade, rng);
 }
 
 void House(MeshBuilder* b, const Rect& r, double wall_h, double rise_m, bool hip, bool chimney,
@@ -116,7 +94,8 @@ void House(MeshBuilder* b, const Rect& r, double wall_h, double rise_m, bool hip
   if (chimney) {
     // On one slope, near an end, rising above the ridge.
     Rect c;
-    const double s = rng->Uniform(0.3, 0.7) * (r.half_len_m - 1.0) * (rng->Uniform() < 0.5 ? -1 : 1);
+    const double along = rng->Uniform(0.3, 0.7) * (r.half_len_m - 1.0);
+    const double s = rng->Uniform() < 0.5 ? -along : along;
     const double tpos = rng->Uniform(0.2, 0.5) * r.half_wid_m;
     c.centre = r.At(s, tpos);
     c.u = r.u;
@@ -195,8 +174,8 @@ int Surroundings(MeshBuilder* b, const Roi& roi, const std::vector<Polygon>& kee
       }
       if (!clear) continue;
       Rect r;
-      r.centre = Vec2(ox + (i + 0.5) * grid_m + rng->Uniform(-1.5, 1.5),
-                      oy + (j + 0.5) * grid_m + rng->Uniform(-1.5, 1.5));
+      const double cx = ox + (i + 0.5) * grid_m + rng->Uniform(-1.5, 1.5);
+      r.centre = Vec2(cx, oy + (j + 0.5) * grid_m + rng->Uniform(-1.5, 1.5));
       const double yaw = rng->Uniform() < 0.5 ? 0.0 : 1.5707963267948966;
       r.u = Vec2(std::cos(yaw), std::sin(yaw));
       const double room = grid_m / 2 - 4.0;  // half cell minus street and jitter
@@ -210,7 +189,7 @@ int Surroundings(MeshBuilder* b, const Roi& roi, const std::vector<Polygon>& kee
         House(b, r, wall_h, rise, kind < 0.3, rng->Uniform() < 0.7, id, pal, facade, rng);
       } else {
         const double top = rng->Uniform(8.0, std::max(8.5, max_top_m - 2.5));
-        FlatBlock(b, r.ToPolygon(), 0, top, 0.8, rng->UniformInt(1, 3), id, pal, facade, rng);
+        FlatBlock(b, r.ToPolygon(), top, 0.8, rng->UniformInt(1, 3), id, pal, facade, rng);
       }
       ++placed;
     }

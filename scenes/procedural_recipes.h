@@ -27,22 +27,19 @@ struct Tier {
   double top_z_m = 0;
 };
 
-// A flat-roofed prism from z0 to top_z with facade windows, an optional parapet and
-// `clutter` roof boxes (AC units, stair housings), placed at random inside the roof.
-void FlatBlock(MeshBuilder* b, const Polygon& footprint, double z0, double top_z,
-               double parapet_m, int clutter, int building, const Palette& pal,
-               const FacadeStyle& facade, Random* rng, bool on_ground = true);
-// A tower of tiers standing on the ground (each tier narrower, sitting on the one below);
-// the exposed part of each lower tier's roof gets a parapet-free terrace.
-void SteppedTower(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m,
-                  int clutter_top, int building, const Palette& pal, const FacadeStyle& facade,
-                  Random* rng);
-// A building of stacked tiers where an upper tier may overhang the lower one as well as
-// step back from it (caves, arcades, cantilevers): walls per tier, terraces where the lower
-// tier sticks out (roof, up), ceilings where the upper one does (wall label, facing down),
-// a parapet and roof units on the top tier only.
-void LayeredBlock(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m, int clutter,
-                  int building, const Palette& pal, const FacadeStyle& facade, Random* rng);
+// A building of stacked tiers standing on the ground, each from the previous tier's top to
+// its own, with facade windows. An upper tier may step back from the lower one (towers
+// with setbacks: the exposed roof is a terrace, with a parapet when terrace_parapets, and
+// then the upper tier must lie inside the parapet) or overhang it (caves, arcades,
+// cantilevers: a ceiling facing down, wall label). The top tier gets a parapet and
+// `clutter` roof boxes.
+void TieredBlock(MeshBuilder* b, const std::vector<Tier>& tiers, double parapet_m,
+                 bool terrace_parapets, int clutter, int building, const Palette& pal,
+                 const FacadeStyle& facade, Random* rng);
+// One tier: a flat-roofed prism from the ground to top_z.
+void FlatBlock(MeshBuilder* b, const Polygon& footprint, double top_z, double parapet_m,
+               int clutter, int building, const Palette& pal, const FacadeStyle& facade,
+               Random* rng);
 // Roof boxes at random positions fully inside `area` (shrunk by margin_m), at height z.
 // Returns how many were placed.
 int RoofClutter(MeshBuilder* b, const Polygon& area, double z, int count, double margin_m,

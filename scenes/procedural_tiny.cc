@@ -32,7 +32,8 @@ ProceduralScene GenerateTiny(uint64_t seed, const Json& params, const std::strin
   {
     const int id = b.NewBuilding();
     Rect rect;
-    rect.centre = Vec2(-28 + rng.Uniform(-2, 2), 26 + rng.Uniform(-2, 2));
+    const double cx = -28 + rng.Uniform(-2, 2);
+    rect.centre = Vec2(cx, 26 + rng.Uniform(-2, 2));
     rect.u = Vec2(1, 0);
     rect.half_len_m = 7;
     rect.half_wid_m = 4.5;
@@ -42,7 +43,8 @@ ProceduralScene GenerateTiny(uint64_t seed, const Json& params, const std::strin
   {
     const int id = b.NewBuilding();
     Rect rect;
-    rect.centre = Vec2(26 + rng.Uniform(-2, 2), 28 + rng.Uniform(-2, 2));
+    const double cx = 26 + rng.Uniform(-2, 2);
+    rect.centre = Vec2(cx, 28 + rng.Uniform(-2, 2));
     const double yaw = DegToRad(20 + rng.Uniform(-5, 5));
     rect.u = Vec2(std::cos(yaw), std::sin(yaw));
     rect.half_len_m = 8;
@@ -53,7 +55,9 @@ ProceduralScene GenerateTiny(uint64_t seed, const Json& params, const std::strin
   {
     const int id = b.NewBuilding();
     const Polygon fp = Placed(LShape(30, 26, 12, 11), Vec2(-24, -24), 0);
-    FlatBlock(&b, fp, 0, 12 + rng.Uniform(-1, 1), 1.0, 4, id, RandomPalette(&rng), facade, &rng);
+    const double top = 12 + rng.Uniform(-1, 1);
+    const Palette pal = RandomPalette(&rng);
+    FlatBlock(&b, fp, top, 1.0, 4, id, pal, facade, &rng);
   }
   // Tower on a podium.
   {
@@ -64,7 +68,7 @@ ProceduralScene GenerateTiny(uint64_t seed, const Json& params, const std::strin
     tiers[0].top_z_m = 8;
     tiers[1].footprint = RectPolygon(c.x() - 6, c.y() - 6, c.x() + 6, c.y() + 6);
     tiers[1].top_z_m = 28 + rng.Uniform(-2, 2);
-    SteppedTower(&b, tiers, 0.8, 2, id, RandomPalette(&rng), facade, &rng);
+    TieredBlock(&b, tiers, 0.8, true, 2, id, RandomPalette(&rng), facade, &rng);
   }
   ProceduralScene out;
   out.roi.min = Vec2(-size_m / 2, -size_m / 2);

@@ -97,8 +97,9 @@ ProceduralScene GenerateUk1(uint64_t seed, const Json& params, const std::string
           FacadeStyle facade = house_facade;
           facade.bay_m = house_w / 2;
           const int id = b.NewBuilding();
-          TerraceRow(&b, rect, count, rng.Uniform(5.6, 6.6), rng.Uniform(2.6, 3.6), id, pal, facade,
-                     &rng);
+          const double wall_h = rng.Uniform(5.6, 6.6);
+          const double rise = rng.Uniform(2.6, 3.6);
+          TerraceRow(&b, rect, count, wall_h, rise, id, pal, facade, &rng);
           xs += len + gap;
         }
       }
@@ -155,10 +156,10 @@ ProceduralScene GenerateUk1(uint64_t seed, const Json& params, const std::string
     shop.window_w_m = 3;
     shop.bay_m = 4.5;
     shop.sill_m = 0.6;
-    FlatBlock(&b, hall, 0, 7.5, 0.9, 10, market, RandomPalette(&rng), shop, &rng);
+    FlatBlock(&b, hall, 7.5, 0.9, 10, market, RandomPalette(&rng), shop, &rng);
     const int flats = b.NewBuilding();
     const Polygon block = RectPolygon(x0 + 0.68 * (x1 - x0), y0 + 2, x1, y1 - 2);
-    FlatBlock(&b, block, 0, 16, 1.0, 3, flats, RandomPalette(&rng), big_facade, &rng);
+    FlatBlock(&b, block, 16, 1.0, 3, flats, RandomPalette(&rng), big_facade, &rng);
   }
 
   ProceduralScene out;
