@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <future>
 
 #include "app/cli.h"
 #include "app/command.h"
@@ -72,6 +73,15 @@ int Run(int argc, char** argv) {
   app.add_flag("--markdown-header", markdown_header, "print the Markdown table header first");
   if (const int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
 
+  // The reconstruction is read while the scene loads (both are serial file parsing).
+  const auto t0 = std::chrono::steady_clock::now();
+  double read_s = 0;
+  std::future<Reconstruction> reading = std::async(std::launch::async, [&] {
+    Reconstruction r = ReadReconstruction(reconstruction);
+    read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  });
+
   // Options: defaults < scene.json "evaluate" < --options < flags.
   const Scene scene = LoadScene(scene_arg);
   EvaluateOptions o;
@@ -111,9 +121,7 @@ int Run(int argc, char** argv) {
                   "factors with --gsd, spacings >= 0, --max-gt-samples >= 1, --image-size in "
                   "[64, 16384], --threads >= 0)");
 
-  const auto t0 = std::chrono::steady_clock::now();
-  Reconstruction rec = ReadReconstruction(reconstruction);
-  const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Reconstruction rec = reading.get();
   spdlog::info("evaluate: read {} ({} points{}) in {:.2f} s", reconstruction, rec.points.size(),
                rec.is_mesh() ? fmt::format(", {} triangles", rec.triangles.size()) : "", read_s);
   EvaluationResult result = Evaluate(scene, std::move(rec), o);

@@ -3,7 +3,7 @@
 // and the same job through Open3D (bench/evaluate_open3d.py) side by side.
 //
 //   build/bench/bench_evaluate [--points 10000000] [--triangles 1000000] [--runs 3]
-//                              [--open3d-runs 1] [--offsite build/offsite]
+//                              [--open3d-runs 3] [--offsite build/offsite]
 //                              [--python /usr/bin/python3] [--no-open3d] [--work DIR]
 //                              [--threads 0]
 //
@@ -138,7 +138,7 @@ int Main(int argc, char** argv) {
   const size_t num_points = std::stoull(Arg(argc, argv, "--points", "10000000"));
   const size_t num_triangles = std::stoull(Arg(argc, argv, "--triangles", "1000000"));
   const int runs = std::stoi(Arg(argc, argv, "--runs", "3"));
-  const int o3d_runs = std::stoi(Arg(argc, argv, "--open3d-runs", "1"));
+  const int o3d_runs = std::stoi(Arg(argc, argv, "--open3d-runs", "3"));
   const std::string threads = Arg(argc, argv, "--threads", "0");
   const fs::path exe_dir = fs::absolute(fs::path(argv[0])).parent_path();
   const std::string offsite = Arg(argc, argv, "--offsite", (exe_dir.parent_path() / "offsite").string());

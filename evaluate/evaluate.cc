@@ -5,7 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <exception>
+#include <functional>
 #include <memory>
+#include <thread>
 
 #include "core/error.h"
 #include "core/random.h"
@@ -31,6 +34,31 @@ class Stopwatch {
 
  private:
   std::chrono::steady_clock::time_point start_;
+};
+
+// Runs a function on its own thread; Join() waits for it and rethrows what it threw. The
+// destructor joins too, so an exception on the calling thread never leaves it running.
+class Background {
+ public:
+  explicit Background(std::function<void()> fn)
+      : thread_([this, fn = std::move(fn)] {
+          try {
+            fn();
+          } catch (...) {
+            error_ = std::current_exception();
+          }
+        }) {}
+  ~Background() {
+    if (thread_.joinable()) thread_.join();
+  }
+  void Join() {
+    thread_.join();
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  std::exception_ptr error_;  // before thread_: set up before the thread starts
+  std::thread thread_;
 };
 
 // Reconstruction coordinates -> the scene's local frame, in double precision.
@@ -116,6 +144,17 @@ EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const Evaluate
     spdlog::warn("evaluate: every one of the {} reconstructed points lies outside the region of "
                  "interest; Error and precision are undefined", scored.size());
 
+  // The reconstruction's index (kd-tree, or BVH for a mesh) is built on its own thread
+  // while the error queries and the ground-truth sampling run: nanoflann builds serially.
+  std::unique_ptr<PointIndex> point_index;
+  std::unique_ptr<RayCaster> rec_surface;
+  Background index_build([&] {
+    Stopwatch build;
+    if (rec_mesh) rec_surface = std::make_unique<RayCaster>(*rec_mesh);
+    else point_index = std::make_unique<PointIndex>(rec.points);
+    r.timings.index_s = build.Lap();
+  });
+
   // 2. Error: each evaluated point to the ground-truth surface.
   const double first_radius = 2 * o.MaxThreshold();
   {
@@ -140,22 +179,26 @@ EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const Evaluate
   r.timings.gt_sampling_s = lap.Lap();
 
   // 4. Completeness: each sample to the reconstruction (its surface, or its nearest point).
-  if (rec_mesh) {
-    RayCaster surface(*rec_mesh);
-    r.timings.index_s = lap.Lap();
-    r.completeness_m = SurfaceDistances(surface, r.gt_samples, o.max_distance_m, first_radius,
-                                        threads, "evaluate: completeness");
+  index_build.Join();
+  if (rec_surface) {
+    r.completeness_m = SurfaceDistances(*rec_surface, r.gt_samples, o.max_distance_m,
+                                        first_radius, threads, "evaluate: completeness");
+    rec_surface.reset();
   } else {
-    PointIndex index(rec.points);
-    r.timings.index_s = lap.Lap();
-    r.completeness_m =
-        index.NearestDistances(r.gt_samples, o.max_distance_m, threads, "evaluate: completeness");
+    r.completeness_m = point_index->NearestDistances(r.gt_samples, o.max_distance_m, threads,
+                                                     "evaluate: completeness");
+    point_index.reset();
   }
   r.timings.completeness_s = lap.Lap();
 
-  // 5. Figures.
-  r.error = SummarizeDistances(r.error_m, o.percentiles, o.thresholds_m);
-  r.completeness = SummarizeDistances(r.completeness_m, o.percentiles, o.thresholds_m);
+  // 5. Figures (both summaries at once).
+  {
+    Background comp([&] {
+      r.completeness = SummarizeDistances(r.completeness_m, o.percentiles, o.thresholds_m);
+    });
+    r.error = SummarizeDistances(r.error_m, o.percentiles, o.thresholds_m);
+    comp.Join();
+  }
   for (size_t k = 0; k < o.thresholds_m.size(); ++k) {
     const double p = r.error.share[k], q = r.completeness.share[k];
     r.precision.push_back(p);

@@ -30,7 +30,8 @@ struct EvaluationTimings {
   double prepare_s = 0;       // transform, crop, mesh sampling of the reconstruction
   double error_s = 0;         // ground-truth BVH build and point-to-surface queries
   double gt_sampling_s = 0;   // ground-truth samples
-  double index_s = 0;         // kd-tree (or BVH) over the reconstruction
+  double index_s = 0;         // kd-tree (or BVH) build over the reconstruction, on its own
+                              // thread while the error queries and GT sampling run
   double completeness_s = 0;  // completeness queries
   double stats_s = 0;         // percentiles and shares
   double total_s = 0;

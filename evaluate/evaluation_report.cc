@@ -4,11 +4,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 
 #include "core/atomic_file.h"
 #include "core/image.h"
 #include "core/ply_io.h"
 #include "evaluate/evaluation_pictures.h"
+#include "evaluate/parallel.h"
 
 namespace offsite {
 namespace {
@@ -194,24 +196,41 @@ void WriteEvaluationOutputs(const std::string& dir, const EvaluationResult& r,
   MakeDirectories(dir);
   const fs::path d(dir);
   const double cmax = o.ColorMax();
-  WritePointCloudPly((d / "error.ply").string(), ColouredCloud(r.error_points, r.error_m, cmax, "error"));
-  WritePointCloudPly((d / "completeness.ply").string(),
-                     ColouredCloud(r.gt_samples, r.completeness_m, cmax, "distance"));
-  WriteImage((d / "error.png").string(),
-             DrawTopDownMap(r.error_points, r.error_m, r.roi, cmax, r.thresholds_m,
-                            fmt::format("Error: {} -> ground truth, {} points",
-                                        fs::path(r.reconstruction_path).filename().string(),
-                                        r.error_points.size()),
-                            "error (m)", o.image_size_px));
-  WriteImage((d / "completeness.png").string(),
-             DrawTopDownMap(r.gt_samples, r.completeness_m, r.roi, cmax, r.thresholds_m,
-                            fmt::format("Completeness: {} ground-truth samples ({:.3g} m spacing)",
-                                        r.gt_samples.size(), r.gt_spacing_m),
-                            "distance (m)", o.image_size_px));
-  WriteImage((d / "cdf.png").string(),
-             DrawCdfPlot(r.error_m, r.completeness_m, r.thresholds_m, CdfRange(r),
-                         fmt::format("{}: cumulative distributions of both distances",
-                                     r.scene_name)));
+  const std::string name = fs::path(r.reconstruction_path).filename().string();
+  // The five large outputs are independent: written side by side.
+  const std::vector<std::function<void()>> jobs = {
+      [&] {
+        WritePointCloudPly((d / "error.ply").string(),
+                           ColouredCloud(r.error_points, r.error_m, cmax, "error"));
+      },
+      [&] {
+        WritePointCloudPly((d / "completeness.ply").string(),
+                           ColouredCloud(r.gt_samples, r.completeness_m, cmax, "distance"));
+      },
+      [&] {
+        WriteImage((d / "error.png").string(),
+                   DrawTopDownMap(r.error_points, r.error_m, r.roi, cmax, r.thresholds_m,
+                                  fmt::format("Error: {} -> ground truth, {} points", name,
+                                              r.error_points.size()),
+                                  "error (m)", o.image_size_px));
+      },
+      [&] {
+        WriteImage((d / "completeness.png").string(),
+                   DrawTopDownMap(r.gt_samples, r.completeness_m, r.roi, cmax, r.thresholds_m,
+                                  fmt::format("Completeness: {} ground-truth samples ({:.3g} m "
+                                              "spacing)",
+                                              r.gt_samples.size(), r.gt_spacing_m),
+                                  "distance (m)", o.image_size_px));
+      },
+      [&] {
+        WriteImage((d / "cdf.png").string(),
+                   DrawCdfPlot(r.error_m, r.completeness_m, r.thresholds_m, CdfRange(r),
+                               fmt::format("{}: cumulative distributions of both distances",
+                                           r.scene_name)));
+      }};
+  ParallelFor(jobs.size(), o.threads, 1, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) jobs[i]();
+  });
   const std::string row = MarkdownRow(r);
   WriteFileAtomically((d / "row.md").string(), [&](std::ostream& out) { out << row << "\n"; });
   const EvaluationTimings& t = r.timings;
