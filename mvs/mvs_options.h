@@ -27,20 +27,20 @@ struct ViewSelectionOptions {
 
 // PatchMatch stereo with slanted planes, coarse to fine.
 struct PatchMatchOptions {
-  int window_samples = 5;          // samples per side of the matching window (all levels)
+  int window_samples = 4;          // samples per side of the matching window
   int window_step_px = 2;          // px, stride between window samples
-  int finest_window_samples = 4;   // samples per side at the finest level (0 = as above)
+  int finest_window_samples = 0;   // samples per side at the finest level (0 = as above)
   double sigma_spatial_px = 4.0;   // px, spatial sigma of the bilateral weights
   double sigma_color = 0.1;        // intensity units (0..1), colour sigma of the weights
   int top_k = 2;                   // best source costs averaged per hypothesis
   int num_levels = 0;              // pyramid levels; 0 = automatic (coarsest >= min_level_px)
   int min_level_px = 320;          // px, automatic levels stop above this longer side
   int coarse_iterations = 6;       // red-black iterations at the coarsest level
-  int fine_iterations = 2;         // iterations at each finer level but the finest
+  int fine_iterations = 1;         // iterations at each finer level but the finest
   int finest_iterations = 1;       // iterations at the finest level
   int far_propagation_px = 15;     // px, longest checkerboard propagation reach
   bool finest_far_propagation = false;  // also propagate along the long lines at the finest level
-  int num_refinements = 3;         // random perturbations tried per pixel and iteration
+  int num_refinements = 2;         // random perturbations tried per pixel and iteration
   double depth_perturbation = 0.02;   // relative depth perturbation at the finest level
   double normal_perturbation = 0.1;   // normal perturbation (unit vector units), finest
   double min_texture_std = 0.004;  // intensity units, windows flatter than this are skipped

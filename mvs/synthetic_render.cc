@@ -112,9 +112,11 @@ ColmapModel SyntheticCameras(const SyntheticRenderOptions& o) {
   return model;
 }
 
-ColmapModel WriteSyntheticRender(const std::string& dir, const SyntheticRenderOptions& o) {
+ColmapModel WriteSyntheticRender(const std::string& dir, const SyntheticRenderOptions& o,
+                                 const TriangleMesh* scene) {
   OFFSITE_CHECK(o.width_px > 0 && o.height_px > 0 && o.supersampling >= 1, "bad options");
-  const TriangleMesh mesh = SyntheticScene();
+  const TriangleMesh mesh = scene ? *scene : SyntheticScene();
+  OFFSITE_CHECK(mesh.triangle_labels.size() == mesh.triangles.size(), "the mesh needs labels");
   const RayCaster caster(mesh);
   const ColmapModel model = SyntheticCameras(o);
   const PinholeCamera& cam = model.camera;

@@ -41,7 +41,8 @@ ColmapModel SyntheticCameras(const SyntheticRenderOptions& options);
 
 // Ray-casts the scene into `dir` (created): images/NNNNN.<ext>, depth/NNNNN.pfm (depth
 // along the optical axis, 0 where the ray meets nothing), sparse/ text model, render.json
-// with "scene_bounds". Returns the model written.
-ColmapModel WriteSyntheticRender(const std::string& dir, const SyntheticRenderOptions& options);
+// with "scene_bounds". `mesh` replaces SyntheticScene() when given. Returns the model.
+ColmapModel WriteSyntheticRender(const std::string& dir, const SyntheticRenderOptions& options,
+                                 const TriangleMesh* mesh = nullptr);
 
 }  // namespace offsite

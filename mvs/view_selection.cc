@@ -28,7 +28,10 @@ std::vector<Ray> ProbeRays(const MvsView& v, const PinholeCamera& cam, int cols,
   const Eigen::Vector3d c = v.Center();
   for (int r = 0; r < rows; ++r)
     for (int q = 0; q < cols; ++q) {
-      const Eigen::Vector2d uv((q + 0.5) * cam.width / cols, (r + 0.5) * cam.height / rows);
+      // Edge to edge (pixel centres of the first and last rows and columns): the depth
+      // range must hold the corners.
+      const Eigen::Vector2d uv(0.5 + q * (cam.width - 1.0) / (cols - 1),
+                               0.5 + r * (cam.height - 1.0) / (rows - 1));
       rays.push_back({c, world_from_cam * cam.Unproject(uv)});
     }
   return rays;

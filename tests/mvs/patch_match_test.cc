@@ -1,11 +1,16 @@
+// PatchMatch on a slanted textured plane seen by five cameras: depths within 1% of the
+// exact ones, normals along the plane's, through the multi-scale path, and the same result
+// whatever the thread count.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
+#include <cmath>
 #include <filesystem>
 
+#include "core/mesh.h"
 #include "mvs/depth_metrics.h"
 #include "mvs/mvs_dataset.h"
 #include "mvs/patch_match.h"
-#include "mvs/photo_consistency.h"
 #include "mvs/synthetic_render.h"
 #include "mvs/view_selection.h"
 
@@ -19,37 +24,89 @@ std::string TempDir(const std::string& name) {
   return d.string();
 }
 
-TEST(PatchMatch, SyntheticDepthAccuracy) {
-  const std::string dir = TempDir("pm");
+TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
+  // A plane through the origin tilted 25 deg about the x axis (normal up and towards -y).
+  const double tilt = DegToRad(25);
+  const Eigen::Vector3d normal(0, -std::sin(tilt), std::cos(tilt));
+  const Eigen::Vector3d u(1, 0, 0), v = normal.cross(u);
+  TriangleMesh plane;
+  auto P = [&](double a, double b) { return Eigen::Vector3f((a * u + b * v).cast<float>()); };
+  AddQuad(&plane, P(-60, -60), P(60, -60), P(60, 60), P(-60, 60), SurfaceLabel::kGround);
   SyntheticRenderOptions ro;
-  WriteSyntheticRender(dir, ro);
+  ro.width_px = 240;
+  ro.height_px = 180;
+  ro.grid_cols = 5;
+  ro.grid_rows = 1;
+  ro.spacing_m = 5;
+  ro.texture_cell_m = 0.5;
+  const std::string dir = TempDir("pm_plane");
+  WriteSyntheticRender(dir, ro, &plane);
   const MvsDataset d = ReadMvsDataset(dir, 0);
   const ViewSelection sel = SelectViews(d, ViewSelectionOptions());
   PatchMatchOptions po;
+  po.min_level_px = 100;  // two levels: exercise the plane-exact upsampling
   const int levels = PatchMatchLevels(d.camera.width, d.camera.height, po);
+  ASSERT_EQ(levels, 2);
   std::vector<GreyPyramid> pyr;
   std::vector<ImageRgb8> rgb;
-  for (const auto& v : d.views) {
-    rgb.push_back(LoadViewImage(d, v));
+  for (const auto& view : d.views) {
+    rgb.push_back(LoadViewImage(d, view));
     pyr.push_back(MakeGreyPyramid(rgb.back(), levels));
   }
-  DepthAccuracy total;
-  for (int i : {0, 5}) {
-    StereoView ref{&pyr[i], d.camera, d.views[i].cam_from_world};
-    std::vector<StereoView> src;
-    for (const auto& s : sel.sources[i]) src.push_back({&pyr[s.view], d.camera, d.views[s.view].cam_from_world});
-    PatchMatchStats st;
-    const DepthNormalMap m = RunPatchMatch(ref, src, sel.depth_min_m[i], sel.depth_max_m[i], po, i, &st);
-    const auto gt = LoadGroundTruthDepth(d, d.views[i]);
-    ASSERT_TRUE(gt);
-    const DepthAccuracy a = CompareDepth(m.depth, *gt, rgb[i], DepthAccuracyOptions());
-    std::printf("view %d: %zu sources, range [%.1f, %.1f], levels %d, %.2fs, est %.3f within %.3f (textured %zu/%zu)\n", i,
-                src.size(), sel.depth_min_m[i], sel.depth_max_m[i], st.levels, st.time_s, a.EstimatedShare(),
-                a.WithinShare(), a.textured, a.visible);
-    total.Add(a);
+  ASSERT_EQ(pyr[0].levels[1].width, 120);
+  const int i = 2;  // the middle camera, sources on both sides
+  StereoView ref{&pyr[i], d.camera, d.views[i].cam_from_world};
+  std::vector<StereoView> src;
+  for (const auto& s : sel.sources[i]) src.push_back({&pyr[s.view], d.camera, d.views[s.view].cam_from_world});
+  ASSERT_EQ(src.size(), 4u);
+  PatchMatchStats st;
+  const DepthNormalMap m = RunPatchMatch(ref, src, sel.depth_min_m[i], sel.depth_max_m[i], po, 7, &st);
+  EXPECT_EQ(st.levels, 2);
+  EXPECT_EQ(st.pixels, 240u * 180u);
+  EXPECT_GT(st.hypotheses, st.pixels * 5);
+  const DepthAccuracy a = CompareDepth(m.depth, *LoadGroundTruthDepth(d, d.views[i]), rgb[i], DepthAccuracyOptions());
+  std::printf("plane: %.1f%% estimated, %.1f%% within 1%%, %.1f hypotheses per pixel\n", 100 * a.EstimatedShare(),
+              100 * a.WithinShare(), double(st.hypotheses) / st.pixels);
+  EXPECT_GT(a.EstimatedShare(), 0.85);
+  EXPECT_GT(a.WithinShare(), 0.95);
+  // Normals: the plane's normal in the camera frame, facing the camera.
+  Eigen::Vector3d n_cam = d.views[i].cam_from_world.linear() * normal;
+  if (n_cam.z() > 0) n_cam = -n_cam;  // facing the camera
+  std::vector<double> ang;
+  for (int p = 0; p < m.depth.width * m.depth.height; ++p) {
+    if (m.depth.data[p] <= 0) continue;
+    const Eigen::Vector3d n(m.normal.data[3 * p], m.normal.data[3 * p + 1], m.normal.data[3 * p + 2]);
+    ang.push_back(RadToDeg(std::acos(std::clamp(n.dot(n_cam), -1.0, 1.0))));
   }
-  EXPECT_GT(total.EstimatedShare(), 0.8);
-  EXPECT_GT(total.WithinShare(), 0.9);
+  std::sort(ang.begin(), ang.end());
+  ASSERT_FALSE(ang.empty());
+  EXPECT_LT(ang[ang.size() / 2], 5.0) << "median normal error (deg)";
+  // Determinism across thread counts.
+  DepthNormalMap one;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = RunPatchMatch(ref, src, sel.depth_min_m[i], sel.depth_max_m[i], po, 7);
+  }
+  EXPECT_EQ(one.depth.data, m.depth.data);
+  EXPECT_EQ(one.normal.data, m.normal.data);
+}
+
+TEST(PatchMatch, LevelsAndPyramid) {
+  PatchMatchOptions o;
+  EXPECT_EQ(PatchMatchLevels(1500, 1000, o), 3);  // 1500, 750, 375
+  EXPECT_EQ(PatchMatchLevels(320, 240, o), 1);
+  o.num_levels = 2;
+  EXPECT_EQ(PatchMatchLevels(320, 240, o), 2);
+  ImageRgb8 img(101, 51);
+  for (size_t k = 0; k < img.data.size(); ++k) img.data[k] = static_cast<uint8_t>(k * 37 % 251);
+  const GreyPyramid p = MakeGreyPyramid(img, 3);
+  ASSERT_EQ(p.levels.size(), 3u);
+  EXPECT_EQ(p.levels[1].width, 51);
+  EXPECT_EQ(p.levels[1].height, 26);
+  EXPECT_EQ(p.levels[2].width, 26);
+  EXPECT_EQ(p.quads.size(), 3u);
+  EXPECT_EQ(p.quads[2].size(), 26u * 13u);
+  for (float g : p.levels[0].data) ASSERT_TRUE(g >= 0 && g <= 1);
 }
 
 }  // namespace

@@ -1,0 +1,252 @@
+// The whole MVS on the synthetic scene (8 views, 320 x 240): depth accuracy of the filtered
+// maps against the exact depth, the fused cloud against the known geometry, the outputs and
+// the COLMAP workspace (and COLMAP's own stereo_fusion on it, when colmap is installed),
+// and byte-identical outputs whatever the thread count.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unordered_map>
+
+#include "core/atomic_file.h"
+#include "core/colmap_io.h"
+#include "core/image.h"
+#include "core/json_io.h"
+#include "core/ply_io.h"
+#include "core/ray_caster.h"
+#include "mvs/mvs_dataset.h"
+#include "mvs/mvs_pipeline.h"
+#include "mvs/synthetic_render.h"
+
+namespace offsite {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TempDir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("offsite_mvs_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+double Percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<size_t>(p * v.size()))];
+}
+
+// Points within `radius` of any cloud point, by a hash grid of that cell size.
+class NearTest {
+ public:
+  NearTest(const std::vector<Eigen::Vector3d>& pts, double radius) : r_(radius), pts_(pts) {
+    for (size_t i = 0; i < pts.size(); ++i) grid_[Key(Cell(pts[i]))].push_back(static_cast<int>(i));
+  }
+  bool Near(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3i c = Cell(p);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = grid_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == grid_.end()) continue;
+          for (int i : it->second)
+            if ((pts_[i] - p).squaredNorm() <= r_ * r_) return true;
+        }
+    return false;
+  }
+
+ private:
+  Eigen::Vector3i Cell(const Eigen::Vector3d& p) const {
+    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / r_)), static_cast<int>(std::floor(p.y() / r_)),
+                           static_cast<int>(std::floor(p.z() / r_)));
+  }
+  static int64_t Key(const Eigen::Vector3i& c) {
+    return (static_cast<int64_t>(c.x()) * 73856093) ^ (static_cast<int64_t>(c.y()) * 19349663) ^
+           (static_cast<int64_t>(c.z()) * 83492791);
+  }
+  double r_;
+  const std::vector<Eigen::Vector3d>& pts_;
+  std::unordered_map<int64_t, std::vector<int>> grid_;
+};
+
+class MvsPipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    render_ = new std::string(TempDir("pipeline_render"));
+    out_ = new std::string(TempDir("pipeline_out"));
+    model_ = new ColmapModel(WriteSyntheticRender(*render_, SyntheticRenderOptions()));
+    result_ = new MvsResult(RunMvs(*render_, *out_, MvsOptions(), true));
+    // GSD at the typical viewing distance (about 45 m).
+    gsd_m_ = 45.0 / model_->camera.fx;
+  }
+  static void TearDownTestSuite() {
+    delete render_;
+    delete out_;
+    delete model_;
+    delete result_;
+  }
+  static std::string* render_;
+  static std::string* out_;
+  static ColmapModel* model_;
+  static MvsResult* result_;
+  static double gsd_m_;
+};
+std::string* MvsPipeline::render_ = nullptr;
+std::string* MvsPipeline::out_ = nullptr;
+ColmapModel* MvsPipeline::model_ = nullptr;
+MvsResult* MvsPipeline::result_ = nullptr;
+double MvsPipeline::gsd_m_ = 0;
+
+TEST_F(MvsPipeline, FilteredDepthIsAccurate) {
+  const MvsResult& r = *result_;
+  ASSERT_TRUE(r.filtered_accuracy && r.raw_accuracy);
+  const DepthAccuracy& a = *r.filtered_accuracy;
+  std::printf("filtered: %.1f%% of %zu textured visible px estimated, %.1f%% within 1%%; raw %.1f%% / %.1f%%\n",
+              100 * a.EstimatedShare(), a.textured, 100 * a.WithinShare(),
+              100 * r.raw_accuracy->EstimatedShare(), 100 * r.raw_accuracy->WithinShare());
+  EXPECT_GT(a.EstimatedShare(), 0.7);
+  EXPECT_GT(a.WithinShare(), 0.95);
+  EXPECT_GT(r.raw_accuracy->EstimatedShare(), 0.85);
+  EXPECT_GT(r.raw_accuracy->WithinShare(), 0.85);
+  // Filtering removes pixels, never adds them, and what it removes is mostly wrong.
+  EXPECT_LE(r.pixels_kept, r.pixels_estimated);
+  EXPECT_GT(a.WithinShare(), r.raw_accuracy->WithinShare());
+  // The written maps are the filtered ones: re-measure from the files.
+  const MvsDataset d = ReadMvsDataset(*render_, 0);
+  DepthAccuracy again;
+  for (const auto& v : d.views) {
+    const ImageF32 est = ReadPfm(*out_ + "/depth/" + v.stem + ".pfm");
+    const ImageF32 normal = ReadPfm(*out_ + "/normal/" + v.stem + ".pfm");
+    ASSERT_EQ(normal.channels, 3);
+    for (size_t p = 0; p < est.data.size(); ++p) {
+      if (est.data[p] <= 0) continue;
+      const Eigen::Vector3f n(normal.data[3 * p], normal.data[3 * p + 1], normal.data[3 * p + 2]);
+      ASSERT_NEAR(n.norm(), 1.0f, 1e-3f);
+      // Normals face the camera: n . ray < 0.
+      const int x = static_cast<int>(p % est.width), y = static_cast<int>(p / est.width);
+      const Eigen::Vector3d ray = d.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5));
+      ASSERT_LT(n.cast<double>().dot(ray), 0);
+    }
+    again.Add(CompareDepth(est, *LoadGroundTruthDepth(d, v), LoadViewImage(d, v), DepthAccuracyOptions()));
+  }
+  EXPECT_EQ(again.within, a.within);
+  EXPECT_EQ(again.estimated, a.estimated);
+}
+
+TEST_F(MvsPipeline, FusedCloudMatchesTheGeometry) {
+  const PlyData ply = ReadPly(*out_ + "/fused.ply");
+  const PointCloud& cloud = ply.vertices;
+  ASSERT_GT(cloud.size(), 10000u);
+  EXPECT_EQ(cloud.size(), result_->fused_points);
+  ASSERT_EQ(cloud.normals.size(), cloud.size());
+  ASSERT_EQ(cloud.colors.size(), cloud.size());
+  const TriangleMesh mesh = SyntheticScene();
+  const RayCaster caster(mesh);
+  std::vector<double> err, normal_err_deg;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const ClosestPoint c = caster.Closest(cloud.points[i]);
+    err.push_back(c.distance);
+    const double cosang = std::abs(mesh.TriangleNormal(c.triangle).dot(cloud.normals[i].cast<double>()));
+    normal_err_deg.push_back(RadToDeg(std::acos(std::min(1.0, cosang))));
+  }
+  const double e90 = Percentile(err, 0.9);
+  // Completeness: the visible surface (exact depth of every 4th pixel of every view).
+  const MvsDataset d = ReadMvsDataset(*render_, 0);
+  std::vector<Eigen::Vector3d> gt_points;
+  for (const auto& v : d.views) {
+    const ImageF32 gt = *LoadGroundTruthDepth(d, v);
+    const Eigen::Isometry3d world_from_cam = v.cam_from_world.inverse();
+    for (int y = 2; y < gt.height; y += 4)
+      for (int x = 2; x < gt.width; x += 4)
+        if (gt.At(x, y) > 0)
+          gt_points.push_back(world_from_cam * (d.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * gt.At(x, y)));
+  }
+  const NearTest near(cloud.points, 3 * gsd_m_);
+  size_t covered = 0;
+  for (const auto& p : gt_points) covered += near.Near(p);
+  const double completeness = static_cast<double>(covered) / gt_points.size();
+  std::printf("fused: %zu points, error 50%% %.3f m, 90%% %.3f m (GSD %.3f m), completeness at 3 GSD %.1f%%, "
+              "normal error median %.1f deg\n",
+              cloud.size(), Percentile(err, 0.5), e90, gsd_m_, 100 * completeness,
+              Percentile(normal_err_deg, 0.5));
+  EXPECT_LT(e90, 1.0 * gsd_m_);
+  EXPECT_GT(completeness, 0.6);
+  EXPECT_LT(Percentile(normal_err_deg, 0.5), 10.0);
+  // Each point was seen by at least min_views views.
+  ASSERT_TRUE(cloud.scalars.count("num_views"));
+  for (float nv : cloud.scalars.at("num_views")) ASSERT_GE(nv, MvsOptions().fusion.min_views);
+}
+
+TEST_F(MvsPipeline, OutputsAndColmapWorkspace) {
+  const std::string& out = *out_;
+  const Json j = ReadJsonFile(out + "/mvs.json");
+  EXPECT_EQ(j.at("format_version"), 1);
+  EXPECT_EQ(j.at("counts").at("fused_points"), result_->fused_points);
+  EXPECT_EQ(MvsOptions::FromJson(j.at("options"), "mvs.json", MvsOptions()).ToJson(), MvsOptions().ToJson());
+  EXPECT_EQ(j.at("images").size(), 8u);
+  EXPECT_TRUE(j.at("timings_s").contains("patch_match"));
+  const ColmapModel ws = ReadColmapTextModel(out + "/sparse");
+  EXPECT_EQ(ws.images.size(), 8u);
+  EXPECT_EQ(ws.camera.width, 320);
+  std::ifstream pts(out + "/sparse/points3D.txt");
+  std::string line;
+  int points = 0;
+  while (std::getline(pts, line))
+    if (!line.empty() && line[0] != '#') ++points;
+  EXPECT_GT(points, 100);
+  EXPECT_EQ(static_cast<size_t>(points), result_->sparse_points_written);
+  std::istringstream fusion_cfg(ReadFileToString(out + "/stereo/fusion.cfg"));
+  int names = 0;
+  while (std::getline(fusion_cfg, line)) {
+    ++names;
+    EXPECT_TRUE(FileExists(out + "/images/" + line)) << line;
+    const ImageF32 dm = ReadColmapArray(out + "/stereo/depth_maps/" + line + ".geometric.bin");
+    const ImageF32 nm = ReadColmapArray(out + "/stereo/normal_maps/" + line + ".geometric.bin");
+    EXPECT_EQ(dm.width, 320);
+    EXPECT_EQ(nm.channels, 3);
+    const ImageF32 pfm = ReadPfm(out + "/depth/" + fs::path(line).stem().string() + ".pfm");
+    EXPECT_EQ(dm.data, pfm.data);
+    EXPECT_FALSE(FileExists(out + "/stereo/depth_maps/" + line + ".photometric.bin"));
+  }
+  EXPECT_EQ(names, 8);
+  const std::string pm_cfg = ReadFileToString(out + "/stereo/patch-match.cfg");
+  EXPECT_EQ(std::count(pm_cfg.begin(), pm_cfg.end(), '\n'), 16);
+}
+
+TEST_F(MvsPipeline, ColmapStereoFusionReadsTheWorkspace) {
+  if (std::system("colmap -h > /dev/null 2>&1") != 0) GTEST_SKIP() << "colmap is not installed";
+  const std::string ply = *out_ + "/fused_colmap.ply";
+  const std::string cmd = "colmap stereo_fusion --workspace_path " + *out_ +
+                          " --workspace_format COLMAP --input_type geometric --output_path " + ply +
+                          " > " + *out_ + "/colmap_fusion.log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << ReadFileToString(*out_ + "/colmap_fusion.log");
+  const PlyData cloud = ReadPly(ply);
+  ASSERT_GT(cloud.vertices.size(), 1000u);
+  const RayCaster caster(SyntheticScene());
+  std::vector<double> err;
+  for (const auto& p : cloud.vertices.points) err.push_back(caster.Closest(p).distance);
+  std::printf("COLMAP stereo_fusion: %zu points, error 90%% %.3f m\n", cloud.vertices.size(),
+              Percentile(err, 0.9));
+  EXPECT_LT(Percentile(err, 0.9), 3 * gsd_m_);
+}
+
+TEST_F(MvsPipeline, SameOutputsWhateverTheThreadCount) {
+  MvsOptions o;
+  o.max_image_size_px = 160;
+  o.threads = 1;
+  const std::string a = TempDir("pipeline_t1"), b = TempDir("pipeline_t2");
+  RunMvs(*render_, a, o, false);
+  o.threads = 2;
+  RunMvs(*render_, b, o, false);
+  EXPECT_EQ(ReadFileToString(a + "/fused.ply"), ReadFileToString(b + "/fused.ply"));
+  for (const char* f : {"/depth/00003.pfm", "/normal/00005.pfm", "/sparse/points3D.txt",
+                        "/stereo/depth_maps/00001.png.geometric.bin"})
+    EXPECT_EQ(ReadFileToString(a + f), ReadFileToString(b + f)) << f;
+  EXPECT_EQ(ReadImageRgb8(a + "/images/00000.png").width, 160);
+}
+
+}  // namespace
+}  // namespace offsite
