@@ -224,7 +224,8 @@ int Run(int argc, char** argv) {
                "reserve), %zu views, %zu %s files in %s%s\n",
                r.plan.sorties.size(), r.plan.total_s / 60.0, r.plan.budget_s / 60.0,
                o.sorties.battery_min, 100 * o.sorties.reserve_fraction, in.views.size(),
-               r.files.size(), o.format.c_str(), out_dir.c_str(),
+               static_cast<size_t>(r.summary.at("counts").at("files").get<int>()), o.format.c_str(),
+               out_dir.c_str(),
                r.warning.empty() ? "" : " (FORCED: files marked UNSAFE)");
   return 0;
 }

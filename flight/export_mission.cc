@@ -233,7 +233,7 @@ ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
   // Georeferenced parts, split where the format caps waypoints.
   const int cap = o.max_waypoints >= 0 ? o.max_waypoints : FormatWaypointCap(o.format);
   std::vector<MissionPart> parts;
-  int dropped_close = 0;
+  int dropped_close = 0, split_sorties = 0;
   for (const Sortie& s : res.plan.sorties) {
     std::vector<MissionPoint> points = s.points;
     if (o.format == "litchi") dropped_close += DropClosePoints(&points, o.litchi_min_spacing_m);
@@ -243,12 +243,14 @@ ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
     whole.warning = res.warning;
     std::vector<MissionPart> split = o.format == "kml" ? std::vector<MissionPart>{whole}
                                                        : SplitSortie(whole, cap);
-    if (split.size() > 1)
-      res.notes.push_back(fmt::format("sortie {} has {} waypoints, over the {} cap of {}: split into {} "
-                                      "parts flown one after the other without landing",
-                                      s.index, whole.points.size() - 2, o.format, cap, split.size()));
+    if (split.size() > 1) ++split_sorties;
     for (auto& p : split) parts.push_back(std::move(p));
   }
+  if (split_sorties > 0)
+    res.notes.push_back(fmt::format("{} caps a file at {} waypoints: {} of {} sorties split into parts "
+                                    "({} files), each part flown on from the previous part's last "
+                                    "waypoint without landing (no photo taken twice)",
+                                    o.format, cap, split_sorties, res.plan.sorties.size(), parts.size()));
   if (dropped_close > 0)
     res.notes.push_back(fmt::format("litchi: {} transit/path waypoints within {} m of the next were "
                                     "dropped (Litchi rejects closer waypoints)",

@@ -64,6 +64,8 @@ MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& pat
     m.has_ground_truth = true;
   }
 
+  Proxy floorless = proxy;
+  floorless.ground_z_m = -1e9;  // NoFlyClearance then measures the prisms alone
   std::map<int, const View*> by_id;
   for (const auto& v : views) by_id[v.id] = &v;
   const double floor_z = proxy.ground_z_m + nofly.MinAltitude();
@@ -97,6 +99,9 @@ MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& pat
         const Eigen::Vector3d a = leg.waypoints[k], b = leg.waypoints[k + 1];
         SampleSegment(a, b, options.sample_step_m, [&](const Eigen::Vector3d& p) {
           if (surface) m.proxy_surface_min_m = std::min(m.proxy_surface_min_m, surface->Closest(p).distance);
+          m.prism_min_clearance_m = std::min(m.prism_min_clearance_m, NoFlyClearance(floorless, nofly, p));
+          if ((p.head<2>() - plan.home.head<2>()).norm() > 1e-6)
+            m.floor_min_margin_m = std::min(m.floor_min_margin_m, p.z() - floor_z);
           if (!truth) return;
           const double d = truth->Closest(p).distance;
           ++m.ground_truth_samples;
@@ -249,6 +254,8 @@ Json MissionSafety::ToJson(const MissionSafetyOptions& options) const {
   j["nofly"] = {{"min_clearance_m", Finite(nofly_min_clearance_m)},
                 {"plan", plan.ToJson()},
                 {"sorties", sorties_j}};
+  j["nofly"]["prism_min_clearance_m"] = Finite(prism_min_clearance_m);
+  j["nofly"]["floor_min_margin_m"] = Finite(floor_min_margin_m);
   j["proxy_surface_min_m"] = Finite(proxy_surface_min_m);
   if (has_ground_truth) {
     j["ground_truth"] = {{"available", true},
@@ -281,10 +288,11 @@ std::string MissionSafety::OneLine(const MissionSafetyOptions& options) const {
                                         options.min_ground_truth_clearance_m, ground_truth_legs_crossing)
                           : std::string("ground truth n/a");
   return fmt::format(
-      "safety: {} | no-fly clearance min {:.2f} m | proxy surface {:.2f} m | {} | altitude "
+      "safety: {} | no-fly zone: min clearance {:.2f} m (prisms {:.2f} m, {:.2f} m above the "
+      "minimum altitude off the home column) | proxy surface {:.2f} m | {} | altitude "
       "{:.1f}..{:.1f} m (limit {:.0f}, {} views above) | gimbal {:.1f}..{:.1f} deg ({} out of range)",
       ok() ? "OK" : fmt::format("{} VIOLATIONS", problems.size()), nofly_min_clearance_m,
-      proxy_surface_min_m, truth, min_rel_alt_m, max_rel_alt_m, options.max_altitude_m,
+      prism_min_clearance_m, floor_min_margin_m, proxy_surface_min_m, truth, min_rel_alt_m, max_rel_alt_m, options.max_altitude_m,
       views_above_limit.size(), min_pitch_deg, max_pitch_deg, views_pitch_out_of_range.size());
 }
 

@@ -44,7 +44,12 @@ struct MissionSafety {
   SafetyReport plan;                  // the plan's own views and legs
   std::vector<SafetyReport> sorties;  // each sortie's air route (transits and tour legs)
   std::vector<double> home_prism_clearance_m;  // per sortie: take-off / landing column
-  double nofly_min_clearance_m = 1e300;  // over the plan and every sortie
+  double nofly_min_clearance_m = 1e300;  // over the plan and every sortie (the check's figure)
+  // The same split in two: distance of flown samples from the dilated prisms alone, and the
+  // height above the minimum altitude outside the home column (where the take-off and landing
+  // necessarily cross it).
+  double prism_min_clearance_m = 1e300;
+  double floor_min_margin_m = 1e300;
   double proxy_surface_min_m = 1e300;    // flown samples to the proxy's walls and roofs
   // Ground truth.
   bool has_ground_truth = false;
