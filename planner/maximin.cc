@@ -26,6 +26,7 @@ MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& contex
   r.Get("similarity_eps_m", &o.similarity_eps_m);
   r.Get("support_radius_factor", &o.support_radius_factor);
   r.Get("floor_tolerance", &o.floor_tolerance);
+  r.Get("step2_keep_weak_floors", &o.step2_keep_weak_floors);
   r.Finish();
   OFFSITE_REQUIRE(o.Check(), "{}: needs support_set_size >= 1, max_sweeps >= 0, time_limit_s >= 0, "
                   "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0", context);
@@ -38,7 +39,8 @@ Json MaxiMinOptions::ToJson() const {
               {"time_limit_s", time_limit_s},
               {"similarity_eps_m", similarity_eps_m},
               {"support_radius_factor", support_radius_factor},
-              {"floor_tolerance", floor_tolerance}};
+              {"floor_tolerance", floor_tolerance},
+              {"step2_keep_weak_floors", step2_keep_weak_floors}};
 }
 
 Json StepFigures::ToJson() const {
@@ -90,6 +92,7 @@ Json MaxiMinResult::ToJson() const {
                          {"evaluated", step2_evaluated},
                          {"positive_gain", step2_positive},
                          {"positive_gain_blocked_by_floor", step2_blocked_by_floor},
+                         {"positive_gain_blocked_by_weak_sample", step2_blocked_by_weak_floor},
                          {"stop", step2_stop},
                          {"figures", step2.ToJson()}}}};
 }
@@ -190,8 +193,8 @@ void ApplyViewBudget(ReconstructabilityState* state, size_t budget, size_t* remo
 
 Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
                                        const std::vector<View>& candidates,
-                                       const std::vector<double>& floors, double view_distance_m,
-                                       const MaxiMinOptions& options) {
+                                       const std::vector<double>& floors, double threshold,
+                                       double view_distance_m, const MaxiMinOptions& options) {
   const VisibilityModel& m = state->model();
   OFFSITE_CHECK(candidates.size() == m.num_views(), "step 2: {} candidates for {} model views",
                 candidates.size(), m.num_views());
@@ -201,6 +204,11 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
                             options.support_radius_factor * view_distance_m,
                             options.similarity_eps_m);
   const double tol = options.floor_tolerance;
+  // Ablation (not METHOD.md): weak samples (floor below t_h) may lose reconstructability.
+  std::vector<double> step2_floors = floors;
+  if (!options.step2_keep_weak_floors)
+    for (double& f : step2_floors)
+      if (f < threshold) f = 0;
   // Scratch per sample: change of h under the swap being evaluated, and the local index of
   // the outgoing view in that sample (+1; 0 when it does not see it).
   std::vector<double> dh(m.num_samples(), 0.0);
@@ -252,11 +260,14 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
           dh[s] += d;
         }
         double gain = 0;
-        bool feasible = true;
+        bool feasible = true, weak_blocks = false;
         for (uint32_t s : touched) {
           gain += dh[s];
           const double h = state->h(s);
-          if (h + dh[s] < std::min(floors[s], h) - tol) feasible = false;
+          if (h + dh[s] < std::min(step2_floors[s], h) - tol) {
+            feasible = false;
+            weak_blocks |= floors[s] < threshold;
+          }
         }
         for (uint32_t s : touched) {
           dh[s] = 0.0;
@@ -265,6 +276,7 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
         if (gain > 1e-12) {
           ++c.positive;
           if (!feasible) ++c.blocked_by_floor;
+          if (weak_blocks) ++c.blocked_by_weak_floor;
         }
         if (feasible && gain > best_gain + 1e-12) {
           best_gain = gain;
@@ -335,12 +347,13 @@ MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& 
   r.step2_stop = "not run";
   if (run_step2) {
     const Step2Counts c2 =
-        MaximizeReconstructability(&state, candidates, r.floors, view_distance_m, options);
+        MaximizeReconstructability(&state, candidates, r.floors, threshold, view_distance_m, options);
     r.step2_sweeps = c2.sweeps;
     r.step2_swaps = c2.swaps;
     r.step2_evaluated = c2.evaluated;
     r.step2_positive = c2.positive;
     r.step2_blocked_by_floor = c2.blocked_by_floor;
+    r.step2_blocked_by_weak_floor = c2.blocked_by_weak_floor;
     r.step2_stop = c2.stop;
     r.swaps_per_sweep = c2.swaps_per_sweep;
   }

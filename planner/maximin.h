@@ -30,12 +30,15 @@
 namespace offsite {
 
 struct MaxiMinOptions {
-  int support_set_size = 16;      // k of Omega(v_i) (paper: not given)
+  int support_set_size = 32;      // k of Omega(v_i) (paper: not given)
   int max_sweeps = 20;            // step 2 sweeps (paper: 20)
   double time_limit_s = 1200;     // seconds for step 2 (paper: 20 minutes)
   double similarity_eps_m = 0.01;  // metres, eps of g (Eq. 8)
   double support_radius_factor = 4.0;  // Omega searched within this many d_GSD
   double floor_tolerance = 1e-9;  // absolute slack on h >= floor (float round-off)
+  // true (METHOD.md): step 2 keeps weak samples (h(s, V) < t_h) at their floor h(s, V).
+  // false is an ablation only: step 2 may then lower them.
+  bool step2_keep_weak_floors = true;
   bool Check() const;
   static MaxiMinOptions FromJson(const Json& j, const std::string& context,
                                  const MaxiMinOptions& defaults);
@@ -64,7 +67,8 @@ struct MaxiMinResult {
   size_t budget_removed = 0, budget_added = 0;
   bool step2_run = false;
   int step2_sweeps = 0;
-  size_t step2_swaps = 0, step2_evaluated = 0, step2_positive = 0, step2_blocked_by_floor = 0;
+  size_t step2_swaps = 0, step2_evaluated = 0, step2_positive = 0, step2_blocked_by_floor = 0,
+         step2_blocked_by_weak_floor = 0;
   std::string step2_stop;         // "converged", "max_sweeps", "time_limit", "not run"
   std::vector<size_t> swaps_per_sweep;
   double step1_time_s = 0, budget_time_s = 0, step2_time_s = 0;
@@ -94,13 +98,14 @@ struct Step2Counts {
   size_t swaps = 0, evaluated = 0;
   size_t positive = 0;          // evaluated swaps that would raise H
   size_t blocked_by_floor = 0;  // ... but would take a sample below its floor
+  size_t blocked_by_weak_floor = 0;  // ... a weak sample (floor h(s, V) < t_h) among them
   std::string stop;
   std::vector<size_t> swaps_per_sweep;
 };
 Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
                                        const std::vector<View>& candidates,
-                                       const std::vector<double>& floors, double view_distance_m,
-                                       const MaxiMinOptions& options);
+                                       const std::vector<double>& floors, double threshold,
+                                       double view_distance_m, const MaxiMinOptions& options);
 
 // The whole of MaxiMin on the candidate model: step 1, the budget (0 = none), step 2.
 MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& candidates,

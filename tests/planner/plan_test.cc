@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 
 #include "core/atomic_file.h"
 #include "core/flight_safety.h"
@@ -36,6 +37,7 @@ std::string TempDir(const std::string& name) {
 TEST(Plan, EveryPlannerGivesASafeTour) {
   const Proxy proxy = testing::SmallTown();
   const NoFlyOptions nf = TownNoFly();
+  std::map<PlannerMethod, StepFigures> figures;
   for (PlannerMethod m : {PlannerMethod::kOffsite, PlannerMethod::kMinOnly, PlannerMethod::kOblique,
                           PlannerMethod::kNadir, PlannerMethod::kCandidates}) {
     const PlanResult r = RunPlanner(proxy, CameraOptions(), nf, m, TownOptions());
@@ -62,11 +64,12 @@ TEST(Plan, EveryPlannerGivesASafeTour) {
     if (m == PlannerMethod::kCandidates) {
       EXPECT_EQ(r.views.size(), r.candidates.views.size());
     }
+    figures[m] = r.final_figures;
   }
-  const PlanResult off = RunPlanner(proxy, CameraOptions(), nf, PlannerMethod::kOffsite, TownOptions());
-  const PlanResult min = RunPlanner(proxy, CameraOptions(), nf, PlannerMethod::kMinOnly, TownOptions());
-  EXPECT_EQ(off.views.size(), min.views.size());
-  EXPECT_GE(off.final_figures.H, min.final_figures.H);
+  // Step 2 keeps the view count of step 1 and raises H; all candidates bound both.
+  EXPECT_EQ(figures[PlannerMethod::kOffsite].views, figures[PlannerMethod::kMinOnly].views);
+  EXPECT_GE(figures[PlannerMethod::kOffsite].H, figures[PlannerMethod::kMinOnly].H);
+  EXPECT_GE(figures[PlannerMethod::kCandidates].H, figures[PlannerMethod::kOffsite].H);
 }
 
 TEST(Plan, SameSeedSameBytes) {
