@@ -221,13 +221,17 @@ ImageRgb8 DrawCdfPlot(const std::vector<double>& error_m, const std::vector<doub
   cv::rectangle(img, cv::Rect(left, top, pw, ph), cv::Scalar(90, 90, 90), 1);
   Text(img, "distance (m)", cv::Point(left + pw / 2 - 50, height - 12), 0.5);
   Text(img, title, cv::Point(left, 30), 0.6);
-  // Thresholds, labelled under the axis.
+  // Thresholds, labelled under the axis (a label that would touch the previous one drops
+  // a line).
+  int label_end[2] = {-1000, -1000};  // right end of the last label on each line
   for (double t : thresholds_m) {
     if (t > x_max_m) continue;
     DashedLine(img, cv::Point(px(t), top), cv::Point(px(t), top + ph), cv::Scalar(60, 60, 60));
     const std::string label = Metres(t);
-    Text(img, label, cv::Point(px(t) - TextWidth(label, 0.4) / 2, top + ph + 38), 0.4,
-         cv::Scalar(60, 60, 60));
+    const int lx = px(t) - TextWidth(label, 0.4) / 2;
+    const int row = lx >= label_end[0] + 6 ? 0 : lx >= label_end[1] + 6 ? 1 : 0;
+    label_end[row] = lx + TextWidth(label, 0.4);
+    Text(img, label, cv::Point(lx, top + ph + 36 + 14 * row), 0.4, cv::Scalar(60, 60, 60));
   }
   // Curves.
   const int bins = 600;

@@ -64,8 +64,7 @@ MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& pat
     m.has_ground_truth = true;
   }
 
-  Proxy floorless = proxy;
-  floorless.ground_z_m = -1e9;  // NoFlyClearance then measures the prisms alone
+  const Proxy floorless = WithoutAltitudeFloor(proxy);
   std::map<int, const View*> by_id;
   for (const auto& v : views) by_id[v.id] = &v;
   const double floor_z = proxy.ground_z_m + nofly.MinAltitude();

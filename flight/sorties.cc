@@ -98,7 +98,7 @@ std::vector<Eigen::Vector3d> TransitRoute(const Eigen::Vector3d& home, const Eig
   return route;
 }
 
-static Proxy WithoutAltitudeFloor(const Proxy& proxy) {
+Proxy WithoutAltitudeFloor(const Proxy& proxy) {
   Proxy p = proxy;
   p.ground_z_m = -1e9;  // NoFlyClearance then measures the prisms alone
   return p;

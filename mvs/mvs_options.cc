@@ -18,14 +18,14 @@ bool ViewSelectionOptions::Check() const {
   return num_sources >= 1 && grid_cols >= 2 && grid_rows >= 2 && depth_samples >= 1 &&
          Finite(min_parallax_deg) && Finite(max_parallax_deg) && min_parallax_deg >= 0 &&
          max_parallax_deg > min_parallax_deg && max_parallax_deg <= 180 &&
-         min_shared_fraction >= 0 && min_shared_fraction <= 1;
+         min_shared_fraction >= 0 && min_shared_fraction <= 1 && Finite(ground_z_m);
 }
 
 Json ViewSelectionOptions::ToJson() const {
   return Json{{"num_sources", num_sources},       {"grid_cols", grid_cols},
               {"grid_rows", grid_rows},           {"depth_samples", depth_samples},
               {"min_parallax_deg", min_parallax_deg}, {"max_parallax_deg", max_parallax_deg},
-              {"min_shared_fraction", min_shared_fraction}};
+              {"min_shared_fraction", min_shared_fraction}, {"ground_z_m", ground_z_m}};
 }
 
 ViewSelectionOptions ViewSelectionOptions::FromJson(const Json& j, const std::string& context,
@@ -39,6 +39,7 @@ ViewSelectionOptions ViewSelectionOptions::FromJson(const Json& j, const std::st
   r.Get("min_parallax_deg", &o.min_parallax_deg);
   r.Get("max_parallax_deg", &o.max_parallax_deg);
   r.Get("min_shared_fraction", &o.min_shared_fraction);
+  r.Get("ground_z_m", &o.ground_z_m);
   r.Finish();
   Require(o.Check(), context,
           "num_sources >= 1, grid >= 2x2, depth_samples >= 1, 0 <= min_parallax_deg < "

@@ -19,6 +19,8 @@ struct ViewSelectionOptions {
   double min_parallax_deg = 1.0;   // deg, probe points with less parallax do not count
   double max_parallax_deg = 60.0;  // deg, probe points with more parallax do not count
   double min_shared_fraction = 0.05;  // share of probe points a source must also see
+  double ground_z_m = 0.0;         // m, ground plane bounding the depth range from below
+                                   // when neither bounds, points nor a range are given
   bool Check() const;
   Json ToJson() const;
   static ViewSelectionOptions FromJson(const Json& j, const std::string& context,

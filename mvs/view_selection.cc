@@ -119,22 +119,34 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
     source = Source::kPoints;
     sel.depth_range_source = "sparse points";
   } else {
+    // From the poses alone: the depths where the optical axes meet (the views look at the
+    // scene), and where the frustum meets the ground plane (nothing lies below it).
     source = Source::kPoses;
     sel.depth_range_source = "poses";
     const std::vector<double> meet = AxisMeetingDepths(d);
-    OFFSITE_REQUIRE(meet.size() >= 2,
-                    "{}: no depth range: render.json has no scene bounds, sparse/points3D.txt "
-                    "no points and the optical axes do not meet; give depth_min_m and "
-                    "depth_max_m in --options",
-                    d.dir);
-    global_lo = 0.5 * Percentile(meet, 0.05);
-    global_hi = 2.0 * Percentile(meet, 0.95);
+    if (meet.size() >= 2) {
+      global_lo = 0.5 * Percentile(meet, 0.05);
+      global_hi = 2.0 * Percentile(meet, 0.95);
+    }
   }
-
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     const MvsView& v = d.views[i];
     rays[i] = ProbeRays(v, cam, o.grid_cols, o.grid_rows);
     double lo = global_lo, hi = global_hi;
+    if (source == Source::kPoses) {
+      // Far end: the farthest point of the frustum on the ground plane, if it sees it.
+      double ground_far = 0;
+      for (const Ray& ray : rays[i])
+        if (ray.dir.z() < -1e-9 && ray.origin.z() > o.ground_z_m)
+          ground_far = std::max(ground_far, (o.ground_z_m - ray.origin.z()) / ray.dir.z());
+      // Grazing rays meet the ground far away: no farther than twice the axis meetings.
+      if (global_hi > 0) ground_far = std::min(ground_far, 2 * global_hi);
+      if (ground_far > 0) {
+        hi = std::max(hi, 1.05 * ground_far);
+        if (!(lo > 0)) lo = 0.05 * hi;
+      }
+      lo = std::min(lo, hi / 1.5);
+    }
     if (source == Source::kPoints) {
       std::vector<double> z;
       for (const auto& p : d.sparse_points) {
@@ -169,6 +181,15 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
       sel.depth_max_m[i] = vmax;
     }
   });
+  if (source == Source::kPoses) {
+    bool any = false;
+    for (size_t i = 0; i < n; ++i) any = any || sel.depth_max_m[i] > 0;
+    OFFSITE_REQUIRE(any,
+                    "{}: no depth range: render.json has no scene_bounds, sparse/points3D.txt "
+                    "no points, the optical axes do not meet and no view sees the ground plane "
+                    "z = {} m; give depth_min_m and depth_max_m in --options",
+                    d.dir, o.ground_z_m);
+  }
 
   const double min_alpha = DegToRad(o.min_parallax_deg), max_alpha = DegToRad(o.max_parallax_deg);
   tbb::parallel_for(size_t(0), n, [&](size_t i) {

@@ -1,8 +1,9 @@
 // Depth ranges and source views per reference image, from the known poses alone.
 //
 // Probe points: a grid of rays across each reference image, sampled along the part of each
-// ray inside the scene (the scene bounds of render.json, a depth range option, sparse
-// points, or, failing those, the depths where the optical axes of the views meet). A
+// ray inside the scene (a depth range option, the scene bounds of render.json, sparse
+// points, or, failing those, the poses: the depths where the optical axes of the views
+// meet and where the frustum meets the ground plane ground_z_m). A
 // source view scores, over the probe points it sees, the reconstructability weighting of
 // the planner (w1(alpha) * w3(alpha), Zhou et al. Sec. 4) times the ratio of the two
 // viewing distances, so that views with good parallax at a similar scale come first.
@@ -30,8 +31,8 @@ struct ViewSelection {
   int views_without_sources = 0;   // reference views no source qualified for
 };
 
-// Throws offsite::Error when no depth range can be found (no bounds, points or meeting
-// optical axes: set depth_min_m/depth_max_m then).
+// Throws offsite::Error when no depth range can be found (no bounds, points, meeting
+// optical axes or ground in view: set depth_min_m/depth_max_m then).
 // Keeps the best max(num_sources, keep_at_least) sources per view (the consistency filter
 // checks against more views than PatchMatch matches with).
 ViewSelection SelectViews(const MvsDataset& dataset, const ViewSelectionOptions& options,

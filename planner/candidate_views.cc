@@ -4,6 +4,7 @@
 
 #include "core/camera.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "planner/parallel_for.h"
 
 namespace offsite {
@@ -70,6 +71,7 @@ CandidateResult GenerateCandidateViews(const std::vector<SurfaceSample>& samples
   };
   std::vector<Out> out(samples.size());
   const double step = DegToRad(options.rotation_step_deg);
+  Progress progress("candidate views", samples.size());
   ParallelFor(samples.size(), threads, 64, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
       const SurfaceSample& s = samples[i];
@@ -99,7 +101,9 @@ CandidateResult GenerateCandidateViews(const std::vector<SurfaceSample>& samples
         if (elev >= top - 1e-12) break;  // straight above and still failing: dropped
       }
     }
+    progress.Add(e - b);
   });
+  progress.Finish();
   CandidateResult r;
   for (size_t i = 0; i < samples.size(); ++i) {
     const Out& o = out[i];

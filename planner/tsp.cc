@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "core/progress.h"
 #include "core/random.h"
 
 namespace offsite {
@@ -371,7 +372,9 @@ TspResult SolveTsp(const TspProblem& p, const TspOptions& o, uint64_t seed) {
   const size_t kicks =
       std::min<size_t>(static_cast<size_t>(o.kicks_per_node) * n, static_cast<size_t>(o.max_kicks));
   const int window = std::max(1, std::min(n / 3 - 1, 10));
+  Progress progress("TSP: iterated local search", kicks);
   for (size_t k = 0; k < kicks && n >= 8; ++k) {
+    if ((k & 255) == 0) progress.Add(std::min<size_t>(256, kicks - k));
     if ((k & 63) == 0 && elapsed() > o.time_limit_s) {
       r.time_limited = true;
       break;
@@ -396,6 +399,7 @@ TspResult SolveTsp(const TspProblem& p, const TspOptions& o, uint64_t seed) {
       tour.Assign(best);
     }
   }
+  progress.Finish();
   // Rotate so the tour starts at node 0 (a closed tour has no natural start).
   auto it = std::find(best.begin(), best.end(), 0);
   std::rotate(best.begin(), it, best.end());

@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "core/error.h"
+#include "core/progress.h"
 #include "planner/grid_key.h"
 #include "planner/parallel_for.h"
 #include "planner/reconstructability.h"
@@ -68,6 +69,7 @@ VisibilityModel VisibilityModel::Build(const std::vector<SurfaceSample>& samples
   const double cos_max_angle = std::cos(kMaxViewAngleRad);
   const double cos_max_parallax = std::cos(kMaxParallaxRad);
   std::vector<PerSample> per(samples.size());
+  Progress progress("visibility and q", samples.size());
   ParallelFor(samples.size(), threads, 32, [&](size_t b, size_t e) {
     std::vector<uint32_t> cand;
     std::vector<Eigen::Vector3d> rays;
@@ -142,7 +144,9 @@ VisibilityModel VisibilityModel::Build(const std::vector<SurfaceSample>& samples
         for (size_t bb = 0; bb < kk; ++bb) out.q[a * kk + bb] = full[keep[a] * k + keep[bb]];
       }
     }
+    progress.Add(e - b);
   });
+  progress.Finish();
 
   // Flatten in sample order (deterministic whatever the thread count).
   size_t total = 0;

@@ -18,6 +18,7 @@ namespace offsite {
   X(void, Disable, (GLenum cap))                                                           \
   X(void, DepthFunc, (GLenum func))                                                        \
   X(void, DepthMask, (GLboolean flag))                                                     \
+  X(void, ColorMask, (GLboolean red, GLboolean green, GLboolean blue, GLboolean alpha))    \
   X(void, ClipControl, (GLenum origin, GLenum depth))                                      \
   X(void, PolygonOffset, (GLfloat factor, GLfloat units))                                  \
   X(void, BlendFunc, (GLenum sfactor, GLenum dfactor))                                     \

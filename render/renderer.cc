@@ -23,7 +23,7 @@ bool RenderOptions::Check() const {
          sun_elevation_deg <= 90 && sun_intensity >= 0 && ambient_intensity >= 0 &&
          std::isfinite(sun_intensity) && std::isfinite(ambient_intensity) &&
          texture_scale > 0 && std::isfinite(texture_scale) && texture_contrast >= 0 &&
-         std::isfinite(texture_contrast);
+         std::isfinite(texture_contrast) && edge_threshold > 0 && std::isfinite(edge_threshold);
 }
 
 RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context,
@@ -40,6 +40,8 @@ RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context,
   r.Get("world_texture", &o.world_texture);
   r.Get("texture_scale", &o.texture_scale);
   r.Get("texture_contrast", &o.texture_contrast);
+  r.Get("edge_smoothing", &o.edge_smoothing);
+  r.Get("edge_threshold", &o.edge_threshold);
   r.Finish();
   OFFSITE_REQUIRE(o.Check(),
                   "{}: invalid render options (msaa_samples in [1, 16], max_tile_px >= 16, "
@@ -63,7 +65,9 @@ Json RenderOptions::ToJson() const {
               {"lighting", lighting},
               {"world_texture", world_texture},
               {"texture_scale", texture_scale},
-              {"texture_contrast", texture_contrast}};
+              {"texture_contrast", texture_contrast},
+              {"edge_smoothing", edge_smoothing},
+              {"edge_threshold", edge_threshold}};
 }
 
 namespace {
@@ -100,6 +104,7 @@ out vec3 v_albedo;
 out vec2 v_uv;
 flat out vec3 v_normal;
 flat out ivec2 v_label_building;
+invariant gl_Position;  // the depth pre-pass and the colour pass must agree bit for bit
 void main() {
   vec3 pc = u_cam_from_world * (a_position - u_cam_position);
   v_world = a_position;
@@ -134,7 +139,8 @@ void main() {
   if (dot(n, to_cam) < 0.0) n = -n;
   vec3 albedo = v_albedo;
 #if IMAGE_TEXTURE
-  albedo = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+  vec3 t = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+  albedo = t * t;  // the inverse of the camera's gamma 2
 #elif WORLD_TEXTURE
   float cos_incidence = abs(dot(n, to_cam)) / max(length(to_cam), 1e-9);
   float footprint_m = v_depth * u_inv_focal_px / max(cos_incidence, 0.25);
@@ -146,9 +152,57 @@ void main() {
 #else
   vec3 c = albedo;
 #endif
-  o_color = vec4(WtLinearToSrgb(c), 1.0);
+  o_color = vec4(WtEncode(c), 1.0);
   o_depth = v_depth;
 }
+)GLSL";
+
+// RGBA tile rows (top first) into the RGB image at (x0, y0). With `depth` (the tile's depth
+// values, `depth_stride` floats per row), pixels on a depth edge (a silhouette or a crease,
+// where the second difference of inverse depth is large; planes have none) are replaced by
+// a 3 x 3 tent blur: cheap anti-aliasing of geometric edges without MSAA. Textures need none:
+// they are prefiltered.
+void ConvertTile(const uint8_t* rgba, int w, int h, const float* depth, size_t depth_stride,
+                 float threshold, ImageRgb8* out, int x0, int y0) {
+  tbb::parallel_for(0, h, [&](int row) {
+    const uint8_t* src = rgba + static_cast<size_t>(row) * w * 4;
+    uint8_t* dst = out->At(x0, y0 + row);
+    for (int i = 0; i < w; ++i) {
+      dst[3 * i] = src[4 * i];
+      dst[3 * i + 1] = src[4 * i + 1];
+      dst[3 * i + 2] = src[4 * i + 2];
+    }
+    if (!depth) return;
+    const auto inv = [&](int x, int y) {
+      x = std::min(std::max(x, 0), w - 1);
+      y = std::min(std::max(y, 0), h - 1);
+      const float d = depth[static_cast<size_t>(y) * depth_stride + x];
+      return d > 0.f ? 1.f / d : 0.f;
+    };
+    for (int i = 0; i < w; ++i) {
+      const float c = inv(i, row);
+      const float sx = std::abs(inv(i - 1, row) - 2.f * c + inv(i + 1, row));
+      const float sy = std::abs(inv(i, row - 1) - 2.f * c + inv(i, row + 1));
+      const float limit = threshold * std::max(c, 1e-6f);
+      if (sx <= limit && sy <= limit) continue;
+      for (int k = 0; k < 3; ++k) {
+        int sum = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int y = std::min(std::max(row + dy, 0), h - 1);
+          const uint8_t* line = rgba + static_cast<size_t>(y) * w * 4;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = std::min(std::max(i + dx, 0), w - 1);
+            sum += line[4 * x + k] * ((dx == 0 ? 2 : 1) * (dy == 0 ? 2 : 1));
+          }
+        }
+        dst[3 * i + k] = static_cast<uint8_t>((sum + 8) / 16);
+      }
+    }
+  });
+}
+
+const char* const kPrepassFs = R"GLSL(
+void main() {}
 )GLSL";
 
 const char* const kMeshDepthFs = R"GLSL(
@@ -272,7 +326,7 @@ struct Renderer::Impl {
   // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting.
   // Variants are compiled, not branched on uniforms: llvmpipe pays for untaken branches.
   std::map<int, GLuint> color_programs;
-  GLuint depth_program = 0, point_program = 0, line_program = 0;
+  GLuint prepass_program = 0, depth_program = 0, point_program = 0, line_program = 0;
   GLuint mesh_vao = 0, mesh_vbo = 0;
   struct Batch {
     GLint first = 0;
@@ -291,6 +345,7 @@ struct Renderer::Impl {
   GLuint fbo_resolve = 0, rb_resolve_color = 0;
   GLuint fbo_depth = 0, rb_depth_value = 0, rb_depth_depth = 0;
   std::vector<uint8_t> rgba;
+  std::vector<float> depth_scratch;
 
   Impl() : gl(context.gl()) {}
   ~Impl() {
@@ -302,7 +357,7 @@ struct Renderer::Impl {
     GLuint vbos[] = {mesh_vbo, point_vbo, line_vbo};
     for (GLuint b : vbos)
       if (b) gl.DeleteBuffers(1, &b);
-    GLuint progs[] = {depth_program, point_program, line_program};
+    GLuint progs[] = {prepass_program, depth_program, point_program, line_program};
     for (GLuint p : progs)
       if (p) gl.DeleteProgram(p);
     for (const auto& kv : color_programs) gl.DeleteProgram(kv.second);
@@ -470,6 +525,7 @@ Renderer::Renderer(const RenderOptions& options) : options_(options) {
                   "msaa_samples {} exceeds the GL limit {}", options.msaa_samples,
                   m.context.max_samples());
   m.ColorProgram(false, options.world_texture, options.lighting);
+  m.prepass_program = m.Link("depth pre-pass", kMeshVs, kPrepassFs);
   m.depth_program = m.Link("mesh depth", kMeshVs, kMeshDepthFs);
   m.point_program = m.Link("overlay points", kOverlayVs, kOverlayFs, kPointGs);
   m.line_program = m.Link("overlay lines", kOverlayVs, kOverlayFs, kLineGs);
@@ -528,7 +584,7 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
       gl.GenTextures(1, &tex);
       gl.BindTexture(GL_TEXTURE_2D, tex);
       gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8_ALPHA8, rgba.cols, rgba.rows, 0, GL_RGBA,
+      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, rgba.cols, rgba.rows, 0, GL_RGBA,
                     GL_UNSIGNED_BYTE, rgba.data);
       gl.GenerateMipmap(GL_TEXTURE_2D);
       gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
@@ -750,7 +806,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       gl.BindFramebuffer(GL_FRAMEBUFFER, m.fbo_main);
       gl.Viewport(0, 0, w, h);
       const float zero[4] = {0.f, 0.f, 0.f, 0.f};
-      const Eigen::Vector3f sky = LinearToSrgb(SkyColor());
+      const Eigen::Vector3f sky = EncodeColor(SkyColor());
       const float sky_rgba[4] = {sky.x(), sky.y(), sky.z(), 1.f};
       gl.DepthMask(GL_TRUE);
       gl.ClearBufferfv(GL_DEPTH, 0, zero);
@@ -759,11 +815,21 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       gl.Enable(GL_DEPTH_TEST);
       gl.DepthFunc(GL_GREATER);
 
-      const auto draw_depth = [&]() {
-        m.SetCameraUniforms(m.depth_program, tile, r_cw, cam_position, near_m, far_m);
+      const auto draw_depth = [&](GLuint program) {
+        m.SetCameraUniforms(program, tile, r_cw, cam_position, near_m, far_m);
         gl.BindVertexArray(m.mesh_vao);
         for (const auto& b : m.batches) gl.DrawArrays(GL_TRIANGLES, b.first, b.count);
       };
+      // Depth pre-pass: the costly colour shader then runs once per visible pixel instead
+      // of once per layer of a city's depth complexity.
+      // (With MSAA the shader already runs once per pixel and the pre-pass does not pay.)
+      if (samples == 1) {
+        gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+        draw_depth(m.prepass_program);
+        gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+        gl.DepthFunc(GL_EQUAL);
+        gl.DepthMask(GL_FALSE);
+      }
       GLuint last_program = 0;
       for (const auto& b : m.batches) {
         const GLuint program =
@@ -789,6 +855,8 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
         gl.BindTexture(GL_TEXTURE_2D, b.texture);
         gl.DrawArrays(GL_TRIANGLES, b.first, b.count);
       }
+      gl.DepthMask(GL_TRUE);
+      gl.DepthFunc(GL_GREATER);
 
       const auto draw_overlays = [&]() {
         const auto draw = [&](GLuint program, GLuint vao, GLenum mode, GLsizei count, double size) {
@@ -827,7 +895,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
           gl.ClearBufferfv(GL_DEPTH, 0, zero);
           gl.ClearBufferfv(GL_COLOR, 0, zero);
           gl.DepthFunc(GL_GREATER);
-          draw_depth();
+          draw_depth(m.depth_program);
           depth_fbo = m.fbo_depth;
           depth_attachment = GL_COLOR_ATTACHMENT0;
         }
@@ -838,27 +906,32 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
 
       const auto t_read = Clock::now();
       gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+      // Depth first: the edge smoothing of the colour needs it.
+      const bool smooth = samples == 1 && options_.edge_smoothing;
+      const float* depth_rows = nullptr;
+      size_t depth_stride = 0;
+      if (with_depth || smooth) {
+        gl.BindFramebuffer(GL_READ_FRAMEBUFFER, depth_fbo);
+        gl.ReadBuffer(depth_attachment);
+        if (with_depth) {
+          gl.PixelStorei(GL_PACK_ROW_LENGTH, camera.width);
+          gl.ReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, &out.depth.At(x0, y0));
+          depth_rows = &out.depth.At(x0, y0);
+          depth_stride = static_cast<size_t>(camera.width);
+        } else {
+          m.depth_scratch.resize(static_cast<size_t>(w) * h);
+          gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
+          gl.ReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, m.depth_scratch.data());
+          depth_rows = m.depth_scratch.data();
+          depth_stride = static_cast<size_t>(w);
+        }
+      }
       gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, color_fbo);
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
       gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, m.rgba.data());
-      const uint8_t* src_all = m.rgba.data();
-      tbb::parallel_for(0, h, [&](int row) {
-        const uint8_t* src = src_all + static_cast<size_t>(row) * w * 4;
-        uint8_t* dst = out.color.At(x0, y0 + row);
-        for (int i = 0; i < w; ++i) {
-          dst[3 * i] = src[4 * i];
-          dst[3 * i + 1] = src[4 * i + 1];
-          dst[3 * i + 2] = src[4 * i + 2];
-        }
-      });
-      if (with_depth) {
-        gl.BindFramebuffer(GL_READ_FRAMEBUFFER, depth_fbo);
-        gl.ReadBuffer(depth_attachment);
-        gl.PixelStorei(GL_PACK_ROW_LENGTH, camera.width);
-        gl.ReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, &out.depth.At(x0, y0));
-        gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
-      }
+      ConvertTile(m.rgba.data(), w, h, smooth ? depth_rows : nullptr, depth_stride,
+                  static_cast<float>(options_.edge_threshold), &out.color, x0, y0);
       m.context.CheckError("reading pixels back");
       out.timings.readback_s += SecondsSince(t_read);
       ++out.timings.tiles;

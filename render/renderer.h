@@ -22,8 +22,13 @@
 namespace offsite {
 
 struct RenderOptions {
-  int msaa_samples = 4;              // colour samples per pixel (1 = no anti-aliasing)
-  int max_tile_px = 4096;            // px, largest framebuffer side; bigger images go in tiles
+  // Anti-aliasing. llvmpipe's MSAA costs about 2.5 times the whole single-sample render, so
+  // by default one sample per pixel with depth-edge smoothing (textures are prefiltered and
+  // need none); msaa_samples 4 for the real thing (slower; edge smoothing then off).
+  int msaa_samples = 1;              // colour samples per pixel
+  bool edge_smoothing = true;        // blur pixels on depth edges (single sample only)
+  double edge_threshold = 0.002;     // relative second difference of inverse depth at an edge
+  int max_tile_px = 8192;            // px, largest framebuffer side; bigger images go in tiles
   double sun_azimuth_deg = 135.0;    // deg, compass direction towards the sun (from north, cw)
   double sun_elevation_deg = 50.0;   // deg, sun height above the horizon
   double sun_intensity = 0.75;       // diffuse sun strength (a white face facing the sun)
@@ -42,7 +47,7 @@ struct RenderOptions {
 
 using Rgb8 = Eigen::Matrix<uint8_t, 3, 1>;
 
-// Things drawn over the mesh in pictures; colours are sRGB, drawn as given (no lighting).
+// Things drawn over the mesh in pictures; colours are image values, drawn as given (unlit).
 struct Overlays {
   struct Point {
     Eigen::Vector3d position;
@@ -68,7 +73,7 @@ struct RenderTimings {
 };
 
 struct RenderedImage {
-  ImageRgb8 color;  // sRGB
+  ImageRgb8 color;  // image values (gamma 2 encoded, see EncodeColor)
   ImageF32 depth;   // metres along the optical axis (camera z); 0 where nothing was hit
   RenderTimings timings;
 };

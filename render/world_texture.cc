@@ -42,8 +42,8 @@ Eigen::Vector3f ShadeDiffuse(const Eigen::Vector3f& albedo, const Eigen::Vector3
   return FromGlsl(glsl::WtShade(ToGlsl(albedo), ToGlsl(n), ToGlsl(sun_dir), sun, ambient));
 }
 
-Eigen::Vector3f LinearToSrgb(const Eigen::Vector3f& linear) {
-  return FromGlsl(glsl::WtLinearToSrgb(ToGlsl(linear)));
+Eigen::Vector3f EncodeColor(const Eigen::Vector3f& linear) {
+  return FromGlsl(glsl::WtEncode(ToGlsl(linear)));
 }
 
 Eigen::Vector3f SkyColor() { return FromGlsl(glsl::WtSky()); }

@@ -31,7 +31,9 @@ Eigen::Vector3f DefaultAlbedo(SurfaceLabel label);
 Eigen::Vector3f ShadeDiffuse(const Eigen::Vector3f& albedo, const Eigen::Vector3f& n,
                              const Eigen::Vector3f& sun_dir, float sun, float ambient);
 
-Eigen::Vector3f LinearToSrgb(const Eigen::Vector3f& linear);  // [0, 1] in, [0, 1] out
+// The simulated camera's response, linear to image values in [0, 1]: gamma 2 (square root).
+// Image textures are decoded with its inverse (squared) so that unlit they show unchanged.
+Eigen::Vector3f EncodeColor(const Eigen::Vector3f& linear);
 Eigen::Vector3f SkyColor();  // the flat sky behind everything, linear RGB
 
 // Unit vector towards the sun for an azimuth (compass, clockwise from north) and elevation.

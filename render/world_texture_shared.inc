@@ -58,26 +58,34 @@ const float kWtLacunarity = 2.6f;
 
 // Octaves of value noise with wavelengths from coarsest_m shrinking by kWtLacunarity down to
 // finest_m, each octave's amplitude `gain` times the previous one. An octave fades out
-// between four and two pixel footprints. Normalised so that with every octave present the
-// standard deviation is about 0.2 whatever the number of octaves; mean 0.
+// between four and two pixel footprints; finer ones are not evaluated. Normalised by all
+// octaves down to finest_m (so fading only removes detail, as a mip-map does): standard
+// deviation about 0.17 with every octave present; mean 0.
 float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, float footprint_m,
             int seed) {
-  float sum = 0.0f;
   float total_sq = 0.0f;
   float amp = 1.0f;
   float wl = coarsest_m;
-  float freq = 1.0f / coarsest_m;
-  float fade = 0.5f / footprint_m;
   for (int i = 0; i < 16; ++i) {
     if (wl < finest_m) break;
     total_sq += amp * amp;
+    amp *= gain;
+    wl *= 1.0f / kWtLacunarity;
+  }
+  float sum = 0.0f;
+  amp = 1.0f;
+  wl = coarsest_m;
+  float freq = 1.0f / coarsest_m;
+  float fade = 0.5f / footprint_m;
+  for (int i = 0; i < 16; ++i) {
     float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
-    if (w > 0.0f) sum += amp * w * (WtValueNoise(px * freq, py * freq, seed + 101 * i) - 0.5f);
+    if (wl < finest_m || w <= 0.0f) break;
+    sum += amp * w * (WtValueNoise(px * freq, py * freq, seed + 101 * i) - 0.5f);
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;
     freq *= kWtLacunarity;
   }
-  return 0.5f * sum / sqrt(max(total_sq, 1e-12f));
+  return sum / sqrt(max(total_sq, 1e-12f));
 }
 
 // Integral over [0, x] of the indicator of lines of width w (cell units) at [k, k + w).
@@ -128,6 +136,9 @@ vec3 WtDefaultAlbedo(int label) {
 // building id (-1 for none), base albedo `base` (linear RGB), pixel footprint on the surface
 // footprint_m (metres per pixel), a scale multiplying every wavelength and a contrast
 // multiplying every amplitude.
+//
+// Written without branches on the label (parameters are selected instead): llvmpipe runs
+// both sides of a branch, so every pixel pays for one noise sum and one pattern only.
 vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footprint_m,
               float scale, float contrast) {
   vec3 q = p / scale;
@@ -135,50 +146,37 @@ vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footp
   vec2 uv = WtSurfaceCoords(q, n);
   float u = uv.x;
   float v = uv.y;
-  vec3 albedo = base;
-  if (label == 2 || label == 4) {
-    // Walls: brick for one building in three, plaster for the others.
-    uint style = building_id >= 0 ? WtHash(uint(building_id) * 0x9e3779b9u) % 3u : 1u;
-    if (label == 2 && style == 0u && abs(n.z) <= 0.9f) {
-      float row = v / 0.075f;
-      float row_i = floor(row);
-      float col = u / 0.24f + 0.5f * float(int(row_i) & 1);
-      float mortar = 1.0f - (1.0f - WtLineCover(row, 0.16f, fp / 0.075f)) *
-                                (1.0f - WtLineCover(col, 0.05f, fp / 0.24f));
-      float tint = WtLattice(int(floor(col)), int(row_i), 7) - 0.5f;
-      albedo *= 1.0f + contrast * 0.35f * tint * WtCellWeight(0.075f, fp);
-      albedo = mix(albedo, vec3(0.58f, 0.56f, 0.52f), 0.85f * mortar);
-      albedo *= 1.0f + contrast * 1.0f * WtFbm(u, v, 2.0f, 0.004f, 0.9f, fp, 11);
-    } else {
-      albedo *= 1.0f + contrast * 1.4f * WtFbm(u, v, 3.0f, 0.003f, 0.95f, fp, 13);
-    }
-  } else if (label == 3) {
-    if (abs(n.z) > 0.97f) {
-      // Flat roofs: membrane or gravel with stains.
-      albedo *= 1.0f + contrast * 1.5f * WtFbm(u, v, 4.0f, 0.003f, 0.95f, fp, 17);
-    } else {
-      // Sloped roofs: rows of tiles up the slope, shadowed gaps between rows.
-      float row = v / 0.30f;
-      float row_i = floor(row);
-      float col = u / 0.22f + 0.5f * float(int(row_i) & 1);
-      float gap_row = WtLineCover(row, 0.12f, fp / 0.30f);
-      float gap_col = WtLineCover(col, 0.06f, fp / 0.22f);
-      float tint = WtLattice(int(floor(col)), int(row_i), 19) - 0.5f;
-      albedo *= (1.0f - 0.45f * gap_row) * (1.0f - 0.30f * gap_col);
-      albedo *= 1.0f + contrast * 0.40f * tint * WtCellWeight(0.22f, fp);
-      albedo *= 1.0f + contrast * 1.0f * WtFbm(u, v, 2.0f, 0.004f, 0.9f, fp, 23);
-    }
-  } else if (label == 1 || label == 7) {
-    // Ground: asphalt-like speckle, or grass where the base colour is green or vegetation.
-    bool grass = label == 7 || (base.y > 1.15f * base.x && base.y > 1.15f * base.z);
-    float k = grass ? 1.8f : 1.5f;
-    albedo *= 1.0f + contrast * k * WtFbm(u, v, 4.0f, 0.003f, grass ? 1.0f : 0.92f, fp, 29);
-    if (grass) albedo = albedo * vec3(1.0f, 1.0f + contrast * 0.8f * WtFbm(u, v, 1.0f, 0.02f, 0.8f, fp, 31), 1.0f);
-  } else if (label == 5) {
-    albedo *= 1.0f + contrast * 0.8f * WtFbm(u, v, 2.0f, 0.004f, 0.9f, fp, 37);
-  } else {
-    albedo *= 1.0f + contrast * 1.4f * WtFbm(u, v, 3.0f, 0.003f, 0.95f, fp, 41);
-  }
+  // Walls of one building in three are brick, the others plaster; sloped roofs have tiles.
+  uint style = building_id >= 0 ? WtHash(uint(building_id) * 0x9e3779b9u) % 3u : 1u;
+  bool brick = label == 2 && style == 0u && abs(n.z) <= 0.9f;
+  bool tiles = label == 3 && abs(n.z) <= 0.97f;
+  bool patterned = brick || tiles;
+  bool grass = label == 7 || (label == 1 && base.y > 1.15f * base.x && base.y > 1.15f * base.z);
+  bool ground = label == 1 || label == 7;
+  // One noise sum, its parameters by surface: stains and grain on plaster, concrete and
+  // roofing; asphalt speckle or grass on the ground; faint on glass.
+  float coarsest = ground ? 4.0f : (patterned || label == 5 ? 2.0f : 3.0f);
+  float gain = grass ? 1.15f : (label == 5 ? 1.0f : (patterned ? 1.05f : 1.1f));
+  float amp = grass ? 1.4f : (label == 5 ? 0.6f : (patterned ? 0.8f : 1.2f));
+  float noise = WtFbm(u, v, coarsest, 0.003f, gain, fp, 13 + 4 * label);
+  // One running-bond pattern: brick courses (lighter mortar) or rows of roof tiles
+  // (shadowed gaps), box-filtered so that it fades to its mean where too fine to show.
+  float row_h = brick ? 0.075f : 0.30f;
+  float col_w = brick ? 0.24f : 0.22f;
+  float row = v / row_h;
+  float row_i = floor(row);
+  float col = u / col_w + 0.5f * float(int(row_i) & 1);
+  float line_row = WtLineCover(row, brick ? 0.16f : 0.12f, fp / row_h);
+  float line_col = WtLineCover(col, brick ? 0.05f : 0.06f, fp / col_w);
+  float tint = (WtLattice(int(floor(col)), int(row_i), brick ? 7 : 19) - 0.5f) *
+               WtCellWeight(brick ? 0.075f : 0.22f, fp);
+  vec3 bricks = mix(base * (1.0f + contrast * 0.35f * tint), vec3(0.58f, 0.56f, 0.52f),
+                    0.85f * (1.0f - (1.0f - line_row) * (1.0f - line_col)));
+  vec3 roof_tiles = base * ((1.0f - 0.45f * line_row) * (1.0f - 0.30f * line_col) *
+                            (1.0f + contrast * 0.40f * tint));
+  vec3 albedo = brick ? bricks : (tiles ? roof_tiles : base);
+  albedo *= 1.0f + contrast * amp * noise;
+  if (grass) albedo.y *= 1.0f + contrast * 0.4f * noise;
   return clamp(albedo, 0.0f, 1.0f);
 }
 
@@ -190,14 +188,11 @@ vec3 WtShade(vec3 albedo, vec3 n, vec3 sun_dir, float sun, float ambient) {
   return albedo * (sky + sun * ndl);
 }
 
-float WtSrgbChannel(float c) {
-  float x = clamp(c, 0.0f, 1.0f);
-  return x <= 0.0031308f ? 12.92f * x : 1.055f * pow(x, 1.0f / 2.4f) - 0.055f;
-}
-
-// Linear RGB to sRGB in [0, 1].
-vec3 WtLinearToSrgb(vec3 c) {
-  return vec3(WtSrgbChannel(c.x), WtSrgbChannel(c.y), WtSrgbChannel(c.z));
+// The simulated camera's response: gamma 2 (a square root), close to sRGB and one
+// instruction where pow() is dozens in llvmpipe. Image textures are decoded with its inverse.
+vec3 WtEncode(vec3 c) {
+  vec3 x = clamp(c, 0.0f, 1.0f);
+  return vec3(sqrt(x.x), sqrt(x.y), sqrt(x.z));
 }
 
 // The sky (linear RGB): one flat colour, featureless so that nothing matches on it.

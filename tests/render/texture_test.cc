@@ -96,7 +96,7 @@ TEST(WorldTexture, ShaderMatchesCpuTwin) {
           const Eigen::Vector3f albedo =
               WorldTextureAlbedo(p.cast<float>(), nn.cast<float>(), c.label, c.building,
                                  DefaultAlbedo(c.label), footprint, params);
-          const Eigen::Vector3f rgb = LinearToSrgb(
+          const Eigen::Vector3f rgb = EncodeColor(
               ShadeDiffuse(albedo, nn.cast<float>(), sun, static_cast<float>(ro.sun_intensity),
                            static_cast<float>(ro.ambient_intensity)));
           for (int k = 0; k < 3; ++k) {
@@ -301,7 +301,7 @@ TEST(WorldTexture, MeshColoursAndImageTexturesAreUsed) {
   for (double& v : mean) v /= n;
   for (double x = 1; x < 9; x += 0.25)
     for (double z = 1; z < 19; z += 0.25) var += std::pow(project(x, z)[1] - mean[1], 2);
-  const Eigen::Vector3f expected = LinearToSrgb(teal) * 255.f;
+  const Eigen::Vector3f expected = EncodeColor(teal) * 255.f;
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(mean[k], expected[k], 0.12 * expected[k] + 3);
   EXPECT_GT(std::sqrt(var / n), 2.0);
 }

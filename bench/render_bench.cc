@@ -1,0 +1,133 @@
+// Render benchmark: seconds per image at 6000 x 4000 and 1500 x 1000 for a scene (default
+// NY-1), split into render (GL drawing), readback (pixels to memory), PNG encode and depth
+// write; medians over the views. Then the dataset writer's wall time per image with
+// encoding pipelined behind rendering, as `offsite render` runs.
+//
+//   build/bench/bench_render [--scene NY-1] [--views 8] [--sizes 6000x4000,1500x1000]
+//                            [--plan DIR] [--out DIR] [--msaa 4]
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/image.h"
+#include "core/plan_io.h"
+#include "render/dataset.h"
+#include "render/png_writer.h"
+#include "render/renderer.h"
+#include "scenes/scene_loader.h"
+
+using namespace offsite;
+using Clock = std::chrono::steady_clock;
+
+static double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Views like a plan's: obliques from eight headings at a typical distance, and nadirs.
+static std::vector<View> SyntheticViews(const Scene& scene, int n) {
+  const Eigen::AlignedBox3d box = scene.mesh.Bounds();
+  const Eigen::Vector3d c = box.center();
+  const double half = 0.35 * std::max(box.sizes().x(), box.sizes().y());
+  std::vector<View> views;
+  for (int i = 0; i < n; ++i) {
+    View v;
+    v.id = i;
+    const double a = 2.0 * kPi * i / n;
+    if (i % 2 == 0) {  // oblique, 45 deg down, looking at the centre from outside
+      v.position = Eigen::Vector3d(c.x() + half * std::sin(a), c.y() + half * std::cos(a),
+                                   box.max().z() + 30.0);
+      YawPitchFromDirection(Eigen::Vector3d(c.x(), c.y(), box.min().z()) - v.position, &v.yaw_rad,
+                            &v.pitch_rad);
+    } else {  // nadir
+      v.position = Eigen::Vector3d(c.x() + 0.5 * half * std::sin(a), c.y() + 0.5 * half * std::cos(a),
+                                   box.max().z() + 40.0);
+      v.yaw_rad = a;
+      v.pitch_rad = -0.5 * kPi;
+    }
+    views.push_back(v);
+  }
+  return views;
+}
+
+int main(int argc, char** argv) {
+  std::string scene_name = "NY-1", sizes = "6000x4000,1500x1000", plan_dir, out_dir = "/tmp/offsite_render_bench";
+  int num_views = 8, msaa = 4;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--views")) num_views = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--plan")) plan_dir = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--out")) out_dir = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--msaa")) msaa = std::atoi(argv[i + 1]);
+  }
+  spdlog::set_level(spdlog::level::warn);
+  const Scene scene = LoadScene(scene_name);
+  std::vector<View> views;
+  if (!plan_dir.empty()) {
+    views = ReadViewsJson(plan_dir + "/views.json");
+    if (static_cast<int>(views.size()) > num_views) views.resize(num_views);
+  } else {
+    views = SyntheticViews(scene, num_views);
+  }
+  std::printf("scene %s: %zu triangles; %zu views; msaa %d\n", scene_name.c_str(),
+              scene.mesh.num_triangles(), views.size(), msaa);
+  RenderOptions ro;
+  ro.msaa_samples = msaa;
+  std::filesystem::create_directories(out_dir);
+
+  size_t pos = 0;
+  while (pos < sizes.size()) {
+    size_t comma = sizes.find(',', pos);
+    if (comma == std::string::npos) comma = sizes.size();
+    const std::string size = sizes.substr(pos, comma - pos);
+    pos = comma + 1;
+    CameraOptions co = scene.config.camera;
+    if (std::sscanf(size.c_str(), "%dx%d", &co.width_px, &co.height_px) != 2) continue;
+    const PinholeCamera cam = PinholeCamera::FromOptions(co);
+
+    Renderer renderer(ro);
+    renderer.SetMesh(scene.mesh);
+    RenderedImage im;
+    renderer.Render(cam, views[0].WorldFromCam(), &im);  // warm-up: shader JIT, buffers
+    std::vector<double> render_s, readback_s, png_s, depth_s, total_s;
+    double png_bytes = 0;
+    for (const View& v : views) {
+      renderer.Render(cam, v.WorldFromCam(), &im);
+      auto t0 = Clock::now();
+      const std::string png = EncodePng(im.color);
+      const double encode = Since(t0);
+      t0 = Clock::now();
+      WritePfm(out_dir + "/bench_depth.pfm", im.depth);
+      const double depth = Since(t0);
+      png_bytes += static_cast<double>(png.size());
+      render_s.push_back(im.timings.render_s);
+      readback_s.push_back(im.timings.readback_s);
+      png_s.push_back(encode);
+      depth_s.push_back(depth);
+      total_s.push_back(im.timings.render_s + im.timings.readback_s + encode + depth);
+    }
+    std::printf(
+        "%s (%d tile%s): median render %.3f s, readback %.3f s, PNG encode %.3f s "
+        "(%.1f MB, %.2f bytes/px), depth write %.3f s; sum %.3f s per image\n",
+        size.c_str(), im.timings.tiles, im.timings.tiles > 1 ? "s" : "", Median(render_s),
+        Median(readback_s), Median(png_s), png_bytes / views.size() / 1e6,
+        png_bytes / views.size() / (static_cast<double>(cam.width) * cam.height), Median(depth_s),
+        Median(total_s));
+
+    // As `offsite render` runs it: encoding of image i behind rendering of image i + 1.
+    DatasetOptions dopt;
+    dopt.resume = false;
+    const std::string dir = out_dir + "/dataset_" + size;
+    const DatasetResult r = RenderDataset(scene.mesh, views, co, ro, dopt, dir);
+    std::printf("%s dataset (pipelined, PNG + PFM): %.3f s wall per image (setup %.2f s)\n",
+                size.c_str(), (r.total_s - r.setup_s) / r.num_rendered, r.setup_s);
+    std::fflush(stdout);
+  }
+  return 0;
+}
