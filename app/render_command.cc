@@ -28,18 +28,23 @@ int Run(int argc, char** argv) {
   app.add_option("--out", out_dir, "output folder")->required();
   app.add_option("--width", width, "image width, px (default: the scene's camera, else 6000)");
   app.add_option("--height", height, "image height, px (default: the scene's camera, else 4000)");
-  app.add_option("--focal-mm", focal_mm, "lens focal length, mm (default 30)");
-  app.add_option("--sensor-mm", sensor_mm, "sensor width, mm (default 36)");
+  app.add_option("--focal-mm", focal_mm, "lens focal length, mm (default: the scene's camera, else 30)");
+  app.add_option("--sensor-mm", sensor_mm, "sensor width, mm (default: the scene's camera, else 36)");
   app.add_option("--format", dataset.image_format, "image format: png | jpg")
       ->capture_default_str();
   app.add_option("--depth-format", dataset.depth_format,
                  "depth format: pfm | colmap (COLMAP dense .bin) | none")
       ->capture_default_str();
-  app.add_option("--png-level", dataset.png.compression_level, "PNG zlib level 0..9")
+  app.add_option("--png-strategy", dataset.png.strategy,
+                 "PNG coder: fast (own Huffman-only, parallel) | default | filtered | rle | huffman "
+                 "(zlib at --png-level)")
+      ->capture_default_str();
+  app.add_option("--png-level", dataset.png.compression_level,
+                 "PNG zlib level 0..9 (zlib strategies only)")
       ->capture_default_str();
   app.add_option("--jpeg-quality", dataset.jpeg_quality, "JPEG quality 1..100")
       ->capture_default_str();
-  app.add_option("--msaa", msaa, "colour samples per pixel (default 4; 1 = no anti-aliasing)");
+  app.add_option("--msaa", msaa, "colour samples per pixel (default 1 with depth-edge smoothing; 4 = MSAA, slower)");
   app.add_option("--render-options", options_path,
                  "JSON file of render options (over the scene's \"render\" defaults)");
   app.add_flag("--no-texture", no_texture, "plain albedo, no procedural world texture");

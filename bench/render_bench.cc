@@ -4,7 +4,7 @@
 // encoding pipelined behind rendering, as `offsite render` runs.
 //
 //   build/bench/bench_render [--scene NY-1] [--views 8] [--sizes 6000x4000,1500x1000]
-//                            [--plan DIR] [--out DIR] [--msaa 4]
+//                            [--plan DIR] [--out DIR] [--msaa N (default: the renderer's, 1)]
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -57,7 +57,7 @@ static std::vector<View> SyntheticViews(const Scene& scene, int n) {
 
 int main(int argc, char** argv) {
   std::string scene_name = "NY-1", sizes = "6000x4000,1500x1000", plan_dir, out_dir = "/tmp/offsite_render_bench";
-  int num_views = 8, msaa = 4;
+  int num_views = 8, msaa = RenderOptions{}.msaa_samples;  // as `offsite render`
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
     else if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];

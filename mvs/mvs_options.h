@@ -36,7 +36,9 @@ struct PatchMatchOptions {
   double sigma_color = 0.1;        // intensity units (0..1), colour sigma of the weights
   int top_k = 2;                   // best source costs averaged per hypothesis
   int num_levels = 0;              // pyramid levels; 0 = automatic (coarsest >= min_level_px)
-  int min_level_px = 320;          // px, automatic levels stop above this longer side
+  int min_level_px = 160;          // px, automatic levels stop above this longer side (160:
+                                   // 1000 px images in 3 levels, 2.3x faster and more
+                                   // accurate than starting at 500 px; bench_mvs on NY-1)
   int coarse_iterations = 6;       // red-black iterations at the coarsest level
   int fine_iterations = 1;         // iterations at each finer level but the finest
   int finest_iterations = 1;       // iterations at the finest level

@@ -27,22 +27,31 @@ def add_common_args(ap):
 
 
 def build_specs(args):
+    heights = parse_list(args.heights)
+    for h in heights:
+        if h not in jobs.HEIGHTS:
+            raise HarnessError("unknown --heights '%s' (choose from %s)" % (h, ", ".join(jobs.HEIGHTS)))
     specs = []
     for scene in args.scenes:
         for planner in parse_list(args.planners):
             if planner not in jobs.PLANNERS:
                 raise HarnessError("unknown planner '%s' (choose from %s)" % (planner, ", ".join(jobs.PLANNERS)))
-            for detail in parse_list(args.detail):
-                if detail not in jobs.DETAILS:
-                    raise HarnessError("unknown detail '%s' (bbox, hull, detailed)" % detail)
-                for noise in parse_list(args.height_noise, float):
-                    if not 0 <= noise < 1:
-                        raise HarnessError("--height-noise %g: must be in [0, 1)" % noise)
-                    for seed in parse_list(args.seeds, int):
-                        specs.append(jobs.JobSpec(scene=scene, planner=planner, detail=detail,
-                                                  height_noise=noise, seed=seed, views=args.views,
-                                                  preset=args.preset, mvs=args.mvs,
-                                                  stop_after=args.stop_after))
+            common = dict(scene=scene, planner=planner, views=args.views, preset=args.preset, mvs=args.mvs,
+                          stop_after=args.stop_after)
+            if "truth" in heights:
+                for detail in parse_list(args.detail):
+                    if detail not in jobs.DETAILS:
+                        raise HarnessError("unknown detail '%s' (bbox, hull, detailed)" % detail)
+                    for noise in parse_list(args.height_noise, float):
+                        if not 0 <= noise < 1:
+                            raise HarnessError("--height-noise %g: must be in [0, 1)" % noise)
+                        for seed in parse_list(args.seeds, int):
+                            specs.append(jobs.JobSpec(detail=detail, height_noise=noise, seed=seed, **common))
+            if "shadows" in heights:
+                # The offsite proxy: a 2D map's footprints with heights measured from shadows
+                # on a (synthetic) satellite image; no detail or noise options apply.
+                for seed in parse_list(args.seeds, int):
+                    specs.append(jobs.JobSpec(seed=seed, heights="shadows", **common))
     return specs
 
 
@@ -93,7 +102,7 @@ def emit(specs, args, run_dir, kind):
     for s in specs:
         cmd = [me, s.scene, "--planners", s.planner, "--detail", s.detail, "--height-noise", repr(s.height_noise),
                "--seeds", str(s.seed), "--preset", args.preset, "--mvs", args.mvs, "--run-id", args.run_id,
-               "--no-setup", "--no-history", "--stop-after", args.stop_after]
+               "--no-setup", "--no-history", "--stop-after", args.stop_after, "--heights", s.heights]
         if s.views:
             cmd += ["--views", str(s.views)]
         lines.append(" ".join(shlex.quote(c) for c in cmd))
@@ -128,6 +137,9 @@ def main(argv=None):
                     help="comma list of %s (default offsite,oblique,nadir)" % ",".join(jobs.PLANNERS))
     ap.add_argument("--detail", default="detailed", help="footprint detail(s): bbox,hull,detailed")
     ap.add_argument("--height-noise", default="0", help="E_r value(s), e.g. 0,0.05 (default 0)")
+    ap.add_argument("--heights", default="truth",
+                    help="proxy heights: truth (from the ground truth), shadows (2D map + heights measured "
+                         "from a synthetic satellite image's shadows), or both: truth,shadows (default truth)")
     ap.add_argument("--seeds", default="0", help="seed(s), comma list (default 0)")
     ap.add_argument("--views", type=int, default=0, help="view budget N for offsite planners (default: free)")
     ap.add_argument("--stop-after", default="evaluate", choices=["proxy", "plan", "render", "mvs", "evaluate"])

@@ -33,15 +33,24 @@ class JobSpec:
     preset: str = "standard"
     mvs: str = "builtin"      # builtin | colmap-sparse | external:DIR
     stop_after: str = "evaluate"  # proxy | plan | render | mvs | evaluate
+    heights: str = "truth"    # truth (proxy from the ground truth) | shadows (offsite: 2D map + satellite)
 
     @property
     def config(self):
-        parts = [self.detail, "e%02d" % round(self.height_noise * 100), "s%d" % self.seed]
+        if self.heights == "shadows":
+            parts = ["shadows", "s%d" % self.seed]
+        else:
+            parts = [self.detail, "e%02d" % round(self.height_noise * 100), "s%d" % self.seed]
         if self.views:
             parts.append("v%d" % self.views)
         if self.mvs != "builtin":
             parts.append(self.mvs.split(":")[0])
         return "-".join(parts)
+
+    @property
+    def label(self):
+        """The planner as a report names it."""
+        return self.planner + (" (heights from shadows)" if self.heights == "shadows" else "")
 
     @property
     def name(self):
@@ -52,6 +61,12 @@ class JobSpec:
 
 
 STEPS = ["proxy", "plan", "picture", "render", "mvs", "evaluate"]
+HEIGHTS = ["truth", "shadows"]
+
+# The synthetic satellite image of the offsite chain (heights from shadows): the sun and
+# the image's ground sample distance. The footprints are the scene's detailed outlines
+# without heights (what a 2D map gives); the heights are measured from the cast shadows.
+SATELLITE = {"sun_azimuth_deg": 150.0, "sun_elevation_deg": 50.0, "gsd_m": 0.5}
 
 
 class Runner:
@@ -139,11 +154,14 @@ class Runner:
         p = self.preset
         scene_key = {"scene": spec.scene, "scene_hash": self.scene_hash(spec.scene)}
         steps = {}
-        steps["proxy"] = self.step(
-            "proxy",
-            lambda out: ["proxy", spec.scene, "--detail", spec.detail, "--height-noise",
-                         repr(spec.height_noise), "--seed", str(spec.seed), "--out", out],
-            dict(scene_key, detail=spec.detail, noise=spec.height_noise, seed=spec.seed))
+        if spec.heights == "shadows":
+            steps.update(self._shadow_proxy_steps(spec, scene_key))
+        else:
+            steps["proxy"] = self.step(
+                "proxy",
+                lambda out: ["proxy", spec.scene, "--detail", spec.detail, "--height-noise",
+                             repr(spec.height_noise), "--seed", str(spec.seed), "--out", out],
+                dict(scene_key, detail=spec.detail, noise=spec.height_noise, seed=spec.seed))
         if spec.stop_after != "proxy":
             plan_args = lambda out: (["plan", spec.scene, "--proxy", steps["proxy"], "--planner", spec.planner,
                                       "--seed", str(spec.seed), "--out", out]
@@ -165,7 +183,7 @@ class Runner:
         if spec.stop_after not in ("proxy", "plan", "render"):
             steps["mvs"] = self._mvs_step(spec, steps["render"])
         if spec.stop_after == "evaluate":
-            cloud = os.path.join(steps["mvs"], "fused.ply")
+            cloud = os.path.join(steps["mvs"], "sparse.ply" if spec.mvs == "colmap-sparse" else "fused.ply")
             steps["evaluate"] = self.step(
                 "evaluate",
                 lambda out: ["evaluate", cloud, spec.scene, "--thresholds",
@@ -187,14 +205,47 @@ class Runner:
             "revision": self.revision})
         return job_dir
 
+    def _shadow_proxy_steps(self, spec, scene_key):
+        """The offsite proxy: a synthetic satellite image of the scene, heights measured
+        from its shadows (`offsite heights`), and the proxy built from those footprints."""
+        sat = SATELLITE
+        steps = {}
+        steps["satellite"] = self.step(
+            "satellite",
+            lambda out: ["satellite", spec.scene, "--sun-azimuth-deg", repr(sat["sun_azimuth_deg"]),
+                         "--sun-elevation-deg", repr(sat["sun_elevation_deg"]), "--gsd", repr(sat["gsd_m"]),
+                         "--seed", str(spec.seed + 1), "--out", out],
+            dict(scene_key, satellite=sat, seed=spec.seed))
+        steps["heights"] = self.step(
+            "heights",
+            lambda out: ["heights", "--footprints", os.path.join(steps["satellite"], "footprints.geojson"),
+                         "--image", os.path.join(steps["satellite"], "satellite.png"),
+                         "--georef", os.path.join(steps["satellite"], "georef.json"),
+                         "--sun-azimuth-deg", repr(sat["sun_azimuth_deg"]),
+                         "--sun-elevation-deg", repr(sat["sun_elevation_deg"]), "--out", out],
+            {"satellite": sat}, reads=[steps["satellite"]])
+        steps["proxy"] = self.step(
+            "proxy",
+            lambda out: ["proxy", "--footprints", os.path.join(steps["heights"], "footprints_with_heights.geojson"),
+                         "--out", out],
+            {"from": "heights"}, reads=[steps["heights"]])
+        return steps
+
     def _mvs_step(self, spec, render_dir):
         p = self.preset
         if spec.mvs == "builtin":
+            def args(out):
+                a = ["mvs", render_dir, "--max-image-size", str(p["mvs_max_image_size"]),
+                     "--num-sources", str(p["mvs_num_sources"]), "--out", out]
+                if p.get("mvs_options"):
+                    opt = os.path.join(out, "mvs_options.json")
+                    util.write_json(opt, p["mvs_options"])
+                    a += ["--options", opt]
+                return a
             return self.step(
-                "mvs",
-                lambda out: ["mvs", render_dir, "--max-image-size", str(p["mvs_max_image_size"]),
-                             "--num-sources", str(p["mvs_num_sources"]), "--out", out],
-                {"max_image_size": p["mvs_max_image_size"], "num_sources": p["mvs_num_sources"]},
+                "mvs", args,
+                {"max_image_size": p["mvs_max_image_size"], "num_sources": p["mvs_num_sources"],
+                 "options": p.get("mvs_options", {})},
                 reads=[render_dir])
         if spec.mvs == "colmap-sparse":
             return self.step("mvs-colmap-sparse", lambda out: [render_dir, "--out", out], {},

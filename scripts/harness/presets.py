@@ -10,11 +10,13 @@ PAPER_THRESHOLDS_M = [0.02, 0.05, 0.075]
 PAPER_WIDTH_PX = 6000
 
 PRESETS = {
-    # Minutes on 2 cores: what CI's end-to-end test runs on `tiny`.
+    # Minutes on 2 cores: what CI's end-to-end test runs on `tiny`. (A preset may also give
+    # "mvs_options": the JSON of `offsite mvs --options`.)
     "quick": {"width": 600, "height": 400, "mvs_max_image_size": 600, "mvs_num_sources": 4},
-    # The default: NY-1 in well under an hour on 2 cores.
-    "standard": {"width": 1500, "height": 1000, "mvs_max_image_size": 1500, "mvs_num_sources": 5},
-    # The paper's images.
+    # The default: NY-1 (three planners, about 1100 images) in well under an hour on 2
+    # cores. Images are rendered at 1500 x 1000 and reconstructed at 1000 x 667.
+    "standard": {"width": 1500, "height": 1000, "mvs_max_image_size": 1000, "mvs_num_sources": 5},
+    # The paper's images (the MVS at half their size).
     "paper": {"width": 6000, "height": 4000, "mvs_max_image_size": 3000, "mvs_num_sources": 5},
 }
 

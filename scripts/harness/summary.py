@@ -47,7 +47,8 @@ def job_row(job_dir):
     row = {
         "job": os.path.relpath(job_dir, os.path.dirname(os.path.dirname(job_dir))),
         "scene": spec.get("scene"),
-        "planner": spec.get("planner"),
+        "planner": JobSpec(**spec).label if spec else None,
+        "heights": spec.get("heights", "truth"),
         "config": JobSpec(**spec).config if spec else os.path.basename(job_dir),
         "detail": spec.get("detail"),
         "height_noise": spec.get("height_noise"),
@@ -56,12 +57,12 @@ def job_row(job_dir):
         "path_m": _get(plan, "path.length_m"),
         "flight_time_s": _get(plan, "flight_time.total_s"),
         "H": _get(plan, "final.H"),
-        "err90": _get(metrics, "error.p90"),
-        "err95": _get(metrics, "error.p95"),
-        "avgd": _get(metrics, "average_distance"),
-        "thresholds": [c.get("threshold_m") for c in metrics.get("completeness", [])] if metrics else [],
-        "completeness": [c.get("share") for c in metrics.get("completeness", [])] if metrics else [],
-        "fscore": [c.get("fscore") for c in metrics.get("completeness", [])] if metrics else [],
+        "err90": _get(metrics, "error.percentiles_m.90"),
+        "err95": _get(metrics, "error.percentiles_m.95"),
+        "avgd": _get(metrics, "average_distance_m"),
+        "thresholds": list(metrics.get("thresholds_m", [])) if metrics else [],
+        "completeness": list(_get(metrics, "completeness.completeness", [])) if metrics else [],
+        "fscore": [t.get("fscore") for t in metrics.get("tanks_and_temples", [])] if metrics else [],
         "time_s": {s: _step_seconds(job_dir, s) for s in ("proxy", "plan", "render", "mvs", "evaluate")},
         "status": "done" if metrics else ("planned" if plan else "incomplete"),
         "pictures": {
@@ -162,6 +163,11 @@ def write_summary(run_dir, rows, meta):
         md.append("Completeness thresholds: %s m (the paper's 0.02/0.05/0.075 m scaled by %.2f, "
                   "the ratio of the paper's ground sample distance to this preset's)." % (
                       ", ".join("%g" % t for t in th), meta["preset"].get("threshold_scale", 1)))
+    pr = meta.get("preset", {})
+    if pr.get("width"):
+        md.append("Images rendered at %d x %d; the built-in MVS reconstructs them at a longer side of %d px "
+                  "with %d source views per image." % (pr["width"], pr["height"], pr.get("mvs_max_image_size", 0),
+                                                       pr.get("mvs_num_sources", 0)))
     failed = meta.get("failed", [])
     if failed:
         md.append("")
@@ -188,6 +194,10 @@ def html_report(run_dir, rows, meta):
     if th:
         out.append("<p>Completeness thresholds: %s m (paper thresholds scaled to this preset's GSD).</p>"
                    % e(", ".join("%g" % t for t in th)))
+    pr = meta.get("preset", {})
+    if pr.get("width"):
+        out.append("<p>Images %d x %d; built-in MVS at a longer side of %d px, %d source views.</p>" % (
+            pr["width"], pr["height"], pr.get("mvs_max_image_size", 0), pr.get("mvs_num_sources", 0)))
     for f in meta.get("failed", []):
         out.append("<p class='bad'>Failed: %s: <pre>%s</pre></p>" % (e(f["job"]), e(f["error"][-1500:])))
     out.append("<table><tr><th>Scene</th><th>Planner</th><th>Config</th>%s</tr>" %

@@ -1,10 +1,10 @@
 # End-to-end tests of the harness scripts (Debian's python3: it has numpy and matplotlib).
-# The whole-loop tests (RunBenchmarkQuick, Resume) render and reconstruct a few hundred
-# images; they are not yet fast enough for every CI run on 2 cores, so they are registered
-# but disabled unless configured with -DOFFSITE_E2E_FULL=ON (ctest lists them as disabled).
-option(OFFSITE_E2E_FULL "Run the whole-loop end-to-end benchmark tests" OFF)
+# The whole-loop tests (RunBenchmarkQuick, Resume) render and reconstruct several hundred
+# images of `tiny` at the quick preset (minutes on 2 cores); -DOFFSITE_E2E_FULL=OFF
+# registers them disabled for a fast inner loop.
+option(OFFSITE_E2E_FULL "Run the whole-loop end-to-end benchmark tests" ON)
 set(e2e_env "OFFSITE_BUILD_DIR=${CMAKE_BINARY_DIR};OFFSITE_SOURCE_DIR=${OFFSITE_SOURCE_DIR}")
-foreach(case RunBenchmarkQuick Resume NightlyRegression BadInput)
+foreach(case RunBenchmarkQuick Resume NightlyRegression HeightsFromShadows BadInput)
   add_test(NAME e2e/${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.py HarnessTest.test_${case})
   set_tests_properties(e2e/${case} PROPERTIES ENVIRONMENT "${e2e_env}" TIMEOUT 1500)

@@ -93,10 +93,11 @@ TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
 
 TEST(PatchMatch, LevelsAndPyramid) {
   PatchMatchOptions o;
-  EXPECT_EQ(PatchMatchLevels(1500, 1000, o), 3);  // 1500, 750, 375
-  EXPECT_EQ(PatchMatchLevels(320, 240, o), 1);
-  o.num_levels = 2;
-  EXPECT_EQ(PatchMatchLevels(320, 240, o), 2);
+  EXPECT_EQ(PatchMatchLevels(1500, 1000, o), 4);  // 1500, 750, 375, 187
+  EXPECT_EQ(PatchMatchLevels(320, 240, o), 2);    // 320, 160
+  EXPECT_EQ(PatchMatchLevels(300, 200, o), 1);
+  o.num_levels = 3;
+  EXPECT_EQ(PatchMatchLevels(320, 240, o), 3);
   ImageRgb8 img(101, 51);
   for (size_t k = 0; k < img.data.size(); ++k) img.data[k] = static_cast<uint8_t>(k * 37 % 251);
   const GreyPyramid p = MakeGreyPyramid(img, 3);
