@@ -105,7 +105,8 @@ def emit(specs, args, run_dir, kind):
                "--no-setup", "--no-history", "--stop-after", args.stop_after, "--heights", s.heights]
         if s.views:
             cmd += ["--views", str(s.views)]
-        lines.append(" ".join(shlex.quote(c) for c in cmd))
+        # The results folder goes with each line: a cluster task's environment may differ.
+        lines.append("OFFSITE_RESULTS=%s " % shlex.quote(util.RESULTS) + " ".join(shlex.quote(c) for c in cmd))
     joblist = os.path.join(run_dir, "jobs.txt")
     util.write_atomic(joblist, "\n".join(lines) + "\n")
     if kind == "parallel":

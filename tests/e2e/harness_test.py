@@ -151,6 +151,27 @@ class HarnessTest(unittest.TestCase):
         self.assertLess(shadow["views"], 1.5 * rows["offsite"]["views"])
         self.assertIn("| offsite (heights from shadows) |", open(os.path.join(self.tmp, "shadows", "summary.md")).read())
 
+    def test_EmitAndCollect(self):
+        # The job list a cluster runs: each line is one job writing into the same folders;
+        # collect then makes the summary of all of them.
+        r = self.run_script(["run_benchmark", "tiny", "--planners", "offsite,nadir", "--seeds", "0,1",
+                             "--stop-after", "plan", "--emit", "parallel", "--no-setup", "--run-id", "cl"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        with open(os.path.join(self.tmp, "cl", "jobs.txt")) as f:
+            lines = [l for l in f.read().splitlines() if l.strip()]
+        self.assertEqual(len(lines), 4)
+        for line in lines:  # as GNU parallel or a Slurm array task would run them
+            self.assertTrue(line.startswith("OFFSITE_RESULTS="), line)
+            p = subprocess.run(["bash", "-c", line], env=env_for(self.tmp), capture_output=True, text=True)
+            self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        r = self.run_script(["collect", os.path.join(self.tmp, "cl"), "--no-history"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        with open(os.path.join(self.tmp, "cl", "summary.json")) as f:
+            rows = json.load(f)["rows"]
+        self.assertEqual(sorted((r["planner"], r["seed"]) for r in rows),
+                         [("nadir", 0), ("nadir", 1), ("offsite", 0), ("offsite", 1)])
+        self.assertTrue(all(r["views"] > 0 for r in rows))
+
     def test_BadInput(self):
         r = self.run_script(["run_benchmark", "no-such-scene", "--preset", "quick", "--no-setup",
                              "--planners", "offsite", "--run-id", "bad", "--no-history"])
