@@ -34,6 +34,7 @@
 #include "core/mesh.h"
 #include "core/ply_io.h"
 #include "core/random.h"
+#include "core/statistics.h"
 #include "evaluate/surface_sampling.h"
 
 extern char** environ;
@@ -43,11 +44,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 // An n x n grid of quads over the rectangle spanned by origin + [0,1] u + [0,1] v.
 void AddGrid(TriangleMesh* m, const Eigen::Vector3f& origin, const Eigen::Vector3f& u,

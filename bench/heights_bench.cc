@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "render/satellite_image.h"
 #include "scenes/proxy_builder.h"
 #include "scenes/scene_loader.h"
@@ -29,12 +30,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+// NaN when nothing was measured (printed as "nan", not as a 0 m error).
+double MedianOrNan(const std::vector<double>& v) { return v.empty() ? std::nan("") : Median(v); }
 
 // True when >= 25% of the rays from the building's sun-opposite walls meet another footprint
 // within the true shadow length (the geometry's answer to "is this shadow cut?").
@@ -168,7 +165,7 @@ int RunScene(const std::string& name, const Args& args) {
   const int n = static_cast<int>(footprints.size());
   std::printf("\n- measured: %d of %d buildings; median |error| %.2f m (all measured), %.2f m "
               "(%zu not flagged)\n",
-              measured, n, Median(abs_all), Median(abs_clean), abs_clean.size());
+              measured, n, MedianOrNan(abs_all), MedianOrNan(abs_clean), abs_clean.size());
   std::printf("- within the scene's no-fly radius r_b = %.0f m: %d of %d (%.0f%%); within the "
               "default r_b = %.0f m: %d of %d (%.0f%%)\n",
               rb_scene, within_scene, n, 100.0 * within_scene / n, rb_default, within_default, n,

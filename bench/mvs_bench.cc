@@ -22,6 +22,7 @@
 
 #include "core/error.h"
 #include "core/json_io.h"
+#include "core/statistics.h"
 #include "mvs/depth_metrics.h"
 #include "mvs/mvs_dataset.h"
 #include "mvs/mvs_options.h"
@@ -33,11 +34,6 @@
 namespace offsite {
 namespace {
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 void PrintRow(const std::string& name, const DepthAccuracy& a, double wall_s, double cpu_s,
               double mem_mb) {

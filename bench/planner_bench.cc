@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/json_io.h"
+#include "core/statistics.h"
 #include "planner/planner.h"
 #include "scenes/height_noise.h"
 #include "scenes/proxy_builder.h"
@@ -32,12 +33,6 @@
 namespace offsite {
 namespace {
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 struct LoadedScene {
   SceneConfig config;

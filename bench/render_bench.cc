@@ -17,6 +17,7 @@
 #include "core/camera.h"
 #include "core/image.h"
 #include "core/plan_io.h"
+#include "core/statistics.h"
 #include "render/dataset.h"
 #include "render/png_writer.h"
 #include "render/renderer.h"

@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "core/progress.h"
+#include "core/statistics.h"
 
 namespace offsite {
 
@@ -39,14 +40,6 @@ Json DatasetOptions::ToJson() const {
               {"pipeline", pipeline}};
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  if (v.size() % 2) return v[mid];
-  const double hi = v[mid];
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + mid));
-}
 
 std::vector<View> TourOrder(const std::vector<View>& views, const FlightPath& path,
                             int* num_not_in_path) {

@@ -68,7 +68,4 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
                             const DatasetOptions& options, const std::string& out_dir,
                             const Json& record = Json::object());
 
-// Median of a list of values (0 for none).
-double Median(std::vector<double> values);
-
 }  // namespace offsite

@@ -15,6 +15,7 @@
 #include "core/atomic_file.h"
 #include "core/colmap_io.h"
 #include "core/ray_caster.h"
+#include "core/statistics.h"
 #include "render/dataset.h"
 #include "scenes/scene_loader.h"
 
