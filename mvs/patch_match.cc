@@ -121,6 +121,13 @@ struct LevelState {
     cost.assign(n, kInvalidCost);
   }
   size_t Index(int x, int y) const { return static_cast<size_t>(y) * width + x; }
+  void Set(size_t i, float depth, const float n[3], float c) {
+    d[i] = depth;
+    nx[i] = n[0];
+    ny[i] = n[1];
+    nz[i] = n[2];
+    cost[i] = c;
+  }
 };
 
 inline void Normalize(float n[3]) {
@@ -342,15 +349,20 @@ class LevelSolver {
               consider(d, n);
             }
           }
-          st->d[i] = best.d;
-          st->nx[i] = best.n[0];
-          st->ny[i] = best.n[1];
-          st->nz[i] = best.n[2];
-          st->cost[i] = best.cost;
+          st->Set(i, best.d, best.n, best.cost);
         }
       }
       counter->fetch_add(evals, std::memory_order_relaxed);
     });
+  }
+
+  // A level's starting hypothesis at (x, y), with its cost where the window is textured
+  // (counted in *evals); untextured pixels keep the invalid cost.
+  void Start(int x, int y, float d, const float n[3], RefWindow* rw, LevelState* st,
+             size_t* evals) const {
+    const bool textured = Prepare(x, y, rw);
+    st->Set(st->Index(x, y), d, n, textured ? Evaluate(x, y, *rw, d, n) : kInvalidCost);
+    *evals += textured;
   }
 
   // Random hypotheses everywhere (coarsest level).
@@ -366,15 +378,7 @@ class LevelSolver {
           float n[3];
           RandomNormal(x, y, &rng, n);
           const float d = RandomDepth(&rng);
-          st->d[i] = d;
-          st->nx[i] = n[0];
-          st->ny[i] = n[1];
-          st->nz[i] = n[2];
-          st->cost[i] = kInvalidCost;
-          if (Prepare(x, y, &rw)) {
-            st->cost[i] = Evaluate(x, y, rw, d, n);
-            ++evals;
-          }
+          Start(x, y, d, n, &rw, st, &evals);
         }
       counter->fetch_add(evals, std::memory_order_relaxed);
       textured->fetch_add(evals, std::memory_order_relaxed);
@@ -412,15 +416,7 @@ class LevelSolver {
             RandomNormal(x, y, &rng, n);
             d = RandomDepth(&rng);
           }
-          st->d[i] = d;
-          st->nx[i] = n[0];
-          st->ny[i] = n[1];
-          st->nz[i] = n[2];
-          st->cost[i] = kInvalidCost;
-          if (Prepare(x, y, &rw)) {
-            st->cost[i] = Evaluate(x, y, rw, d, n);
-            ++evals;
-          }
+          Start(x, y, d, n, &rw, st, &evals);
         }
       counter->fetch_add(evals, std::memory_order_relaxed);
       textured->fetch_add(evals, std::memory_order_relaxed);
