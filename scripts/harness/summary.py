@@ -152,6 +152,16 @@ def markdown_table(rows):
     return "\n".join(lines) + "\n"
 
 
+def _resolution_note(meta):
+    """The preset's image and MVS resolution, as the reports state it (None without a preset)."""
+    pr = meta.get("preset", {})
+    if not pr.get("width"):
+        return None
+    return ("Images rendered at %d x %d; the built-in MVS reconstructs them at a longer side of %d px "
+            "with %d source views per image." % (pr["width"], pr["height"], pr.get("mvs_max_image_size", 0),
+                                                 pr.get("mvs_num_sources", 0)))
+
+
 def write_summary(run_dir, rows, meta):
     """summary.json, summary.md and report.html in run_dir."""
     md = ["# offsite benchmark: %s" % os.path.basename(run_dir), ""]
@@ -163,11 +173,8 @@ def write_summary(run_dir, rows, meta):
         md.append("Completeness thresholds: %s m (the paper's 0.02/0.05/0.075 m scaled by %.2f, "
                   "the ratio of the paper's ground sample distance to this preset's)." % (
                       ", ".join("%g" % t for t in th), meta["preset"].get("threshold_scale", 1)))
-    pr = meta.get("preset", {})
-    if pr.get("width"):
-        md.append("Images rendered at %d x %d; the built-in MVS reconstructs them at a longer side of %d px "
-                  "with %d source views per image." % (pr["width"], pr["height"], pr.get("mvs_max_image_size", 0),
-                                                       pr.get("mvs_num_sources", 0)))
+    if _resolution_note(meta):
+        md.append(_resolution_note(meta))
     failed = meta.get("failed", [])
     if failed:
         md.append("")
@@ -194,10 +201,8 @@ def html_report(run_dir, rows, meta):
     if th:
         out.append("<p>Completeness thresholds: %s m (paper thresholds scaled to this preset's GSD).</p>"
                    % e(", ".join("%g" % t for t in th)))
-    pr = meta.get("preset", {})
-    if pr.get("width"):
-        out.append("<p>Images %d x %d; built-in MVS at a longer side of %d px, %d source views.</p>" % (
-            pr["width"], pr["height"], pr.get("mvs_max_image_size", 0), pr.get("mvs_num_sources", 0)))
+    if _resolution_note(meta):
+        out.append("<p>%s</p>" % e(_resolution_note(meta)))
     for f in meta.get("failed", []):
         out.append("<p class='bad'>Failed: %s: <pre>%s</pre></p>" % (e(f["job"]), e(f["error"][-1500:])))
     out.append("<table><tr><th>Scene</th><th>Planner</th><th>Config</th>%s</tr>" %
