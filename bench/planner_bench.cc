@@ -111,6 +111,31 @@ int main(int argc, char** argv) {
                 last.maximin.step1.H, last.maximin.step2.H, last.views.size(), 100 * gain,
                 last.maximin.step2_sweeps, last.maximin.step2_swaps, last.maximin.step2_stop.c_str(),
                 ny.options.maximin.support_set_size);
+    std::printf("    %zu of %zu views see a weak sample (h(s, V) < t_h; its floor h(s, V) pins every view "
+                "seeing it), %zu of %zu positive-gain swaps refused by a floor (%zu by a weak sample's)\n",
+                last.maximin.step2_frozen_views, last.views.size(), last.maximin.step2_blocked_by_floor,
+                last.maximin.step2_positive, last.maximin.step2_blocked_by_weak_floor);
+    // Step 2's gain over sampling seeds, with METHOD.md's swap (out: the seed view) and the
+    // neighbourhood swap (out: any selected view sharing a sample with the incoming one).
+    Json gains = Json::array();
+    std::printf("    seed  step1_H   +%% (seed swap)  +%% (neighbourhood swap)\n");
+    for (uint64_t seed = 0; seed <= 3; ++seed) {
+      Json row{{"seed", seed}};
+      std::printf("    %4llu", static_cast<unsigned long long>(seed));
+      for (const char* search : {"seed", "neighbourhood"}) {
+        PlannerOptions o = ny.options;
+        o.seed = seed;
+        o.maximin.step2_search = search;
+        const PlanResult p = RunPlanner(ny.proxy, ny.config.camera, nofly, PlannerMethod::kOffsite, o);
+        const double g = p.maximin.step2.H / p.maximin.step1.H - 1.0;
+        if (std::string(search) == "seed") std::printf(" %8.1f", p.maximin.step1.H);
+        std::printf(" %14.1f%%", 100 * g);
+        row[std::string("gain_") + search] = g;
+      }
+      std::printf("\n");
+      gains.push_back(row);
+    }
+    summary["step2_gain_by_seed"] = gains;
     std::printf("[3] tour cost %.1f vs Held-Karp bound %.1f: %.2f%% above (target < 5%%); path %.1f m, "
                 "%zu of %zu legs routed around/over buildings\n",
                 last.tour.tour_cost, last.tour.lower_bound, 100 * last.tour.gap, last.tour.length_m,

@@ -13,7 +13,8 @@ namespace offsite {
 
 bool MaxiMinOptions::Check() const {
   return support_set_size >= 1 && max_sweeps >= 0 && time_limit_s >= 0 && similarity_eps_m > 0 &&
-         support_radius_factor > 0 && floor_tolerance >= 0 && std::isfinite(time_limit_s);
+         support_radius_factor > 0 && floor_tolerance >= 0 && std::isfinite(time_limit_s) &&
+         (step2_search == "seed" || step2_search == "neighbourhood");
 }
 
 MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& context,
@@ -27,9 +28,11 @@ MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& contex
   r.Get("support_radius_factor", &o.support_radius_factor);
   r.Get("floor_tolerance", &o.floor_tolerance);
   r.Get("step2_keep_weak_floors", &o.step2_keep_weak_floors);
+  r.Get("step2_search", &o.step2_search);
   r.Finish();
   OFFSITE_REQUIRE(o.Check(), "{}: needs support_set_size >= 1, max_sweeps >= 0, time_limit_s >= 0, "
-                  "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0", context);
+                  "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0, "
+                  "step2_search seed | neighbourhood", context);
   return o;
 }
 
@@ -40,7 +43,8 @@ Json MaxiMinOptions::ToJson() const {
               {"similarity_eps_m", similarity_eps_m},
               {"support_radius_factor", support_radius_factor},
               {"floor_tolerance", floor_tolerance},
-              {"step2_keep_weak_floors", step2_keep_weak_floors}};
+              {"step2_keep_weak_floors", step2_keep_weak_floors},
+              {"step2_search", step2_search}};
 }
 
 Json StepFigures::ToJson() const {
@@ -93,6 +97,7 @@ Json MaxiMinResult::ToJson() const {
                          {"positive_gain", step2_positive},
                          {"positive_gain_blocked_by_floor", step2_blocked_by_floor},
                          {"positive_gain_blocked_by_weak_sample", step2_blocked_by_weak_floor},
+                         {"views_seeing_weak_samples", step2_frozen_views},
                          {"stop", step2_stop},
                          {"figures", step2.ToJson()}}}};
 }
@@ -221,6 +226,79 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
       touched.push_back(s);
     }
   };
+  // Gain in H of replacing the selected view `out` by the unselected `in`, and whether every
+  // affected sample keeps its floor (or, below it already, does not drop).
+  auto evaluate = [&](uint32_t out, uint32_t in, double* gain_out) {
+    for (const uint32_t* it = m.ViewEntriesBegin(out); it != m.ViewEntriesEnd(out); ++it) {
+      const uint32_t s = m.EntrySample(*it);
+      out_local[s] = *it - m.SampleBegin(s) + 1;
+      touch(s);
+      dh[s] -= state->contrib(*it);
+    }
+    for (const uint32_t* it = m.ViewEntriesBegin(in); it != m.ViewEntriesEnd(in); ++it) {
+      const uint32_t s = m.EntrySample(*it);
+      double d = state->contrib(*it);
+      if (out_local[s]) d -= m.QRow(*it)[out_local[s] - 1];
+      touch(s);
+      dh[s] += d;
+    }
+    double gain = 0;
+    bool feasible = true, weak_blocks = false;
+    for (uint32_t s : touched) {
+      gain += dh[s];
+      const double h = state->h(s);
+      if (h + dh[s] < std::min(step2_floors[s], h) - tol) {
+        feasible = false;
+        weak_blocks |= floors[s] < threshold;
+      }
+    }
+    for (uint32_t s : touched) {
+      dh[s] = 0.0;
+      is_touched[s] = 0;
+      out_local[s] = 0;
+    }
+    touched.clear();
+    ++c.evaluated;
+    if (gain > 1e-12) {
+      ++c.positive;
+      if (!feasible) ++c.blocked_by_floor;
+      if (weak_blocks) ++c.blocked_by_weak_floor;
+    }
+    *gain_out = gain;
+    return feasible;
+  };
+  // Selected views sharing a sample with `in` (the outgoing views of the neighbourhood
+  // search), ascending; scratch marks per view.
+  std::vector<char> listed(m.num_views(), 0);
+  std::vector<uint32_t> outs;
+  auto overlapping_selected = [&](uint32_t in, uint32_t seed) {
+    outs.clear();
+    outs.push_back(seed);
+    listed[seed] = 1;
+    for (const uint32_t* it = m.ViewEntriesBegin(in); it != m.ViewEntriesEnd(in); ++it) {
+      const uint32_t s = m.EntrySample(*it);
+      for (uint32_t e = m.SampleBegin(s); e < m.SampleEnd(s); ++e) {
+        const uint32_t v = m.EntryView(e);
+        if (!listed[v] && state->selected(v)) {
+          listed[v] = 1;
+          outs.push_back(v);
+        }
+      }
+    }
+    for (uint32_t v : outs) listed[v] = 0;
+    std::sort(outs.begin() + 1, outs.end());
+  };
+  const bool neighbourhood = options.step2_search == "neighbourhood";
+  // Views that see a weak sample cannot leave: every view seeing it is selected (its floor is
+  // h(s, V)), so nothing can make up for the loss.
+  for (uint32_t v : state->SelectedViews())
+    for (const uint32_t* it = m.ViewEntriesBegin(v); it != m.ViewEntriesEnd(v); ++it) {
+      const uint32_t s = m.EntrySample(*it);
+      if (floors[s] < threshold && floors[s] > 0 && state->contrib(*it) > 0) {
+        ++c.frozen_views;
+        break;
+      }
+    }
   c.stop = "max_sweeps";
   Progress progress("MaxiMin step 2 (reconstructability maximisation)",
                     static_cast<size_t>(options.max_sweeps));
@@ -237,57 +315,26 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
       if (!state->selected(vi)) continue;
       const std::vector<uint32_t> omega = index.MostSimilar(
           vi, options.support_set_size, [&](uint32_t j) { return !state->selected(j); });
-      if (omega.empty()) continue;
-      for (const uint32_t* it = m.ViewEntriesBegin(vi); it != m.ViewEntriesEnd(vi); ++it) {
-        const uint32_t s = m.EntrySample(*it);
-        out_local[s] = *it - m.SampleBegin(s) + 1;
-      }
       double best_gain = 0;
-      uint32_t best = UINT32_MAX;
+      uint32_t best_in = UINT32_MAX, best_out = UINT32_MAX;
       for (uint32_t vj : omega) {
-        ++c.evaluated;
-        touched.clear();
-        for (const uint32_t* it = m.ViewEntriesBegin(vi); it != m.ViewEntriesEnd(vi); ++it) {
-          const uint32_t s = m.EntrySample(*it);
-          touch(s);
-          dh[s] -= state->contrib(*it);
+        if (neighbourhood) {
+          overlapping_selected(vj, vi);
+        } else {
+          outs.assign(1, vi);
         }
-        for (const uint32_t* it = m.ViewEntriesBegin(vj); it != m.ViewEntriesEnd(vj); ++it) {
-          const uint32_t s = m.EntrySample(*it);
-          double d = state->contrib(*it);
-          if (out_local[s]) d -= m.QRow(*it)[out_local[s] - 1];
-          touch(s);
-          dh[s] += d;
-        }
-        double gain = 0;
-        bool feasible = true, weak_blocks = false;
-        for (uint32_t s : touched) {
-          gain += dh[s];
-          const double h = state->h(s);
-          if (h + dh[s] < std::min(step2_floors[s], h) - tol) {
-            feasible = false;
-            weak_blocks |= floors[s] < threshold;
+        for (uint32_t vo : outs) {
+          double gain = 0;
+          if (evaluate(vo, vj, &gain) && gain > best_gain + 1e-12) {
+            best_gain = gain;
+            best_in = vj;
+            best_out = vo;
           }
         }
-        for (uint32_t s : touched) {
-          dh[s] = 0.0;
-          is_touched[s] = 0;
-        }
-        if (gain > 1e-12) {
-          ++c.positive;
-          if (!feasible) ++c.blocked_by_floor;
-          if (weak_blocks) ++c.blocked_by_weak_floor;
-        }
-        if (feasible && gain > best_gain + 1e-12) {
-          best_gain = gain;
-          best = vj;
-        }
       }
-      for (const uint32_t* it = m.ViewEntriesBegin(vi); it != m.ViewEntriesEnd(vi); ++it)
-        out_local[m.EntrySample(*it)] = 0;
-      if (best != UINT32_MAX) {
-        state->Remove(vi);
-        state->Add(best);
+      if (best_in != UINT32_MAX) {
+        state->Remove(best_out);
+        state->Add(best_in);
         ++swaps;
       }
     }
@@ -354,6 +401,7 @@ MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& 
     r.step2_positive = c2.positive;
     r.step2_blocked_by_floor = c2.blocked_by_floor;
     r.step2_blocked_by_weak_floor = c2.blocked_by_weak_floor;
+    r.step2_frozen_views = c2.frozen_views;
     r.step2_stop = c2.stop;
     r.swaps_per_sweep = c2.swaps_per_sweep;
   }

@@ -17,6 +17,8 @@
 // one with the largest gain in H whose swap keeps every affected sample at or above its
 // floor (or, for a sample already below its floor after a budget cut, not lower than now).
 // Sweeps repeat until no swap happens, max_sweeps, or the time limit; |U| is unchanged.
+// Option step2_search = "neighbourhood" widens the move: the incoming member of Omega(v_i)
+// may replace v_i or any selected view sharing a sample with it (same rule on the floors).
 #pragma once
 
 #include <cstdint>
@@ -39,6 +41,9 @@ struct MaxiMinOptions {
   // true (METHOD.md): step 2 keeps weak samples (h(s, V) < t_h) at their floor h(s, V).
   // false is an ablation only: step 2 may then lower them.
   bool step2_keep_weak_floors = true;
+  // Outgoing view of a step-2 swap: "seed" (METHOD.md: the seed v_i itself) or
+  // "neighbourhood" (the seed or any selected view sharing a sample with the incoming one).
+  std::string step2_search = "seed";
   bool Check() const;
   static MaxiMinOptions FromJson(const Json& j, const std::string& context,
                                  const MaxiMinOptions& defaults);
@@ -68,7 +73,7 @@ struct MaxiMinResult {
   bool step2_run = false;
   int step2_sweeps = 0;
   size_t step2_swaps = 0, step2_evaluated = 0, step2_positive = 0, step2_blocked_by_floor = 0,
-         step2_blocked_by_weak_floor = 0;
+         step2_blocked_by_weak_floor = 0, step2_frozen_views = 0;
   std::string step2_stop;         // "converged", "max_sweeps", "time_limit", "not run"
   std::vector<size_t> swaps_per_sweep;
   double step1_time_s = 0, budget_time_s = 0, step2_time_s = 0;
@@ -99,6 +104,7 @@ struct Step2Counts {
   size_t positive = 0;          // evaluated swaps that would raise H
   size_t blocked_by_floor = 0;  // ... but would take a sample below its floor
   size_t blocked_by_weak_floor = 0;  // ... a weak sample (floor h(s, V) < t_h) among them
+  size_t frozen_views = 0;      // selected views seeing a weak sample (they cannot leave)
   std::string stop;
   std::vector<size_t> swaps_per_sweep;
 };

@@ -89,6 +89,30 @@ TEST_F(MaxiMinTest, Step2NeverLowersHAndKeepsTheViewCount) {
   EXPECT_NEAR(st.TotalExact(), r.step2.H, 1e-6 * r.step2.H);
 }
 
+TEST_F(MaxiMinTest, NeighbourhoodSwapsKeepEveryFloorAndTheViewCount) {
+  MaxiMinOptions seed_search, wide;
+  wide.step2_search = "neighbourhood";
+  const MaxiMinResult a = RunMaxiMin(*town_->model, town_->candidates.views, town_->threshold,
+                                     town_->d_gsd, 0, true, seed_search);
+  const MaxiMinResult b = RunMaxiMin(*town_->model, town_->candidates.views, town_->threshold,
+                                     town_->d_gsd, 0, true, wide);
+  EXPECT_EQ(b.step1.H, a.step1.H);  // step 1 does not depend on the search
+  EXPECT_EQ(b.selected.size(), b.step1.views);
+  EXPECT_GE(b.step2.H, b.step1.H);
+  EXPECT_GT(b.step2_swaps, 0u);
+  // Every sample keeps its floor, recomputed from scratch for the final set.
+  ReconstructabilityState st(*town_->model, false);
+  for (uint32_t v : b.selected) st.Add(v);
+  for (size_t s = 0; s < town_->model->num_samples(); ++s)
+    ASSERT_GE(st.HFromScratch(s), b.floors[s] - 1e-7) << "sample " << s;
+  EXPECT_NEAR(st.TotalExact(), b.step2.H, 1e-6 * b.step2.H);
+  // Its moves include the seed search's: it evaluates more swaps per seed.
+  EXPECT_GT(b.step2_evaluated / b.step2_sweeps, a.step2_evaluated / a.step2_sweeps);
+  MaxiMinOptions bad;
+  bad.step2_search = "everything";
+  EXPECT_FALSE(bad.Check());
+}
+
 TEST_F(MaxiMinTest, ViewBudgetGivesExactlyN) {
   MaxiMinOptions o;
   const MaxiMinResult base = RunMaxiMin(*town_->model, town_->candidates.views, town_->threshold,
