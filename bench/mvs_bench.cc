@@ -100,19 +100,26 @@ int Main(int argc, char** argv) {
     std::vector<double> wall, cpu;
     for (const auto& im : r.images) {
       if (!im.filtered_accuracy) continue;
-      PrintRow(im.name, *im.filtered_accuracy, im.patch_match.time_s, im.patch_match.cpu_s,
-               im.working_set_bytes / 1048576.0);
-      wall.push_back(im.patch_match.time_s);
-      cpu.push_back(im.patch_match.cpu_s);
+      // Depth map seconds: the photometric and (when it ran) the geometric pass.
+      const double wall_s = im.patch_match.time_s + im.geometric.time_s;
+      const double cpu_s = im.patch_match.cpu_s + im.geometric.cpu_s;
+      PrintRow(im.name, *im.filtered_accuracy, wall_s, cpu_s, im.working_set_bytes / 1048576.0);
+      wall.push_back(wall_s);
+      cpu.push_back(cpu_s);
     }
     if (r.filtered_accuracy) {
       PrintRow("all", *r.filtered_accuracy, Median(wall), Median(cpu), 0);
       std::printf("raw (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
                   100 * r.raw_accuracy->EstimatedShare(), 100 * r.raw_accuracy->WithinShare());
+      if (r.geometric_accuracy)
+        std::printf("after the geometric pass (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
+                    100 * r.geometric_accuracy->EstimatedShare(),
+                    100 * r.geometric_accuracy->WithinShare());
     }
-    std::printf("stages (wall s): view selection %.2f, patch match %.1f, filter %.1f, fusion %.1f, "
+    std::printf("stages (wall s): view selection %.2f, patch match %.1f, geometric pass %.1f, "
+                "filter %.1f, fusion %.1f, "
                 "workspace %.1f, total %.1f (%.2f per image); CPU %.1f s (%.2f per image)\n",
-                r.view_selection_s, r.patch_match_s, r.filter_s, r.fusion_s, r.write_s, r.total_s,
+                r.view_selection_s, r.patch_match_s, r.geometric_s, r.filter_s, r.fusion_s, r.write_s, r.total_s,
                 r.total_s / std::max(1, r.num_views), r.cpu_s, r.cpu_s / std::max(1, r.num_views));
     std::printf("fused points %zu; peak RSS %.0f MB; outputs in %s\n", r.fused_points,
                 r.peak_rss_mb, out_dir.c_str());

@@ -59,7 +59,8 @@ bool PatchMatchOptions::Check() const {
          num_refinements >= 0 && depth_perturbation > 0 && depth_perturbation < 1 &&
          normal_perturbation > 0 && Finite(min_texture_std) && min_texture_std >= 0 &&
          Finite(max_cost) && max_cost > 0 && max_cost <= 2 && depth_range_margin >= 0 &&
-         Finite(depth_range_margin);
+         Finite(depth_range_margin) && geometric_iterations >= 0 && Finite(geometric_weight) &&
+         geometric_weight >= 0 && Finite(geometric_max_error_px) && geometric_max_error_px > 0;
 }
 
 Json PatchMatchOptions::ToJson() const {
@@ -82,6 +83,9 @@ Json PatchMatchOptions::ToJson() const {
               {"min_texture_std", min_texture_std},
               {"max_cost", max_cost},
               {"depth_range_margin", depth_range_margin},
+              {"geometric_iterations", geometric_iterations},
+              {"geometric_weight", geometric_weight},
+              {"geometric_max_error_px", geometric_max_error_px},
               {"seed", seed}};
 }
 
@@ -108,12 +112,16 @@ PatchMatchOptions PatchMatchOptions::FromJson(const Json& j, const std::string& 
   r.Get("min_texture_std", &o.min_texture_std);
   r.Get("max_cost", &o.max_cost);
   r.Get("depth_range_margin", &o.depth_range_margin);
+  r.Get("geometric_iterations", &o.geometric_iterations);
+  r.Get("geometric_weight", &o.geometric_weight);
+  r.Get("geometric_max_error_px", &o.geometric_max_error_px);
   r.Get("seed", &o.seed);
   r.Finish();
   Require(o.Check(), context,
           "window_samples in [2, 16], window_step_px in [1, 8], finest_window_samples 0 or in [2, 16], an even window_step_px for even sample counts, positive "
           "sigmas, top_k >= 1, num_levels in [0, 8], min_level_px >= 16, coarse_iterations "
-          ">= 1, depth_perturbation in (0, 1), max_cost in (0, 2]");
+          ">= 1, depth_perturbation in (0, 1), max_cost in (0, 2], geometric_iterations >= 0, "
+          "geometric_weight >= 0, geometric_max_error_px > 0");
   return o;
 }
 

@@ -50,6 +50,13 @@ struct PatchMatchOptions {
   double min_texture_std = 0.004;  // intensity units, windows flatter than this are skipped
   double max_cost = 0.5;           // 1 - NCC, estimates costlier than this are dropped
   double depth_range_margin = 0.05;  // relative margin added around the depth range
+  // Geometric pass (COLMAP's geom_consistency): once every view has its photometric map,
+  // each map is refined again at the finest level, every source's cost adding
+  // geometric_weight * min(forward-backward reprojection error against that source's
+  // photometric depth map, geometric_max_error_px). 0 iterations = photometric maps only.
+  int geometric_iterations = 0;      // red-black iterations of the geometric pass
+  double geometric_weight = 0.3;     // cost units per px of reprojection error
+  double geometric_max_error_px = 3.0;  // px, reprojection error is clamped to this
   uint64_t seed = 1;               // random initialisation and perturbations
   bool Check() const;
   Json ToJson() const;
@@ -90,7 +97,8 @@ struct MvsOptions {
   double depth_min_m = 0;      // m, depth range override (both or neither); 0 = automatic
   double depth_max_m = 0;      // m
   int cache_mb = 2048;         // MB, images and depth maps held in memory at once
-  bool keep_photometric = false;  // keep the unfiltered *.photometric.bin maps
+  bool keep_photometric = false;  // keep the unfiltered *.photometric.bin (and, after the
+                                  // geometric pass, *.refined.bin) maps
   bool write_workspace = true;    // write the COLMAP dense workspace layout
   ViewSelectionOptions view_selection;
   PatchMatchOptions patch_match;

@@ -74,17 +74,23 @@ Json MvsResult::ToJson() const {
                  {"fusion_dropped_few_views", fusion_dropped_few_views},
                  {"views_without_sources", views_without_sources},
                  {"sparse_points_in_workspace", sparse_points_written}};
-  std::vector<double> per_image;
+  std::vector<double> per_image, per_image_geometric;
   size_t max_ws = 0;
   for (const auto& im : images) {
     if (im.patch_match.pixels) per_image.push_back(im.patch_match.time_s);
+    if (im.geometric.pixels) per_image_geometric.push_back(im.geometric.time_s);
     max_ws = std::max(max_ws, im.working_set_bytes);
   }
   std::sort(per_image.begin(), per_image.end());
+  std::sort(per_image_geometric.begin(), per_image_geometric.end());
   const double median = per_image.empty() ? 0 : per_image[per_image.size() / 2];
+  const double median_geometric =
+      per_image_geometric.empty() ? 0 : per_image_geometric[per_image_geometric.size() / 2];
   j["timings_s"] = {{"view_selection", view_selection_s},
                     {"patch_match", patch_match_s},
                     {"patch_match_median_per_image", median},
+                 {"geometric_pass", geometric_s},
+                 {"geometric_pass_median_per_image", median_geometric},
                     {"filter", filter_s},
                     {"fusion", fusion_s},
                     {"write_workspace", write_s},
@@ -105,9 +111,12 @@ Json MvsResult::ToJson() const {
               {"hypotheses", im.patch_match.hypotheses},
               {"levels", im.patch_match.levels},
               {"patch_match_s", im.patch_match.time_s},
+              {"estimated_geometric_pass", im.geometric.estimated},
+              {"geometric_pass_s", im.geometric.time_s},
               {"filter_s", im.filter_time_s},
               {"working_set_mb", im.working_set_bytes / 1048576.0}};
     if (im.raw_accuracy) e["ground_truth_raw"] = im.raw_accuracy->ToJson();
+    if (im.geometric_accuracy) e["ground_truth_geometric_pass"] = im.geometric_accuracy->ToJson();
     if (im.filtered_accuracy) e["ground_truth_filtered"] = im.filtered_accuracy->ToJson();
     ims.push_back(e);
   }
@@ -117,6 +126,7 @@ Json MvsResult::ToJson() const {
         {"note", "measurement only: rendered depth is never used by the reconstruction"},
         {"relative_threshold", DepthAccuracyOptions().relative_threshold},
         {"raw", AccuracyJson(raw_accuracy)},
+        {"geometric_pass", AccuracyJson(geometric_accuracy)},
         {"filtered", AccuracyJson(filtered_accuracy)}};
   return j;
 }
@@ -178,6 +188,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   };
   LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric"), [](const Maps& m) { return m.Bytes(); });
   LruCache<Maps> filtered(cache_bytes / 4, map_loader("geometric"), [](const Maps& m) { return m.Bytes(); });
+  LruCache<Maps> refined(cache_bytes / 4, map_loader("refined"), [](const Maps& m) { return m.Bytes(); });
 
   // 1. Depth and normal maps.
   res.images.resize(n);
@@ -236,6 +247,59 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   }
   res.patch_match_s = Since(t);
 
+  // 1b. The geometric pass: each map refined against its sources' photometric maps.
+  const bool geometric = o.patch_match.geometric_iterations > 0;
+  t = Clock::now();
+  if (geometric) {
+    Progress progress("mvs geometric pass", n);
+    for (int i = 0; i < n; ++i) {
+      if (!has_depth[i]) {
+        progress.Add();
+        continue;
+      }
+      MvsImageReport& rep = res.images[i];
+      const auto& srcs = sel.sources[i];
+      const auto ref = images.Get(i);
+      const auto mine = raw.Get(i);
+      std::vector<std::shared_ptr<const ViewData>> held;
+      std::vector<std::shared_ptr<const Maps>> held_maps;
+      std::vector<StereoView> sv;
+      std::vector<const ImageF32*> sd;
+      for (size_t s = 0; s < srcs.size() && static_cast<int>(s) < k_src; ++s) {
+        const int v = srcs[s].view;
+        held.push_back(images.Get(v));
+        sv.push_back({&held.back()->pyramid, d.camera, d.views[v].cam_from_world});
+        if (has_depth[v]) {
+          held_maps.push_back(raw.Get(v));
+          sd.push_back(&held_maps.back()->depth);
+        } else {
+          sd.push_back(nullptr);
+        }
+      }
+      const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
+      const DepthNormalMap m = RunPatchMatchGeometric(
+          rv, sv, sd, mine->depth, mine->normal, sel.depth_min_m[i], sel.depth_max_m[i],
+          o.patch_match, static_cast<uint64_t>(d.views[i].image_id), &rep.geometric);
+      WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], "refined"), m.depth);
+      WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], "refined"), m.normal);
+      auto maps = std::make_shared<Maps>();
+      maps->depth = m.depth;
+      maps->normal = m.normal;
+      refined.Put(i, maps);
+      if (check_ground_truth) {
+        if (auto gt = LoadGroundTruthDepth(d, d.views[i])) {
+          rep.geometric_accuracy = CompareDepth(m.depth, *gt, ref->rgb, DepthAccuracyOptions());
+          if (!res.geometric_accuracy) res.geometric_accuracy = DepthAccuracy();
+          res.geometric_accuracy->Add(*rep.geometric_accuracy);
+        }
+      }
+      progress.Add();
+    }
+    raw.Clear();
+  }
+  res.geometric_s = Since(t);
+  LruCache<Maps>& stage = geometric ? refined : raw;
+
   // 2. Geometric consistency filtering.
   t = Clock::now();
   std::vector<std::vector<int>> check(n);
@@ -250,11 +314,11 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
         continue;
       }
       const auto t_img = Clock::now();
-      const auto mine = raw.Get(i);
+      const auto mine = stage.Get(i);
       std::vector<std::shared_ptr<const Maps>> held;
       std::vector<DepthView> others;
       for (int j : check[i]) {
-        held.push_back(raw.Get(j));
+        held.push_back(stage.Get(j));
         others.push_back({&held.back()->depth, &held.back()->normal, d.camera, d.views[j].cam_from_world});
       }
       const DepthView me{&mine->depth, &mine->normal, d.camera, d.views[i].cam_from_world};
@@ -280,6 +344,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
     }
   }
   raw.Clear();
+  refined.Clear();
   res.filter_s = Since(t);
 
   // 3. Fusion.
@@ -326,6 +391,8 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       std::error_code ec;
       fs::remove(WorkspaceDepthMapPath(out_dir, v, "photometric"), ec);
       fs::remove(WorkspaceNormalMapPath(out_dir, v, "photometric"), ec);
+      fs::remove(WorkspaceDepthMapPath(out_dir, v, "refined"), ec);
+      fs::remove(WorkspaceNormalMapPath(out_dir, v, "refined"), ec);
     }
   }
   res.write_s = Since(t);

@@ -20,10 +20,12 @@ struct MvsImageReport {
   std::vector<std::string> sources;   // PatchMatch sources, best first
   double depth_min_m = 0, depth_max_m = 0;
   PatchMatchStats patch_match;
+  PatchMatchStats geometric;          // the geometric pass (pixels 0 when it did not run)
   FilterStats filter;
   double filter_time_s = 0;
   size_t working_set_bytes = 0;  // images, pyramids and maps held while estimating it
   std::optional<DepthAccuracy> raw_accuracy, filtered_accuracy;  // vs depth/ if present
+  std::optional<DepthAccuracy> geometric_accuracy;  // after the geometric pass, unfiltered
 };
 
 struct MvsResult {
@@ -40,10 +42,11 @@ struct MvsResult {
   bool uses_avx2 = false;
   int threads = 0;
   // Timings (wall seconds) and process CPU seconds.
-  double view_selection_s = 0, patch_match_s = 0, filter_s = 0, fusion_s = 0, write_s = 0,
+  double view_selection_s = 0, patch_match_s = 0, geometric_s = 0, filter_s = 0, fusion_s = 0, write_s = 0,
          total_s = 0, cpu_s = 0;
   double peak_rss_mb = 0;
   std::optional<DepthAccuracy> raw_accuracy, filtered_accuracy;  // over all images
+  std::optional<DepthAccuracy> geometric_accuracy;
   Json ToJson() const;
 };
 

@@ -101,6 +101,16 @@ struct SourceLevel {
   float b[3];
 };
 
+// A source's photometric depth map for the geometric pass, with the transform from the
+// reference camera to the source's and back (both cameras in index coordinates at level 0).
+struct GeomSource {
+  const float* depth = nullptr;  // nullptr: the source has no map (maximal error)
+  int width = 0, height = 0;
+  float fx = 0, fy = 0, cx = 0, cy = 0;
+  float r[9], t[3];          // source_from_ref
+  float rt[9];               // R^T (ref_from_source = R^T (p - t))
+};
+
 struct Hypothesis {
   float d = 0;
   float n[3] = {0, 0, 0};
@@ -157,13 +167,48 @@ class LevelSolver {
     for (const auto& sl : src_) views_.push_back(sl.view);
   }
 
+  // Turns on the geometric term (one entry per source, in the order of the sources).
+  void SetGeometric(std::vector<GeomSource> geom) {
+    OFFSITE_CHECK(geom.size() == src_.size(), "one geometric source per source");
+    geom_ = std::move(geom);
+    geom_weight_ = static_cast<float>(o_.geometric_weight);
+    geom_max_px_ = static_cast<float>(o_.geometric_max_error_px);
+  }
+
+  // Forward-backward reprojection error (px, clamped) of the reference point `p` (camera
+  // frame) seen from reference pixel (x, y), against source g's depth map: p into the
+  // source, the source's depth at the nearest pixel, that point back into the reference.
+  float GeometricError(const GeomSource& g, const float p[3], float x, float y) const {
+    if (!g.depth) return geom_max_px_;
+    const float zs = g.r[6] * p[0] + g.r[7] * p[1] + g.r[8] * p[2] + g.t[2];
+    if (!(zs > 0)) return geom_max_px_;
+    const float xs = g.r[0] * p[0] + g.r[1] * p[1] + g.r[2] * p[2] + g.t[0];
+    const float ys = g.r[3] * p[0] + g.r[4] * p[1] + g.r[5] * p[2] + g.t[1];
+    const float u = g.fx * xs / zs + g.cx, v = g.fy * ys / zs + g.cy;
+    const int iu = static_cast<int>(std::floor(u + 0.5f)), iv = static_cast<int>(std::floor(v + 0.5f));
+    if (iu < 0 || iv < 0 || iu >= g.width || iv >= g.height) return geom_max_px_;
+    const float ds = g.depth[static_cast<size_t>(iv) * g.width + iu];
+    if (!(ds > 0)) return geom_max_px_;
+    // The source's point along the same source ray (as COLMAP does), back in the reference.
+    const float k = ds / zs;
+    const float q[3] = {k * xs - g.t[0], k * ys - g.t[1], k * zs - g.t[2]};
+    const float zr = g.rt[6] * q[0] + g.rt[7] * q[1] + g.rt[8] * q[2];
+    if (!(zr > 0)) return geom_max_px_;
+    const float xr = g.rt[0] * q[0] + g.rt[1] * q[1] + g.rt[2] * q[2];
+    const float yr = g.rt[3] * q[0] + g.rt[4] * q[1] + g.rt[5] * q[2];
+    const float ex = cam_.fx * xr / zr + cam_.cx - x, ey = cam_.fy * yr / zr + cam_.cy - y;
+    return std::min(geom_max_px_, std::sqrt(ex * ex + ey * ey));
+  }
+
   bool Prepare(int x, int y, RefWindow* rw) const {
     return PrepareRefWindow(ref_, x, y, pattern_, lut_, lut_size_,
                             static_cast<float>(o_.min_texture_std), rw);
   }
 
-  // Aggregated cost of plane (d, n) at pixel (x, y).
-  float Evaluate(int x, int y, const RefWindow& rw, float d, const float n[3]) const {
+  // Aggregated cost of plane (d, n) at pixel (x, y); with the geometric term when it is on
+  // and `with_geometric`.
+  float Evaluate(int x, int y, const RefWindow& rw, float d, const float n[3],
+                 bool with_geometric = true) const {
     float r[3];
     cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
     const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
@@ -172,6 +217,7 @@ class LevelSolver {
     const float m0 = n[0] / cam_.fx / q, m1 = n[1] / cam_.fy / q;
     const float m2 = (n[2] - n[0] * cam_.cx / cam_.fx - n[1] * cam_.cy / cam_.fy) / q;
     const int ns = static_cast<int>(src_.size());
+    if (ns < 1 || ns > 32) return kInvalidCost;  // (checked by the callers; tells the compiler)
     float hs[32 * 9];
     for (int j = 0; j < ns; ++j) {
       const SourceLevel& s = src_[j];
@@ -185,6 +231,12 @@ class LevelSolver {
     float costs[32];
     WindowCosts(views_.data(), hs, ns, static_cast<float>(x), static_cast<float>(y), pattern_, rw,
                 costs);
+    if (with_geometric && !geom_.empty()) {
+      const float p[3] = {d * r[0], d * r[1], d};
+      for (int j = 0; j < ns; ++j)
+        costs[j] += geom_weight_ * GeometricError(geom_[j], p, static_cast<float>(x),
+                                                  static_cast<float>(y));
+    }
     // Mean of the top_k smallest (insertion into a short sorted list).
     float best[32];
     int nb = 0;
@@ -259,10 +311,13 @@ class LevelSolver {
   }
 
   // One red (colour 0) or black (colour 1) half-sweep.
+  // `level` keys the random draws (distinct per pass); `far_lines` turns on propagation
+  // along the 4 longer lines.
   void HalfSweep(LevelState* st, int colour, int level, int iter, float depth_scale,
-                 float normal_scale, bool coarsest, std::atomic<size_t>* counter) const {
+                 float normal_scale, bool coarsest, bool far_lines,
+                 std::atomic<size_t>* counter) const {
     const int w = st->width, h = st->height;
-    const int far = level > 0 || o_.finest_far_propagation ? std::max(3, o_.far_propagation_px) : 0;
+    const int far = far_lines ? std::max(3, o_.far_propagation_px) : 0;
     tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
       RefWindow rw;
       size_t evals = 0;
@@ -365,6 +420,49 @@ class LevelSolver {
     *evals += textured;
   }
 
+  // The given map's hypotheses where it has one (depth > 0, a normal facing the camera),
+  // random ones elsewhere (geometric pass).
+  void InitFrom(const ImageF32& depth, const ImageF32& normal, LevelState* st,
+                std::atomic<size_t>* counter, std::atomic<size_t>* textured) const {
+    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st->width; ++x) {
+          const size_t i = st->Index(x, y);
+          float n[3] = {normal.At(x, y, 0), normal.At(x, y, 1), normal.At(x, y, 2)};
+          float d = depth.At(x, y);
+          float r[3];
+          cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+          if (!(d >= dmin_ && d <= dmax_) || !(n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f)) {
+            Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
+            RandomNormal(x, y, &rng, n);
+            d = RandomDepth(&rng);
+          }
+          Start(x, y, d, n, &rw, st, &evals);
+        }
+      counter->fetch_add(evals, std::memory_order_relaxed);
+      textured->fetch_add(evals, std::memory_order_relaxed);
+    });
+  }
+
+  // Replaces each cost in `st` by its photometric part (geometric pass, before output).
+  void PhotometricCosts(LevelState* st, std::atomic<size_t>* counter) const {
+    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st->width; ++x) {
+          const size_t i = st->Index(x, y);
+          if (!(st->cost[i] < kInvalidCost) || !Prepare(x, y, &rw)) continue;
+          const float n[3] = {st->nx[i], st->ny[i], st->nz[i]};
+          st->cost[i] = Evaluate(x, y, rw, st->d[i], n, false);
+          ++evals;
+        }
+      counter->fetch_add(evals, std::memory_order_relaxed);
+    });
+  }
+
   // Random hypotheses everywhere (coarsest level).
   void RandomInit(LevelState* st, std::atomic<size_t>* counter,
                   std::atomic<size_t>* textured) const {
@@ -434,6 +532,8 @@ class LevelSolver {
   const PatchMatchOptions& o_;
   float dmin_, dmax_;
   int top_k_;
+  std::vector<GeomSource> geom_;  // empty: photometric cost only
+  float geom_weight_ = 0, geom_max_px_ = 0;
 };
 
 std::vector<SourceLevel> MakeSourceLevels(const StereoView& ref, const std::vector<StereoView>& sources,
@@ -463,6 +563,35 @@ std::vector<SourceLevel> MakeSourceLevels(const StereoView& ref, const std::vect
     }
     out.push_back(sl);
   }
+  return out;
+}
+
+DepthNormalMap MakeOutput(const LevelState& st, size_t textured, double max_cost, int levels,
+                          size_t evals, std::chrono::steady_clock::time_point t0, double cpu0,
+                          PatchMatchStats* stats) {
+  DepthNormalMap out;
+  out.depth = ImageF32(st.width, st.height, 1, 0.f);
+  out.normal = ImageF32(st.width, st.height, 3, 0.f);
+  out.cost = ImageF32(st.width, st.height, 1, kInvalidCost);
+  PatchMatchStats s;
+  s.pixels = static_cast<size_t>(st.width) * st.height;
+  s.levels = levels;
+  s.textured = textured;
+  for (size_t i = 0; i < s.pixels; ++i) {
+    out.cost.data[i] = st.cost[i];
+    if (st.cost[i] <= max_cost) {
+      out.depth.data[i] = st.d[i];
+      out.normal.data[i * 3 + 0] = st.nx[i];
+      out.normal.data[i * 3 + 1] = st.ny[i];
+      out.normal.data[i * 3 + 2] = st.nz[i];
+      ++s.estimated;
+    }
+  }
+  s.dropped_cost = s.textured >= s.estimated ? s.textured - s.estimated : 0;
+  s.hypotheses = evals;
+  s.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.cpu_s = ProcessCpuSeconds() - cpu0;
+  if (stats) *stats = s;
   return out;
 }
 
@@ -519,38 +648,96 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
       const float ds = std::min(0.5f, static_cast<float>(o.depth_perturbation) * scale);
       const float ns = std::min(1.0f, static_cast<float>(o.normal_perturbation) * scale);
       for (int colour = 0; colour < 2; ++colour)
-        solver.HalfSweep(&state, colour, level, it, ds, ns, coarsest, &evals);
+        solver.HalfSweep(&state, colour, level, it, ds, ns, coarsest,
+                         level > 0 || o.finest_far_propagation, &evals);
     }
     coarse = std::move(state);
     coarse_cam = cam;
   }
 
-  // Output at the finest level.
-  const LevelState& st = coarse;
-  DepthNormalMap out;
-  out.depth = ImageF32(st.width, st.height, 1, 0.f);
-  out.normal = ImageF32(st.width, st.height, 3, 0.f);
-  out.cost = ImageF32(st.width, st.height, 1, kInvalidCost);
-  PatchMatchStats s;
-  s.pixels = static_cast<size_t>(st.width) * st.height;
-  s.levels = levels;
-  s.textured = textured_finest;
-  for (size_t i = 0; i < s.pixels; ++i) {
-    out.cost.data[i] = st.cost[i];
-    if (st.cost[i] <= o.max_cost) {
-      out.depth.data[i] = st.d[i];
-      out.normal.data[i * 3 + 0] = st.nx[i];
-      out.normal.data[i * 3 + 1] = st.ny[i];
-      out.normal.data[i * 3 + 2] = st.nz[i];
-      ++s.estimated;
-    }
-  }
-  s.dropped_cost = s.textured >= s.estimated ? s.textured - s.estimated : 0;
-  s.hypotheses = evals;
-  s.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  s.cpu_s = ProcessCpuSeconds() - cpu0;
-  if (stats) *stats = s;
+  DepthNormalMap out = MakeOutput(coarse, textured_finest, o.max_cost, levels, evals, t0, cpu0, stats);
   return out;
+}
+
+DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<StereoView>& sources,
+                                      const std::vector<const ImageF32*>& source_depths,
+                                      const ImageF32& initial_depth, const ImageF32& initial_normal,
+                                      double depth_min_m, double depth_max_m,
+                                      const PatchMatchOptions& o, uint64_t image_key,
+                                      PatchMatchStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ProcessCpuSeconds();
+  OFFSITE_CHECK(o.Check(), "invalid PatchMatchOptions");
+  OFFSITE_CHECK(!sources.empty() && sources.size() <= 32, "PatchMatch needs 1..32 sources, got {}",
+                sources.size());
+  OFFSITE_CHECK(source_depths.size() == sources.size(), "{} source depth maps for {} sources",
+                source_depths.size(), sources.size());
+  OFFSITE_CHECK(depth_min_m > 0 && depth_max_m > depth_min_m, "bad depth range [{}, {}]",
+                depth_min_m, depth_max_m);
+  const ImageF32& img = ref.image->levels.at(0);
+  OFFSITE_CHECK(initial_depth.width == img.width && initial_depth.height == img.height &&
+                    initial_normal.width == img.width && initial_normal.height == img.height &&
+                    initial_normal.channels == 3,
+                "initial maps differ in size from the image");
+  PatchMatchOptions opt = o;
+  opt.seed = Random::Derive(o.seed, image_key ^ 0x9E0A);
+  const float dmin = static_cast<float>(depth_min_m / (1 + o.depth_range_margin));
+  const float dmax = static_cast<float>(depth_max_m * (1 + o.depth_range_margin));
+  const WindowPattern pattern = MakeWindowPattern(
+      o.finest_window_samples > 0 ? o.finest_window_samples : o.window_samples, o.window_step_px,
+      o.sigma_spatial_px);
+  constexpr int kLut = 1024;
+  std::vector<float> lut(kLut);
+  MakeColorWeightLut(o.sigma_color, kLut, lut.data());
+
+  const LevelCamera cam = MakeLevelCamera(ref.camera, img.width, img.height);
+  LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
+                     MakeSourceLevels(ref, sources, cam, 0), pattern, lut.data(), kLut, opt, dmin,
+                     dmax);
+  std::vector<GeomSource> geom;
+  for (size_t j = 0; j < sources.size(); ++j) {
+    GeomSource g;
+    const ImageF32* sd = source_depths[j];
+    if (sd) {
+      OFFSITE_CHECK(sd->channels == 1 && sd->width > 0 && sd->height > 0, "bad source depth map");
+      g.depth = sd->data.data();
+      g.width = sd->width;
+      g.height = sd->height;
+      const LevelCamera sc = MakeLevelCamera(sources[j].camera, sd->width, sd->height);
+      g.fx = sc.fx;
+      g.fy = sc.fy;
+      g.cx = sc.cx;
+      g.cy = sc.cy;
+    }
+    const Eigen::Isometry3d src_from_ref = sources[j].cam_from_world * ref.cam_from_world.inverse();
+    const Eigen::Matrix3d rot = src_from_ref.linear();
+    const Eigen::Vector3d tr = src_from_ref.translation();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        g.r[r * 3 + c] = static_cast<float>(rot(r, c));
+        g.rt[r * 3 + c] = static_cast<float>(rot(c, r));
+      }
+      g.t[r] = static_cast<float>(tr[r]);
+    }
+    geom.push_back(g);
+  }
+  solver.SetGeometric(std::move(geom));
+  std::atomic<size_t> evals{0}, textured{0};
+  LevelState state;
+  state.Resize(img.width, img.height);
+  solver.InitFrom(initial_depth, initial_normal, &state, &evals, &textured);
+  const int iterations = o.geometric_iterations;
+  for (int it = 0; it < iterations; ++it) {
+    const float scale = std::ldexp(1.0f, iterations - 1 - it);
+    const float ds = std::min(0.5f, static_cast<float>(o.depth_perturbation) * scale);
+    const float ns = std::min(1.0f, static_cast<float>(o.normal_perturbation) * scale);
+    for (int colour = 0; colour < 2; ++colour)
+      solver.HalfSweep(&state, colour, 16, it, ds, ns, false, o.finest_far_propagation, &evals);
+  }
+  // The output's cost (and max_cost) is the photometric one, as in the first pass; geometric
+  // disagreement is left to the consistency filter.
+  solver.PhotometricCosts(&state, &evals);
+  return MakeOutput(state, textured, o.max_cost, 1, evals, t0, cpu0, stats);
 }
 
 }  // namespace offsite

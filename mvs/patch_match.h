@@ -66,4 +66,18 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
                              const PatchMatchOptions& options, uint64_t image_key,
                              PatchMatchStats* stats = nullptr);
 
+// The geometric pass (COLMAP's geom_consistency): `ref`'s photometric map
+// (initial_depth, initial_normal; depth 0 = none, a random start there) refined at the
+// finest level for options.geometric_iterations, each source's cost adding
+// geometric_weight * min(forward-backward reprojection error, geometric_max_error_px)
+// against source_depths[j], the photometric depth map of sources[j] (nullptr = none:
+// maximal error). Same output as RunPatchMatch: cost and max_cost are photometric (the
+// geometric term steers the search only).
+DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<StereoView>& sources,
+                                      const std::vector<const ImageF32*>& source_depths,
+                                      const ImageF32& initial_depth, const ImageF32& initial_normal,
+                                      double depth_min_m, double depth_max_m,
+                                      const PatchMatchOptions& options, uint64_t image_key,
+                                      PatchMatchStats* stats = nullptr);
+
 }  // namespace offsite

@@ -91,6 +91,100 @@ TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
   EXPECT_EQ(one.normal.data, m.normal.data);
 }
 
+// The geometric pass from no start at all (every pixel random, a single level): against the
+// sources' exact depth maps its reprojection term must steer the search to the plane better
+// than the same sweeps with nothing to agree with (every source's error maximal, the term a
+// constant); with the source maps moved 5% away along their rays it must follow them off the
+// exact depth (a wrong transform or a term without effect would not).
+TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
+  const double tilt = DegToRad(15);
+  const Eigen::Vector3d normal(0, -std::sin(tilt), std::cos(tilt));
+  const Eigen::Vector3d u(1, 0, 0), v = normal.cross(u);
+  TriangleMesh plane;
+  auto P = [&](double a, double b) { return Eigen::Vector3f((a * u + b * v).cast<float>()); };
+  AddQuad(&plane, P(-60, -60), P(60, -60), P(60, 60), P(-60, 60), SurfaceLabel::kGround);
+  SyntheticRenderOptions ro;
+  ro.width_px = 160;
+  ro.height_px = 120;
+  ro.grid_cols = 3;
+  ro.grid_rows = 1;
+  ro.spacing_m = 5;
+  ro.texture_cell_m = 0.5;
+  const std::string dir = TempDir("pm_geometric");
+  WriteSyntheticRender(dir, ro, &plane);
+  const MvsDataset d = ReadMvsDataset(dir, 0);
+  const ViewSelection sel = SelectViews(d, ViewSelectionOptions());
+  std::vector<GreyPyramid> pyr;
+  std::vector<ImageRgb8> rgb;
+  std::vector<ImageF32> gt;
+  for (const auto& view : d.views) {
+    rgb.push_back(LoadViewImage(d, view));
+    pyr.push_back(MakeGreyPyramid(rgb.back(), 1));
+    gt.push_back(*LoadGroundTruthDepth(d, view));
+    ASSERT_EQ(gt.back().width, ro.width_px);
+  }
+  const int i = 1;
+  StereoView ref{&pyr[i], d.camera, d.views[i].cam_from_world};
+  std::vector<StereoView> src;
+  std::vector<const ImageF32*> exact, none;
+  std::vector<ImageF32> moved;
+  moved.reserve(sel.sources[i].size());
+  for (const auto& s : sel.sources[i]) {
+    src.push_back({&pyr[s.view], d.camera, d.views[s.view].cam_from_world});
+    exact.push_back(&gt[s.view]);
+    none.push_back(nullptr);
+    moved.push_back(gt[s.view]);
+    for (float& z : moved.back().data) z *= 1.05f;
+  }
+  ASSERT_EQ(src.size(), 2u);
+  std::vector<const ImageF32*> moved_ptr;
+  for (const auto& m : moved) moved_ptr.push_back(&m);
+  PatchMatchOptions po;
+  po.geometric_iterations = 2;
+  po.geometric_weight = 0.5;
+  const ImageF32 no_depth(ro.width_px, ro.height_px, 1, 0.f), no_normal(ro.width_px, ro.height_px, 3, 0.f);
+  auto within = [&](const std::vector<const ImageF32*>& depths, double* est) {
+    PatchMatchStats st;
+    const DepthNormalMap m = RunPatchMatchGeometric(ref, src, depths, no_depth, no_normal,
+                                                    sel.depth_min_m[i], sel.depth_max_m[i], po, 3, &st);
+    EXPECT_EQ(st.levels, 1);
+    EXPECT_EQ(st.pixels, static_cast<size_t>(ro.width_px) * ro.height_px);
+    const DepthAccuracy a = CompareDepth(m.depth, gt[i], rgb[i], DepthAccuracyOptions());
+    if (est) *est = a.EstimatedShare();
+    return a.textured ? double(a.within) / a.textured : 0.0;
+  };
+  double est_exact = 0;
+  const double w_exact = within(exact, &est_exact), w_none = within(none, nullptr),
+               w_moved = within(moved_ptr, nullptr);
+  std::printf("geometric pass from random: within 1%% of textured %.1f%% (exact sources), %.1f%% "
+              "(none), %.1f%% (moved 5%%)\n", 100 * w_exact, 100 * w_none, 100 * w_moved);
+  // (measured: 63.7% exact, 56.4% none, 2.0% moved)
+  EXPECT_GT(w_exact, 0.55);
+  EXPECT_GT(est_exact, 0.6);
+  EXPECT_GT(w_exact, w_none + 0.03);
+  EXPECT_GT(w_none, 0.4);
+  EXPECT_LT(w_moved, 0.2);  // pulled off the photometric optimum onto the moved maps
+  // Zero iterations: the start itself (here the exact map) comes back where it is photo-
+  // consistent, untouched.
+  po.geometric_iterations = 0;
+  ImageF32 start_normal(ro.width_px, ro.height_px, 3, 0.f);
+  Eigen::Vector3d n_cam = d.views[i].cam_from_world.linear() * normal;
+  if (n_cam.z() > 0) n_cam = -n_cam;
+  for (int y = 0; y < ro.height_px; ++y)
+    for (int x = 0; x < ro.width_px; ++x)
+      for (int c = 0; c < 3; ++c) start_normal.At(x, y, c) = static_cast<float>(n_cam[c]);
+  const DepthNormalMap same = RunPatchMatchGeometric(ref, src, exact, gt[i], start_normal,
+                                                     sel.depth_min_m[i], sel.depth_max_m[i], po, 3);
+  size_t kept = 0, changed = 0;
+  for (size_t p = 0; p < same.depth.data.size(); ++p) {
+    if (same.depth.data[p] <= 0) continue;
+    ++kept;
+    changed += same.depth.data[p] != gt[i].data[p];
+  }
+  EXPECT_GT(kept, same.depth.data.size() / 2);
+  EXPECT_EQ(changed, 0u);
+}
+
 TEST(PatchMatch, LevelsAndPyramid) {
   PatchMatchOptions o;
   EXPECT_EQ(PatchMatchLevels(1500, 1000, o), 4);  // 1500, 750, 375, 187
