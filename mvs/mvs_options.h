@@ -54,7 +54,10 @@ struct PatchMatchOptions {
   // each map is refined again at the finest level, every source's cost adding
   // geometric_weight * min(forward-backward reprojection error against that source's
   // photometric depth map, geometric_max_error_px). 0 iterations = photometric maps only.
-  int geometric_iterations = 0;      // red-black iterations of the geometric pass
+  // One iteration, with the filter's defaults: 42.4% of textured pixels kept within 1%
+  // (NY-1 subset, see ConsistencyFilterOptions), 2 iterations with a 2 px filter 40.8%
+  // against 36.5% without the pass; +1.9 s per 1500 x 1000 image for one iteration.
+  int geometric_iterations = 1;      // red-black iterations of the geometric pass
   double geometric_weight = 0.3;     // cost units per px of reprojection error
   double geometric_max_error_px = 3.0;  // px, reprojection error is clamped to this
   uint64_t seed = 1;               // random initialisation and perturbations
@@ -65,12 +68,17 @@ struct PatchMatchOptions {
 };
 
 // Forward-backward geometric consistency of each depth map against its sources'.
+// Defaults from bench_mvs on a 72-view NY-1 subset at 1500 x 1000 (36 inner views
+// counted): PatchMatch's errors are mostly gross (> 20%), so a looser filter keeps far
+// more good pixels for few bad ones. Share of textured pixels kept and within 1%: 24.6%
+// at 1 px / 1% / 30 deg / 8 views; 36.5% at 2 px / 2% / no normal test; 42.4% at these
+// defaults with the geometric pass (94% of the kept within 1%).
 struct ConsistencyFilterOptions {
   int min_consistent_views = 1;     // other views that must agree for a pixel to be kept
-  double max_reproj_error_px = 1.0;  // px, forward-backward reprojection error
-  double max_relative_depth_error = 0.01;  // |d_src - z_src| / d_src
-  double max_normal_error_deg = 30.0;      // deg, angle between the two normals
-  int num_check_views = 8;          // views checked per reference (best scored first)
+  double max_reproj_error_px = 3.0;  // px, forward-backward reprojection error
+  double max_relative_depth_error = 0.02;  // |d_src - z_src| / d_src
+  double max_normal_error_deg = 90.0;      // deg, angle between the two normals
+  int num_check_views = 12;         // views checked per reference (best scored first)
   bool Check() const;
   Json ToJson() const;
   static ConsistencyFilterOptions FromJson(const Json& j, const std::string& context,
