@@ -217,8 +217,9 @@ class LevelSolver {
     const float m0 = n[0] / cam_.fx / q, m1 = n[1] / cam_.fy / q;
     const float m2 = (n[2] - n[0] * cam_.cx / cam_.fx - n[1] * cam_.cy / cam_.fy) / q;
     const int ns = static_cast<int>(src_.size());
-    if (ns < 1 || ns > 32) return kInvalidCost;  // (checked by the callers; tells the compiler)
+    if (ns < 1 || ns > 32) return kInvalidCost;  // (checked by the callers)
     float hs[32 * 9];
+    hs[0] = 0;  // written below; tells GCC's -Wmaybe-uninitialized the array is not unread
     for (int j = 0; j < ns; ++j) {
       const SourceLevel& s = src_[j];
       float* h = hs + 9 * j;
