@@ -90,6 +90,9 @@ TEST(MvsOptions, StrictJsonAndRoundTrip) {
   o.max_image_size_px = 800;
   o.patch_match.top_k = 3;
   o.fusion.min_views = 4;
+  o.patch_match.geometric_iterations = 3;
+  o.patch_match.geometric_weight = 0.5;
+  o.patch_match.geometric_max_error_px = 2;
   const MvsOptions back = MvsOptions::FromJson(o.ToJson(), "x.json", MvsOptions());
   EXPECT_EQ(back.ToJson(), o.ToJson());
   EXPECT_THROW(MvsOptions::FromJson(Json::parse(R"({"patch_match": {"top_kk": 2}})"), "x.json",
@@ -106,6 +109,12 @@ TEST(MvsOptions, StrictJsonAndRoundTrip) {
   EXPECT_THROW(MvsOptions::FromJson(Json::parse(R"({"patch_match": {"max_cost": 3}})"), "x", MvsOptions()),
                Error);
   EXPECT_THROW(MvsOptions::FromJson(Json::parse(R"({"threads": "two"})"), "x", MvsOptions()), Error);
+  EXPECT_THROW(MvsOptions::FromJson(Json::parse(R"({"patch_match": {"geometric_iterations": -1}})"),
+                                    "x", MvsOptions()),
+               Error);
+  EXPECT_THROW(MvsOptions::FromJson(Json::parse(R"({"patch_match": {"geometric_max_error_px": 0}})"),
+                                    "x", MvsOptions()),
+               Error);
 }
 
 TEST(MvsDataset, ScaledCameraKeepsTheFieldOfView) {
