@@ -247,6 +247,17 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   }
   res.patch_match_s = Since(t);
 
+  // Intermediate maps go as soon as the next stage is done with them (unless asked to stay):
+  // they take 24 MB per 1500 x 1000 image per stage.
+  auto remove_maps = [&](const char* kind) {
+    if (o.keep_photometric) return;
+    for (const MvsView& v : d.views) {
+      std::error_code ec;
+      fs::remove(WorkspaceDepthMapPath(out_dir, v, kind), ec);
+      fs::remove(WorkspaceNormalMapPath(out_dir, v, kind), ec);
+    }
+  };
+
   // 1b. The geometric pass: each map refined against its sources' photometric maps.
   const bool geometric = o.patch_match.geometric_iterations > 0;
   t = Clock::now();
@@ -296,6 +307,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       progress.Add();
     }
     raw.Clear();
+    remove_maps("photometric");
   }
   res.geometric_s = Since(t);
   LruCache<Maps>& stage = geometric ? refined : raw;
@@ -345,6 +357,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   }
   raw.Clear();
   refined.Clear();
+  remove_maps(geometric ? "refined" : "photometric");
   res.filter_s = Since(t);
 
   // 3. Fusion.
@@ -385,15 +398,6 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   if (o.write_workspace) {
     WriteColmapWorkspace(out_dir, d, sel, k_src, has_depth, fused.cloud, fused.tracks);
     res.sparse_points_written = fused.tracks.size();
-  }
-  if (!o.keep_photometric) {
-    for (const MvsView& v : d.views) {
-      std::error_code ec;
-      fs::remove(WorkspaceDepthMapPath(out_dir, v, "photometric"), ec);
-      fs::remove(WorkspaceNormalMapPath(out_dir, v, "photometric"), ec);
-      fs::remove(WorkspaceDepthMapPath(out_dir, v, "refined"), ec);
-      fs::remove(WorkspaceNormalMapPath(out_dir, v, "refined"), ec);
-    }
   }
   res.write_s = Since(t);
   res.total_s = Since(t_total);
