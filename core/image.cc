@@ -1,9 +1,15 @@
 #include "core/image.h"
 
+#include <fcntl.h>
+#include <sys/uio.h>
+#include <unistd.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -44,15 +50,43 @@ ImageRgb8 ReadImageRgb8(const std::string& path) {
 
 void WritePfm(const std::string& path, const ImageF32& im) {
   OFFSITE_CHECK(im.channels == 1 || im.channels == 3, "PFM needs 1 or 3 channels");
-  WriteFileAtomically(
-      path,
-      [&](std::ostream& out) {
-        out << (im.channels == 3 ? "PF" : "Pf") << "\n" << im.width << " " << im.height << "\n-1\n";
-        const size_t row = static_cast<size_t>(im.width) * im.channels;
-        for (int y = im.height - 1; y >= 0; --y)
-          out.write(reinterpret_cast<const char*>(&im.data[y * row]), row * sizeof(float));
-      },
-      true);
+  // Rows bottom first, handed to the kernel straight from the image in few large writev
+  // calls: one write per row (24 KB at 6000 px, not a whole number of pages) costs four
+  // times as much as the copy itself.
+  AtomicFile file(path);
+  const int fd = ::open(file.temp_path().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) ThrowFileError(path, std::string("cannot open for writing: ") + std::strerror(errno));
+  const std::string header = std::string(im.channels == 3 ? "PF" : "Pf") + "\n" +
+                             std::to_string(im.width) + " " + std::to_string(im.height) +
+                             "\n-1\n";
+  const size_t row_bytes = static_cast<size_t>(im.width) * im.channels * sizeof(float);
+  std::vector<iovec> iov;
+  iov.reserve(static_cast<size_t>(im.height) + 1);
+  iov.push_back({const_cast<char*>(header.data()), header.size()});
+  for (int y = im.height - 1; y >= 0; --y)
+    iov.push_back({const_cast<float*>(&im.data[static_cast<size_t>(y) * im.width * im.channels]),
+                   row_bytes});
+  size_t k = 0;
+  bool ok = true;
+  while (k < iov.size() && ok) {
+    const int n = static_cast<int>(std::min<size_t>(iov.size() - k, IOV_MAX));
+    const ssize_t wrote = ::writev(fd, &iov[k], n);
+    if (wrote <= 0) {
+      ok = wrote < 0 && errno == EINTR;
+      continue;
+    }
+    // Skip what was written; a short write resumes inside the vector it stopped in.
+    size_t left = static_cast<size_t>(wrote);
+    while (k < iov.size() && left >= iov[k].iov_len) left -= iov[k++].iov_len;
+    if (left > 0) {
+      iov[k].iov_base = static_cast<char*>(iov[k].iov_base) + left;
+      iov[k].iov_len -= left;
+    }
+  }
+  const int err = ok ? 0 : errno;
+  if (::close(fd) != 0 && ok) ThrowFileError(path, std::string("close failed: ") + std::strerror(errno));
+  if (!ok) ThrowFileError(path, std::string("write failed: ") + std::strerror(err ? err : ENOSPC));
+  file.Commit();
 }
 
 ImageF32 ReadPfm(const std::string& path) {
