@@ -2,6 +2,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <immintrin.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -132,7 +134,6 @@ uniform float u_inv_focal_px;
 uniform float u_texture_scale;
 uniform float u_texture_contrast;
 layout(location = 0) out vec4 o_color;
-layout(location = 1) out float o_depth;
 void main() {
   vec3 to_cam = u_cam_position - v_world;
   vec3 n = v_normal;
@@ -153,62 +154,222 @@ void main() {
   vec3 c = albedo;
 #endif
   o_color = vec4(WtEncode(c), 1.0);
-  o_depth = v_depth;
 }
 )GLSL";
 
-// RGBA tile rows (top first) into the RGB image at (x0, y0). With `depth` (the tile's depth
-// values, `depth_stride` floats per row), pixels on a depth edge (a silhouette or a crease,
-// where the second difference of inverse depth is large; planes have none) are replaced by
-// a 3 x 3 tent blur: cheap anti-aliasing of geometric edges without MSAA. Textures need none:
-// they are prefiltered.
-void ConvertTile(const uint8_t* rgba, int w, int h, const float* depth, size_t depth_stride,
-                 float threshold, ImageRgb8* out, int x0, int y0) {
-  tbb::parallel_for(0, h, [&](int row) {
-    const uint8_t* src = rgba + static_cast<size_t>(row) * w * 4;
-    uint8_t* dst = out->At(x0, y0 + row);
-    for (int i = 0; i < w; ++i) {
-      dst[3 * i] = src[4 * i];
-      dst[3 * i + 1] = src[4 * i + 1];
-      dst[3 * i + 2] = src[4 * i + 2];
+// The reversed depth buffer's d = a / z - b (z metres along the optical axis; see
+// ClipFromCam), 0 where nothing was drawn.
+struct DepthMapping {
+  float a = 1, b = 0;
+  float InverseDepth(float d) const { return d > 0.f ? (d + b) * (1.f / a) : 0.f; }
+  float Depth(float d) const { return d > 0.f ? a / (d + b) : 0.f; }
+};
+
+// The per-row kernels below have an AVX2 version (same arithmetic, no FMA: results are
+// bit for bit those of the plain version) chosen at run time.
+#define OFFSITE_AVX2 __attribute__((target("avx2")))
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+void RgbaToRgb(const uint8_t* src, int n, uint8_t* dst) {
+  for (int i = 0; i < n; ++i) {
+    dst[3 * i] = src[4 * i];
+    dst[3 * i + 1] = src[4 * i + 1];
+    dst[3 * i + 2] = src[4 * i + 2];
+  }
+}
+
+OFFSITE_AVX2 void RgbaToRgbAvx2(const uint8_t* src, int n, uint8_t* dst) {
+  // Per 128-bit lane: four RGBA pixels to 12 bytes; then the two lanes' 12 bytes together.
+  const __m256i shuffle = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+                                           0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+  const __m256i pack = _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7);
+  int i = 0;
+  for (; i + 11 <= n; i += 8) {  // the 32-byte store stays inside the row's 3 n bytes
+    __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + 4 * i));
+    v = _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(v, shuffle), pack);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst + 3 * i), v);
+  }
+  RgbaToRgb(src + 4 * i, n - i, dst + 3 * i);
+}
+
+void InverseDepthRow(const DepthMapping& m, const float* d, int n, float* out) {
+  for (int i = 0; i < n; ++i) out[i] = m.InverseDepth(d[i]);
+}
+
+OFFSITE_AVX2 void InverseDepthRowAvx2(const DepthMapping& m, const float* d, int n, float* out) {
+  const __m256 b = _mm256_set1_ps(m.b), inv_a = _mm256_set1_ps(1.f / m.a);
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 v = _mm256_loadu_ps(d + i);
+    const __m256 hit = _mm256_cmp_ps(v, _mm256_setzero_ps(), _CMP_GT_OQ);
+    _mm256_storeu_ps(out + i, _mm256_and_ps(_mm256_mul_ps(_mm256_add_ps(v, b), inv_a), hit));
+  }
+  InverseDepthRow(m, d + i, n - i, out + i);
+}
+
+void DepthRow(const DepthMapping& m, float* d, int n) {
+  for (int i = 0; i < n; ++i) d[i] = m.Depth(d[i]);
+}
+
+OFFSITE_AVX2 void DepthRowAvx2(const DepthMapping& m, float* d, int n) {
+  const __m256 a = _mm256_set1_ps(m.a), b = _mm256_set1_ps(m.b);
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 v = _mm256_loadu_ps(d + i);
+    const __m256 hit = _mm256_cmp_ps(v, _mm256_setzero_ps(), _CMP_GT_OQ);
+    _mm256_storeu_ps(d + i, _mm256_and_ps(_mm256_div_ps(a, _mm256_add_ps(v, b)), hit));
+  }
+  DepthRow(m, d + i, n - i);
+}
+
+// Depth buffer values (rows of `stride` floats) into metres in place; 0 stays 0 (sky).
+void LineariseDepth(const DepthMapping& m, int w, int h, size_t stride, float* rows) {
+  const bool avx2 = HasAvx2();
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 64), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y < r.end(); ++y) {
+      float* d = rows + static_cast<size_t>(y) * stride;
+      if (avx2)
+        DepthRowAvx2(m, d, w);
+      else
+        DepthRow(m, d, w);
     }
-    if (!depth) return;
-    const auto inv = [&](int x, int y) {
-      x = std::min(std::max(x, 0), w - 1);
+  });
+}
+
+// Whether pixel i of a row is on a depth edge, from inverse depths of the pixel (c), its
+// left and right (l, r) and upper and lower (u, b) neighbours.
+inline bool IsEdge(float l, float c, float r, float u, float b, float threshold) {
+  const float sx = std::abs(l - 2.f * c + r);
+  const float sy = std::abs(u - 2.f * c + b);
+  const float limit = threshold * std::max(c, 1e-6f);
+  return sx > limit || sy > limit;
+}
+
+// Calls edge(i) for every interior pixel 1 <= i < w - 1 of a row on a depth edge.
+template <typename Edge>
+void InteriorEdges(const float* u, const float* c, const float* b, int w, float threshold,
+                   Edge&& edge) {
+  for (int i = 1; i + 1 < w; ++i)
+    if (IsEdge(c[i - 1], c[i], c[i + 1], u[i], b[i], threshold)) edge(i);
+}
+
+template <typename Edge>
+OFFSITE_AVX2 void InteriorEdgesAvx2(const float* u, const float* c, const float* b, int w,
+                                    float threshold, Edge&& edge) {
+  const __m256 two = _mm256_set1_ps(2.f), thr = _mm256_set1_ps(threshold);
+  const __m256 tiny = _mm256_set1_ps(1e-6f), sign = _mm256_set1_ps(-0.f);
+  int i = 1;
+  for (; i + 8 < w; i += 8) {
+    const __m256 cc = _mm256_loadu_ps(c + i);
+    const __m256 twice = _mm256_mul_ps(two, cc);
+    const __m256 sx = _mm256_andnot_ps(
+        sign, _mm256_add_ps(_mm256_sub_ps(_mm256_loadu_ps(c + i - 1), twice),
+                            _mm256_loadu_ps(c + i + 1)));
+    const __m256 sy = _mm256_andnot_ps(
+        sign, _mm256_add_ps(_mm256_sub_ps(_mm256_loadu_ps(u + i), twice), _mm256_loadu_ps(b + i)));
+    const __m256 limit = _mm256_mul_ps(thr, _mm256_max_ps(cc, tiny));
+    unsigned bits = static_cast<unsigned>(_mm256_movemask_ps(_mm256_or_ps(
+        _mm256_cmp_ps(sx, limit, _CMP_GT_OQ), _mm256_cmp_ps(sy, limit, _CMP_GT_OQ))));
+    while (bits) {
+      edge(i + __builtin_ctz(bits));
+      bits &= bits - 1;
+    }
+  }
+  for (; i + 1 < w; ++i)
+    if (IsEdge(c[i - 1], c[i], c[i + 1], u[i], b[i], threshold)) edge(i);
+}
+
+// RGBA tile rows (top first) into the RGB image at (x0, y0). With `depth` (the tile's depth
+// buffer values, `depth_stride` floats per row), pixels on a depth edge (a silhouette or a
+// crease, where the second difference of inverse depth is large; planes have none) are
+// replaced by a 3 x 3 tent blur: cheap anti-aliasing of geometric edges without MSAA.
+// Textures need none: they are prefiltered. Rows go in blocks, each keeping three rows of
+// inverse depth; the edge test is a vector sweep and only edge pixels are blurred.
+void ConvertTile(const uint8_t* rgba, int w, int h, const float* depth, size_t depth_stride,
+                 const DepthMapping& mapping, float threshold, ImageRgb8* out, int x0, int y0) {
+  const bool avx2 = HasAvx2();
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 32), [&](const tbb::blocked_range<int>& r) {
+    std::vector<float> inv_buf(depth ? static_cast<size_t>(w) * 3 : 0);
+    // Row y's inverse depth into dst[0..w), clamped rows at the tile border.
+    const auto load = [&](int y, float* dst) {
       y = std::min(std::max(y, 0), h - 1);
-      const float d = depth[static_cast<size_t>(y) * depth_stride + x];
-      return d > 0.f ? 1.f / d : 0.f;
+      const float* d = depth + static_cast<size_t>(y) * depth_stride;
+      if (avx2)
+        InverseDepthRowAvx2(mapping, d, w, dst);
+      else
+        InverseDepthRow(mapping, d, w, dst);
     };
-    for (int i = 0; i < w; ++i) {
-      const float c = inv(i, row);
-      const float sx = std::abs(inv(i - 1, row) - 2.f * c + inv(i + 1, row));
-      const float sy = std::abs(inv(i, row - 1) - 2.f * c + inv(i, row + 1));
-      const float limit = threshold * std::max(c, 1e-6f);
-      if (sx <= limit && sy <= limit) continue;
-      for (int k = 0; k < 3; ++k) {
-        int sum = 0;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int y = std::min(std::max(row + dy, 0), h - 1);
-          const uint8_t* line = rgba + static_cast<size_t>(y) * w * 4;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = std::min(std::max(i + dx, 0), w - 1);
-            sum += line[4 * x + k] * ((dx == 0 ? 2 : 1) * (dy == 0 ? 2 : 1));
+    float* above = nullptr;
+    float* here = nullptr;
+    float* below = nullptr;
+    if (depth) {
+      above = inv_buf.data();
+      here = above + w;
+      below = here + w;
+      load(r.begin() - 1, above);
+      load(r.begin(), here);
+    }
+    for (int row = r.begin(); row < r.end(); ++row) {
+      const uint8_t* src = rgba + static_cast<size_t>(row) * w * 4;
+      uint8_t* dst = out->At(x0, y0 + row);
+      if (avx2)
+        RgbaToRgbAvx2(src, w, dst);
+      else
+        RgbaToRgb(src, w, dst);
+      if (!depth) continue;
+      load(row + 1, below);
+      const bool inner_row = row > 0 && row + 1 < h;
+      const size_t line = static_cast<size_t>(w) * 4;
+      // The tent blur of pixel i: weights 1 2 1 / 2 4 2 / 1 2 1, borders clamped.
+      const auto blur = [&](int i) {
+        if (inner_row && i > 0 && i + 1 < w) {
+          const uint8_t* p = src + 4 * (i - 1);
+          for (int k = 0; k < 3; ++k) {
+            const uint8_t* q = p - line + k;
+            const int top = q[0] + 2 * q[4] + q[8];
+            q += line;
+            const int mid = q[0] + 2 * q[4] + q[8];
+            q += line;
+            const int bottom = q[0] + 2 * q[4] + q[8];
+            dst[3 * i + k] = static_cast<uint8_t>((top + 2 * mid + bottom + 8) / 16);
           }
+          return;
         }
-        dst[3 * i + k] = static_cast<uint8_t>((sum + 8) / 16);
-      }
+        for (int k = 0; k < 3; ++k) {
+          int sum = 0;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int y = std::min(std::max(row + dy, 0), h - 1);
+            const uint8_t* l = rgba + static_cast<size_t>(y) * line;
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int x = std::min(std::max(i + dx, 0), w - 1);
+              sum += l[4 * x + k] * ((dx == 0 ? 2 : 1) * (dy == 0 ? 2 : 1));
+            }
+          }
+          dst[3 * i + k] = static_cast<uint8_t>((sum + 8) / 16);
+        }
+      };
+      if (IsEdge(here[0], here[0], here[std::min(1, w - 1)], above[0], below[0], threshold))
+        blur(0);
+      if (avx2)
+        InteriorEdgesAvx2(above, here, below, w, threshold, blur);
+      else
+        InteriorEdges(above, here, below, w, threshold, blur);
+      if (w > 1 && IsEdge(here[w - 2], here[w - 1], here[w - 1], above[w - 1], below[w - 1],
+                          threshold))
+        blur(w - 1);
+      float* t = above;
+      above = here;
+      here = below;
+      below = t;
     }
   });
 }
 
 const char* const kPrepassFs = R"GLSL(
 void main() {}
-)GLSL";
-
-const char* const kMeshDepthFs = R"GLSL(
-in float v_depth;
-layout(location = 0) out float o_depth;
-void main() { o_depth = v_depth; }
 )GLSL";
 
 const char* const kOverlayVs = R"GLSL(
@@ -297,11 +458,9 @@ in vec3 f_color;
 in vec2 f_corner;
 in float f_depth;
 layout(location = 0) out vec4 o_color;
-layout(location = 1) out float o_depth;
 void main() {
   if (dot(f_corner, f_corner) > 1.0) discard;
   o_color = vec4(f_color, 1.0);
-  o_depth = f_depth;
 }
 )GLSL";
 
@@ -326,7 +485,7 @@ struct Renderer::Impl {
   // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting.
   // Variants are compiled, not branched on uniforms: llvmpipe pays for untaken branches.
   std::map<int, GLuint> color_programs;
-  GLuint prepass_program = 0, depth_program = 0, point_program = 0, line_program = 0;
+  GLuint prepass_program = 0, point_program = 0, line_program = 0;
   GLuint mesh_vao = 0, mesh_vbo = 0;
   struct Batch {
     GLint first = 0;
@@ -341,9 +500,9 @@ struct Renderer::Impl {
   Overlays overlay_style;
   // Framebuffers for the current tile size.
   int fb_w = 0, fb_h = 0, fb_samples = 0;
-  GLuint fbo_main = 0, rb_main_color = 0, rb_main_depth_value = 0, rb_main_depth = 0;
+  GLuint fbo_main = 0, rb_main_color = 0, rb_main_depth = 0;
   GLuint fbo_resolve = 0, rb_resolve_color = 0;
-  GLuint fbo_depth = 0, rb_depth_value = 0, rb_depth_depth = 0;
+  GLuint fbo_depth = 0, rb_depth_depth = 0;
   std::vector<uint8_t> rgba;
   std::vector<float> depth_scratch;
 
@@ -357,7 +516,7 @@ struct Renderer::Impl {
     GLuint vbos[] = {mesh_vbo, point_vbo, line_vbo};
     for (GLuint b : vbos)
       if (b) gl.DeleteBuffers(1, &b);
-    GLuint progs[] = {prepass_program, depth_program, point_program, line_program};
+    GLuint progs[] = {prepass_program, point_program, line_program};
     for (GLuint p : progs)
       if (p) gl.DeleteProgram(p);
     for (const auto& kv : color_programs) gl.DeleteProgram(kv.second);
@@ -423,12 +582,11 @@ struct Renderer::Impl {
     GLuint fbos[] = {fbo_main, fbo_resolve, fbo_depth};
     for (GLuint f : fbos)
       if (f) gl.DeleteFramebuffers(1, &f);
-    GLuint rbs[] = {rb_main_color, rb_main_depth_value, rb_main_depth, rb_resolve_color,
-                    rb_depth_value, rb_depth_depth};
+    GLuint rbs[] = {rb_main_color, rb_main_depth, rb_resolve_color, rb_depth_depth};
     for (GLuint r : rbs)
       if (r) gl.DeleteRenderbuffers(1, &r);
-    fbo_main = rb_main_color = rb_main_depth_value = rb_main_depth = 0;
-    fbo_resolve = rb_resolve_color = fbo_depth = rb_depth_value = rb_depth_depth = 0;
+    fbo_main = rb_main_color = rb_main_depth = 0;
+    fbo_resolve = rb_resolve_color = fbo_depth = rb_depth_depth = 0;
     fb_w = fb_h = fb_samples = 0;
   }
 
@@ -454,8 +612,10 @@ struct Renderer::Impl {
     context.CheckError(what);
   }
 
-  // Framebuffers of w x h: with MSAA a multisampled colour + depth target, a resolve target,
-  // and a single-sample depth-value target; without, one target with both colour outputs.
+  // Framebuffers of w x h: a colour + depth target (multisampled with MSAA); with MSAA also
+  // a resolve target and a single-sample depth target for the depth pass. Metric depth comes
+  // from the (reversed, float) depth buffer itself, linearised on the CPU: a second colour
+  // output for it would cost every shaded pixel a store and the frame a clear.
   void EnsureFramebuffers(int w, int h, int samples) {
     if (w == fb_w && h == fb_h && samples == fb_samples) return;
     DeleteFramebuffers();
@@ -465,16 +625,8 @@ struct Renderer::Impl {
     gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_main_color);
     rb_main_depth = Renderbuffer(GL_DEPTH_COMPONENT32F, w, h, samples);
     gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_main_depth);
-    if (samples == 1) {
-      rb_main_depth_value = Renderbuffer(GL_R32F, w, h, 1);
-      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER,
-                                 rb_main_depth_value);
-      const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-      gl.DrawBuffers(2, bufs);
-    } else {
-      const GLenum bufs[] = {GL_COLOR_ATTACHMENT0};
-      gl.DrawBuffers(1, bufs);
-    }
+    const GLenum bufs[] = {GL_COLOR_ATTACHMENT0};
+    gl.DrawBuffers(1, bufs);
     CheckFramebuffer("colour", w, h, samples);
     if (samples > 1) {
       gl.GenFramebuffers(1, &fbo_resolve);
@@ -485,8 +637,8 @@ struct Renderer::Impl {
       CheckFramebuffer("resolve", w, h, 1);
       gl.GenFramebuffers(1, &fbo_depth);
       gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_depth);
-      rb_depth_value = Renderbuffer(GL_R32F, w, h, 1);
-      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_depth_value);
+      const GLenum none[] = {GL_NONE};
+      gl.DrawBuffers(1, none);
       rb_depth_depth = Renderbuffer(GL_DEPTH_COMPONENT32F, w, h, 1);
       gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_depth_depth);
       CheckFramebuffer("depth", w, h, 1);
@@ -526,7 +678,6 @@ Renderer::Renderer(const RenderOptions& options) : options_(options) {
                   m.context.max_samples());
   m.ColorProgram(false, options.world_texture, options.lighting);
   m.prepass_program = m.Link("depth pre-pass", kMeshVs, kPrepassFs);
-  m.depth_program = m.Link("mesh depth", kMeshVs, kMeshDepthFs);
   m.point_program = m.Link("overlay points", kOverlayVs, kOverlayFs, kPointGs);
   m.line_program = m.Link("overlay lines", kOverlayVs, kOverlayFs, kLineGs);
   gl.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -811,7 +962,6 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       gl.DepthMask(GL_TRUE);
       gl.ClearBufferfv(GL_DEPTH, 0, zero);
       gl.ClearBufferfv(GL_COLOR, 0, sky_rgba);
-      if (samples == 1) gl.ClearBufferfv(GL_COLOR, 1, zero);
       gl.Enable(GL_DEPTH_TEST);
       gl.DepthFunc(GL_GREATER);
 
@@ -883,7 +1033,6 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
 
       GLuint color_fbo = m.fbo_main;
       GLuint depth_fbo = m.fbo_main;
-      GLenum depth_attachment = GL_COLOR_ATTACHMENT1;
       if (samples > 1) {
         gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.fbo_main);
         gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.fbo_resolve);
@@ -893,11 +1042,9 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
           // Depth at pixel centres from a single-sample pass (MSAA would mix edges).
           gl.BindFramebuffer(GL_FRAMEBUFFER, m.fbo_depth);
           gl.ClearBufferfv(GL_DEPTH, 0, zero);
-          gl.ClearBufferfv(GL_COLOR, 0, zero);
           gl.DepthFunc(GL_GREATER);
-          draw_depth(m.depth_program);
+          draw_depth(m.prepass_program);
           depth_fbo = m.fbo_depth;
-          depth_attachment = GL_COLOR_ATTACHMENT0;
         }
       }
       gl.Finish();
@@ -910,18 +1057,21 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       const bool smooth = samples == 1 && options_.edge_smoothing;
       const float* depth_rows = nullptr;
       size_t depth_stride = 0;
+      // The depth buffer holds d = a / z - b (reversed, see ClipFromCam), 0 where nothing was
+      // drawn; inverse depth 1 / z = (d + b) / a is affine in it.
+      const DepthMapping mapping{static_cast<float>(near_m * far_m / (far_m - near_m)),
+                                 static_cast<float>(near_m / (far_m - near_m))};
       if (with_depth || smooth) {
         gl.BindFramebuffer(GL_READ_FRAMEBUFFER, depth_fbo);
-        gl.ReadBuffer(depth_attachment);
         if (with_depth) {
           gl.PixelStorei(GL_PACK_ROW_LENGTH, camera.width);
-          gl.ReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, &out.depth.At(x0, y0));
+          gl.ReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, &out.depth.At(x0, y0));
           depth_rows = &out.depth.At(x0, y0);
           depth_stride = static_cast<size_t>(camera.width);
         } else {
           m.depth_scratch.resize(static_cast<size_t>(w) * h);
           gl.PixelStorei(GL_PACK_ROW_LENGTH, 0);
-          gl.ReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, m.depth_scratch.data());
+          gl.ReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, m.depth_scratch.data());
           depth_rows = m.depth_scratch.data();
           depth_stride = static_cast<size_t>(w);
         }
@@ -930,8 +1080,9 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, color_fbo);
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
       gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, m.rgba.data());
-      ConvertTile(m.rgba.data(), w, h, smooth ? depth_rows : nullptr, depth_stride,
+      ConvertTile(m.rgba.data(), w, h, smooth ? depth_rows : nullptr, depth_stride, mapping,
                   static_cast<float>(options_.edge_threshold), &out.color, x0, y0);
+      if (with_depth) LineariseDepth(mapping, w, h, depth_stride, &out.depth.At(x0, y0));
       m.context.CheckError("reading pixels back");
       out.timings.readback_s += SecondsSince(t_read);
       ++out.timings.tiles;
