@@ -5,6 +5,7 @@
 //
 //   build/bench/bench_render [--scene NY-1] [--views 8] [--sizes 6000x4000,1500x1000]
 //                            [--plan DIR] [--out DIR] [--msaa N (default: the renderer's, 1)]
+//                            [--dataset 0|1 (default 1: also the pipelined dataset run)]
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -59,6 +60,7 @@ static std::vector<View> SyntheticViews(const Scene& scene, int n) {
 int main(int argc, char** argv) {
   std::string scene_name = "NY-1", sizes = "6000x4000,1500x1000", plan_dir, out_dir = "/tmp/offsite_render_bench";
   int num_views = 8, msaa = RenderOptions{}.msaa_samples;  // as `offsite render`
+  bool dataset = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
     else if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];
@@ -66,6 +68,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--plan")) plan_dir = argv[i + 1];
     else if (!std::strcmp(argv[i], "--out")) out_dir = argv[i + 1];
     else if (!std::strcmp(argv[i], "--msaa")) msaa = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--dataset")) dataset = std::atoi(argv[i + 1]) != 0;
   }
   spdlog::set_level(spdlog::level::warn);
   const Scene scene = LoadScene(scene_name);
@@ -98,10 +101,11 @@ int main(int argc, char** argv) {
     renderer.Render(cam, views[0].WorldFromCam(), &im);  // warm-up: shader JIT, buffers
     std::vector<double> render_s, readback_s, png_s, depth_s, total_s;
     double png_bytes = 0;
+    std::string png;  // storage reused, as the dataset writer does
     for (const View& v : views) {
       renderer.Render(cam, v.WorldFromCam(), &im);
       auto t0 = Clock::now();
-      const std::string png = EncodePng(im.color);
+      EncodePng(im.color, PngOptions(), &png);
       const double encode = Since(t0);
       t0 = Clock::now();
       WritePfm(out_dir + "/bench_depth.pfm", im.depth);
@@ -121,6 +125,7 @@ int main(int argc, char** argv) {
         png_bytes / views.size() / (static_cast<double>(cam.width) * cam.height), Median(depth_s),
         Median(total_s));
 
+    if (!dataset) continue;
     // As `offsite render` runs it: encoding of image i behind rendering of image i + 1.
     DatasetOptions dopt;
     dopt.resume = false;

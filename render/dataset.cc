@@ -185,6 +185,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
   result.images.resize(n);
   Progress progress("render", n);
   RenderedImage buffers[2];
+  std::string png_scratch[2];  // encoded bytes, storage kept between images
   std::future<void> pending;  // declared after the buffers: destroyed (joined) first
   int k = 0;
   for (int i = 0; i < n; ++i) {
@@ -206,7 +207,9 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
     rec.render_s = buf.timings.render_s;
     rec.readback_s = buf.timings.readback_s;
     if (pending.valid()) pending.get();  // the other buffer is free again; rethrows errors
-    auto encode = [&options, &progress, &buf, &rec, image_path, depth_path, with_depth]() {
+    std::string& png_bytes = png_scratch[k];
+    auto encode = [&options, &progress, &buf, &png_bytes, &rec, image_path, depth_path,
+                   with_depth]() {
       const auto t0 = Clock::now();
       if (with_depth) {
         if (options.depth_format == "colmap")
@@ -217,7 +220,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
       if (options.image_format == "jpg")
         WriteJpeg(image_path, buf.color, options.jpeg_quality);
       else
-        WritePng(image_path, buf.color, options.png);
+        WritePng(image_path, buf.color, options.png, &png_bytes);
       rec.encode_s = SecondsSince(t0);
       progress.Add();
     };

@@ -1,5 +1,6 @@
 #include "render/png_writer.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <zlib.h>
 
@@ -62,35 +63,6 @@ void FilterRows(const ImageRgb8& im, int y0, int y1, std::vector<uint8_t>* out) 
 // Rendered textures leave LZ77 little to find (zlib's RLE strategy gains about 10 %), so one
 // dynamic-Huffman block of literals per strip is nearly as small and costs a histogram and
 // a table lookup per byte.
-
-class BitWriter {
- public:
-  explicit BitWriter(std::string* out) : out_(out) {}
-  // Appends the low `n` bits of `bits` (n <= 32), least significant first.
-  void Put(uint64_t bits, int n) {
-    acc_ |= bits << count_;
-    count_ += n;
-    if (count_ >= 32) {
-      const uint32_t w = static_cast<uint32_t>(acc_);
-      out_->append(reinterpret_cast<const char*>(&w), 4);  // little-endian host
-      acc_ >>= 32;
-      count_ -= 32;
-    }
-  }
-  void AlignToByte() {
-    while (count_ > 0) {
-      out_->push_back(static_cast<char>(acc_ & 0xff));
-      acc_ >>= 8;
-      count_ = std::max(0, count_ - 8);
-    }
-    acc_ = 0;
-  }
-
- private:
-  std::string* out_;
-  uint64_t acc_ = 0;
-  int count_ = 0;
-};
 
 // Huffman code lengths for `freq`, none longer than `max_len`; unused symbols get 0. Where the
 // optimal code is too deep, frequencies are flattened and the code rebuilt.
@@ -157,71 +129,244 @@ std::vector<uint32_t> CanonicalCodes(const std::vector<int>& len) {
   return out;
 }
 
-// `data` as one dynamic-Huffman block of literals; with `final` the stream's last block,
-// otherwise followed by an empty stored block so that the output ends on a byte boundary
-// and the next strip's blocks can follow it (as zlib's Z_SYNC_FLUSH does).
-std::string HuffmanDeflate(const uint8_t* data, size_t size, bool final) {
-  std::vector<uint64_t> freq(257, 0);
-  {
-    uint64_t h[4][256] = {};
-    size_t i = 0;
-    for (; i + 4 <= size; i += 4) {
-      ++h[0][data[i]];
-      ++h[1][data[i + 1]];
-      ++h[2][data[i + 2]];
-      ++h[3][data[i + 3]];
-    }
-    for (; i < size; ++i) ++h[0][data[i]];
-    for (int v = 0; v < 256; ++v) freq[v] = h[0][v] + h[1][v] + h[2][v] + h[3][v];
-  }
-  freq[256] = 1;  // end of block
-  const std::vector<int> lit_len = CodeLengths(freq, 15);
-  const std::vector<uint32_t> lit_code = CanonicalCodes(lit_len);
-  // Code lengths 0..15 written plainly with the code-length code (no repeat symbols);
-  // then one distance code length of 0 (no distances: RFC 1951 3.2.7).
-  std::vector<int> lengths(lit_len.begin(), lit_len.end());
-  lengths.push_back(0);
-  std::vector<uint64_t> cl_freq(19, 0);
-  for (int l : lengths) ++cl_freq[l];
-  const std::vector<int> cl_len = CodeLengths(cl_freq, 7);
-  const std::vector<uint32_t> cl_code = CanonicalCodes(cl_len);
-  static const int kOrder[19] = {16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15};
-  int hclen = 19;
-  while (hclen > 4 && cl_len[kOrder[hclen - 1]] == 0) --hclen;
+// --- The "fast" path: two sweeps over each strip, no intermediate buffers. ------------
+// Sweep 1 filters the strip a row at a time (the row stays in L1), counting byte
+// frequencies and the Adler-32 of the filtered stream; the Huffman code then gives the
+// strip's exact compressed size, so every strip's place in the file is known. Sweep 2
+// filters again and writes the codes straight to that place. Nothing is allocated per byte
+// and the file is assembled without a copy of the whole.
 
-  std::string out;
-  out.reserve(size * 9 / 10 + 1024);
-  BitWriter w(&out);
+// "Sub" filter of one image row into `out` (1 + 3 width bytes, filter type first).
+void SubFilterRow(const uint8_t* src, size_t row_bytes, uint8_t* out) {
+  out[0] = 1;
+  for (size_t i = 0; i < 3 && i < row_bytes; ++i) out[1 + i] = src[i];
+  for (size_t i = 3; i < row_bytes; ++i) out[1 + i] = static_cast<uint8_t>(src[i] - src[i - 3]);
+}
+
+struct FastStrip {
+  int y0 = 0, y1 = 0;
+  uLong adler = 1;
+  size_t raw_bytes = 0;
+  std::vector<int> lit_len, cl_len;     // code lengths: literals + end of block; code-length code
+  std::vector<uint32_t> lit_code, cl_code;
+  int hclen = 19;
+  size_t deflated_bytes = 0;  // the block, its end and (but for the last strip) the sync flush
+};
+
+constexpr int kClOrder[19] = {16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15};
+
+// Sweep 1: frequencies, Adler-32, codes and exact size of strip `st` of `image`.
+void PlanStrip(const ImageRgb8& image, bool final, std::vector<uint8_t>* row_buf, FastStrip* st) {
+  const size_t row_bytes = static_cast<size_t>(image.width) * 3;
+  row_buf->resize(row_bytes + 1);
+  uint8_t* f = row_buf->data();
+  uint32_t h[4][256] = {};
+  uLong adler = 1;
+  for (int y = st->y0; y < st->y1; ++y) {
+    SubFilterRow(image.At(0, y), row_bytes, f);
+    const size_t n = row_bytes + 1;
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+      ++h[0][f[i]];
+      ++h[1][f[i + 1]];
+      ++h[2][f[i + 2]];
+      ++h[3][f[i + 3]];
+    }
+    for (; i < n; ++i) ++h[0][f[i]];
+    adler = adler32(adler, f, static_cast<uInt>(n));
+  }
+  st->adler = adler;
+  st->raw_bytes = (row_bytes + 1) * static_cast<size_t>(st->y1 - st->y0);
+  std::vector<uint64_t> freq(257, 0);
+  for (int v = 0; v < 256; ++v)
+    freq[v] = static_cast<uint64_t>(h[0][v]) + h[1][v] + h[2][v] + h[3][v];
+  freq[256] = 1;  // end of block
+  st->lit_len = CodeLengths(freq, 15);
+  st->lit_code = CanonicalCodes(st->lit_len);
+  std::vector<uint64_t> cl_freq(19, 0);
+  for (int l : st->lit_len) ++cl_freq[l];
+  ++cl_freq[0];  // the one distance code length, 0
+  st->cl_len = CodeLengths(cl_freq, 7);
+  st->cl_code = CanonicalCodes(st->cl_len);
+  st->hclen = 19;
+  while (st->hclen > 4 && st->cl_len[kClOrder[st->hclen - 1]] == 0) --st->hclen;
+  uint64_t bits = 3 + 5 + 5 + 4 + 3 * static_cast<uint64_t>(st->hclen);
+  for (int l : st->lit_len) bits += st->cl_len[l];
+  bits += st->cl_len[0];
+  for (int v = 0; v <= 256; ++v) bits += freq[v] * st->lit_len[v];
+  if (!final) bits += 3;  // the empty stored block's header
+  st->deflated_bytes = (bits + 7) / 8 + (final ? 0 : 4);
+}
+
+// Least-significant-first bits into memory; `out` needs 8 bytes of slack past the end.
+class FastBitWriter {
+ public:
+  explicit FastBitWriter(uint8_t* out) : p_(out) {}
+  void Put(uint64_t bits, int n) {  // n <= 32
+    acc_ |= bits << count_;
+    count_ += n;
+    Flush();
+  }
+  // Two codes of at most 15 bits each, one store.
+  void Put2(uint32_t a, int na, uint32_t b, int nb) {
+    acc_ |= static_cast<uint64_t>(a) << count_;
+    count_ += na;
+    acc_ |= static_cast<uint64_t>(b) << count_;
+    count_ += nb;
+    Flush();
+  }
+  // Pads to a byte boundary; returns the end of the written bytes.
+  uint8_t* Finish() {
+    if (count_ > 0) {
+      std::memcpy(p_, &acc_, 8);
+      p_ += (count_ + 7) / 8;
+    }
+    acc_ = 0;
+    count_ = 0;
+    return p_;
+  }
+
+ private:
+  void Flush() {
+    std::memcpy(p_, &acc_, 8);  // little-endian host
+    const int bytes = count_ >> 3;
+    p_ += bytes;
+    acc_ = bytes == 8 ? 0 : acc_ >> (8 * bytes);
+    count_ &= 7;
+  }
+  uint8_t* p_;
+  uint64_t acc_ = 0;
+  int count_ = 0;
+};
+
+// Sweep 2: the strip's deflate bytes (exactly st.deflated_bytes) into `out`, which has 8
+// bytes of slack.
+void WriteStrip(const ImageRgb8& image, const FastStrip& st, bool final,
+                std::vector<uint8_t>* row_buf, uint8_t* out) {
+  const size_t row_bytes = static_cast<size_t>(image.width) * 3;
+  row_buf->resize(row_bytes + 1);
+  uint8_t* f = row_buf->data();
+  FastBitWriter w(out);
   w.Put(final ? 1 : 0, 1);
-  w.Put(2, 2);        // dynamic Huffman
-  w.Put(0, 5);        // HLIT: 257 literal/length codes
-  w.Put(0, 5);        // HDIST: 1 distance code
-  w.Put(hclen - 4, 4);
-  for (int i = 0; i < hclen; ++i) w.Put(cl_len[kOrder[i]], 3);
-  for (int l : lengths) w.Put(cl_code[l], cl_len[l]);
+  w.Put(2, 2);  // dynamic Huffman
+  w.Put(0, 5);  // HLIT: 257 literal/length codes
+  w.Put(0, 5);  // HDIST: 1 distance code
+  w.Put(static_cast<uint64_t>(st.hclen - 4), 4);
+  for (int i = 0; i < st.hclen; ++i) w.Put(static_cast<uint64_t>(st.cl_len[kClOrder[i]]), 3);
+  for (int l : st.lit_len) w.Put(st.cl_code[l], st.cl_len[l]);
+  w.Put(st.cl_code[0], st.cl_len[0]);  // the distance code length
   uint32_t code[256];
   int nbits[256];
   for (int v = 0; v < 256; ++v) {
-    code[v] = lit_code[v];
-    nbits[v] = lit_len[v];
+    code[v] = st.lit_code[v];
+    nbits[v] = st.lit_len[v];
   }
-  for (size_t i = 0; i < size; ++i) w.Put(code[data[i]], nbits[data[i]]);
-  w.Put(lit_code[256], lit_len[256]);
+  for (int y = st.y0; y < st.y1; ++y) {
+    SubFilterRow(image.At(0, y), row_bytes, f);
+    const size_t n = row_bytes + 1;
+    size_t i = 0;
+    for (; i + 2 <= n; i += 2) w.Put2(code[f[i]], nbits[f[i]], code[f[i + 1]], nbits[f[i + 1]]);
+    for (; i < n; ++i) w.Put(code[f[i]], nbits[f[i]]);
+  }
+  w.Put(st.lit_code[256], st.lit_len[256]);
+  if (!final) w.Put(0, 3);  // empty stored block
+  uint8_t* end = w.Finish();
   if (!final) {
-    w.Put(0, 3);  // empty stored block
-    w.AlignToByte();
-    out.append("\x00\x00\xff\xff", 4);
-  } else {
-    w.AlignToByte();
+    std::memcpy(end, "\x00\x00\xff\xff", 4);
+    end += 4;
   }
-  return out;
+  OFFSITE_CHECK(static_cast<size_t>(end - out) == st.deflated_bytes,
+                "PNG strip size {} differs from its plan {}", end - out, st.deflated_bytes);
+}
+
+void PutU32At(uint8_t* p, uint32_t v) {
+  p[0] = static_cast<uint8_t>(v >> 24);
+  p[1] = static_cast<uint8_t>(v >> 16);
+  p[2] = static_cast<uint8_t>(v >> 8);
+  p[3] = static_cast<uint8_t>(v);
+}
+
+// The whole PNG with the fast coder: one IDAT chunk per strip, each written in place.
+void EncodePngFast(const ImageRgb8& image, int strip_rows, std::string* out) {
+  const int num_strips = (image.height + strip_rows - 1) / strip_rows;
+  std::vector<FastStrip> strips(num_strips);
+  tbb::parallel_for(tbb::blocked_range<int>(0, num_strips), [&](const tbb::blocked_range<int>& r) {
+    std::vector<uint8_t> row_buf;
+    for (int s = r.begin(); s < r.end(); ++s) {
+      strips[s].y0 = s * strip_rows;
+      strips[s].y1 = std::min(image.height, strips[s].y0 + strip_rows);
+      PlanStrip(image, s + 1 == num_strips, &row_buf, &strips[s]);
+    }
+  });
+  std::string ihdr;
+  PutU32(&ihdr, static_cast<uint32_t>(image.width));
+  PutU32(&ihdr, static_cast<uint32_t>(image.height));
+  ihdr += std::string("\x08\x02\x00\x00\x00", 5);  // 8 bit, RGB, deflate, filters, no interlace
+  std::string head("\x89PNG\r\n\x1a\n", 8);
+  PutChunk(&head, "IHDR", ihdr);
+  // Chunk s: length, "IDAT", the zlib header (first), the strip's bytes, the Adler-32
+  // (last), CRC.
+  std::vector<size_t> offset(num_strips + 1);
+  offset[0] = head.size();
+  for (int s = 0; s < num_strips; ++s) {
+    const size_t data = strips[s].deflated_bytes + (s == 0 ? 2 : 0) + (s + 1 == num_strips ? 4 : 0);
+    offset[s + 1] = offset[s] + 12 + data;
+  }
+  const size_t iend = 12;
+  // Reusing the caller's storage: a fresh 30 MB buffer costs more in page faults than the
+  // whole encoding.
+  std::string& png = *out;
+  png.resize(offset[num_strips] + iend + 8);  // 8 bytes of slack for the bit writer
+  std::memcpy(&png[0], head.data(), head.size());
+  uLong adler = 1;
+  for (const FastStrip& st : strips)
+    adler = adler32_combine(adler, st.adler, static_cast<z_off_t>(st.raw_bytes));
+  uint8_t* base = reinterpret_cast<uint8_t*>(&png[0]);
+  // Each strip writes its chunk but for the length: the bit writer's slack (up to 7 bytes
+  // past the data) may fall on its own CRC and the next chunk's length, never further, so
+  // the lengths are written after all strips.
+  tbb::parallel_for(tbb::blocked_range<int>(0, num_strips), [&](const tbb::blocked_range<int>& r) {
+    std::vector<uint8_t> row_buf;
+    for (int s = r.begin(); s < r.end(); ++s) {
+      uint8_t* c = base + offset[s];
+      const size_t data_bytes = offset[s + 1] - offset[s] - 12;
+      std::memcpy(c + 4, "IDAT", 4);
+      uint8_t* d = c + 8;
+      if (s == 0) {
+        d[0] = 0x78;  // deflate, 32K window
+        d[1] = 0x01;  // fastest
+        d += 2;
+      }
+      WriteStrip(image, strips[s], s + 1 == num_strips, &row_buf, d);
+      if (s + 1 == num_strips) PutU32At(d + strips[s].deflated_bytes, static_cast<uint32_t>(adler));
+      const uLong crc = crc32(0L, c + 4, static_cast<uInt>(data_bytes + 4));
+      PutU32At(c + 8 + data_bytes, static_cast<uint32_t>(crc));
+    }
+  });
+  for (int s = 0; s < num_strips; ++s)
+    PutU32At(base + offset[s], static_cast<uint32_t>(offset[s + 1] - offset[s] - 12));
+  uint8_t* e = base + offset[num_strips];
+  PutU32At(e, 0);
+  std::memcpy(e + 4, "IEND", 4);
+  PutU32At(e + 8, static_cast<uint32_t>(crc32(0L, e + 4, 4)));
+  png.resize(offset[num_strips] + iend);
 }
 
 }  // namespace
 
 std::string EncodePng(const ImageRgb8& image, const PngOptions& options) {
+  std::string png;
+  EncodePng(image, options, &png);
+  return png;
+}
+
+void EncodePng(const ImageRgb8& image, const PngOptions& options, std::string* out) {
   OFFSITE_REQUIRE(options.Check(), "invalid PNG options (level 0..9, strategy, strip_rows >= 1)");
   OFFSITE_REQUIRE(image.width > 0 && image.height > 0, "cannot encode an empty image as PNG");
+  if (options.strategy == "fast") {
+    EncodePngFast(image, options.strip_rows, out);
+    return;
+  }
   const int num_strips = (image.height + options.strip_rows - 1) / options.strip_rows;
   struct Strip {
     std::string deflated;
@@ -238,10 +383,6 @@ std::string EncodePng(const ImageRgb8& image, const PngOptions& options) {
     st.raw_bytes = raw.size();
     st.adler = adler32(1L, raw.data(), static_cast<uInt>(raw.size()));
     const bool last = s + 1 == num_strips;
-    if (options.strategy == "fast") {
-      st.deflated = HuffmanDeflate(raw.data(), raw.size(), last);
-      return;
-    }
     z_stream z;
     std::memset(&z, 0, sizeof(z));
     OFFSITE_CHECK(deflateInit2(&z, options.compression_level, Z_DEFLATED, -15, 8,
@@ -285,11 +426,18 @@ std::string EncodePng(const ImageRgb8& image, const PngOptions& options) {
   png.reserve(total);
   for (const auto& c : idat) png += c;
   PutChunk(&png, "IEND", std::string());
-  return png;
+  *out = std::move(png);
 }
 
 void WritePng(const std::string& path, const ImageRgb8& image, const PngOptions& options) {
-  const std::string bytes = EncodePng(image, options);
+  std::string scratch;
+  WritePng(path, image, options, &scratch);
+}
+
+void WritePng(const std::string& path, const ImageRgb8& image, const PngOptions& options,
+              std::string* scratch) {
+  EncodePng(image, options, scratch);
+  const std::string& bytes = *scratch;
   WriteFileAtomically(
       path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); },
       true);

@@ -22,8 +22,14 @@ struct PngOptions {
 
 // The PNG file bytes of `image`.
 std::string EncodePng(const ImageRgb8& image, const PngOptions& options = PngOptions());
+// The same into `png`, reusing its storage: at 6000 x 4000 a fresh 30 MB buffer costs more
+// in page faults than the encoding itself, so callers that encode many images keep one.
+void EncodePng(const ImageRgb8& image, const PngOptions& options, std::string* png);
 // Encodes and writes atomically; throws offsite::Error naming the path on failure.
 void WritePng(const std::string& path, const ImageRgb8& image,
               const PngOptions& options = PngOptions());
+// The same with the encoded bytes in `scratch` (storage reused between calls).
+void WritePng(const std::string& path, const ImageRgb8& image, const PngOptions& options,
+              std::string* scratch);
 
 }  // namespace offsite
