@@ -5,7 +5,8 @@
 //
 //   build/bench/bench_render [--scene NY-1] [--views 8] [--sizes 6000x4000,1500x1000]
 //                            [--plan DIR] [--out DIR] [--msaa N (default: the renderer's, 1)]
-//                            [--dataset 0|1 (default 1: also the pipelined dataset run)]
+//                            [--dataset 0|1 (default 1: also the dataset writer's run)]
+//                            [--pipeline 0|1 (default: the dataset writer's, 1)]
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -60,7 +61,7 @@ static std::vector<View> SyntheticViews(const Scene& scene, int n) {
 int main(int argc, char** argv) {
   std::string scene_name = "NY-1", sizes = "6000x4000,1500x1000", plan_dir, out_dir = "/tmp/offsite_render_bench";
   int num_views = 8, msaa = RenderOptions{}.msaa_samples;  // as `offsite render`
-  bool dataset = true;
+  bool dataset = true, pipeline = DatasetOptions{}.pipeline;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
     else if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out")) out_dir = argv[i + 1];
     else if (!std::strcmp(argv[i], "--msaa")) msaa = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--dataset")) dataset = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--pipeline")) pipeline = std::atoi(argv[i + 1]) != 0;
   }
   spdlog::set_level(spdlog::level::warn);
   const Scene scene = LoadScene(scene_name);
@@ -108,8 +110,12 @@ int main(int argc, char** argv) {
       EncodePng(im.color, PngOptions(), &png);
       const double encode = Since(t0);
       t0 = Clock::now();
-      WritePfm(out_dir + "/bench_depth.pfm", im.depth);
+      // A new file each time, as the dataset writer makes (replacing one would add the
+      // freeing of the old file's pages); removed after timing.
+      const std::string depth_path = out_dir + "/bench_depth_" + std::to_string(v.id) + ".pfm";
+      WritePfm(depth_path, im.depth);
       const double depth = Since(t0);
+      std::filesystem::remove(depth_path);
       png_bytes += static_cast<double>(png.size());
       render_s.push_back(im.timings.render_s);
       readback_s.push_back(im.timings.readback_s);
@@ -129,10 +135,12 @@ int main(int argc, char** argv) {
     // As `offsite render` runs it: encoding of image i behind rendering of image i + 1.
     DatasetOptions dopt;
     dopt.resume = false;
+    dopt.pipeline = pipeline;
     const std::string dir = out_dir + "/dataset_" + size;
     const DatasetResult r = RenderDataset(scene.mesh, views, co, ro, dopt, dir);
-    std::printf("%s dataset (pipelined, PNG + PFM): %.3f s wall per image (setup %.2f s)\n",
-                size.c_str(), (r.total_s - r.setup_s) / r.num_rendered, r.setup_s);
+    std::printf("%s dataset (%s, PNG + PFM): %.3f s wall per image (setup %.2f s)\n",
+                size.c_str(), pipeline ? "pipelined" : "not pipelined",
+                (r.total_s - r.setup_s) / r.num_rendered, r.setup_s);
     std::fflush(stdout);
   }
   return 0;
