@@ -412,6 +412,21 @@ class LevelSolver {
     });
   }
 
+  // fn(x, y, window scratch, evaluation count) over every pixel of `st`, rows in parallel;
+  // the evaluations are added to *counter and, when given, *textured.
+  template <typename Fn>
+  static void ForEachPixel(const LevelState& st, std::atomic<size_t>* counter,
+                           std::atomic<size_t>* textured, Fn&& fn) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, st.height, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st.width; ++x) fn(x, y, rw, evals);
+      counter->fetch_add(evals, std::memory_order_relaxed);
+      if (textured) textured->fetch_add(evals, std::memory_order_relaxed);
+    });
+  }
+
   // A level's starting hypothesis at (x, y), with its cost where the window is textured
   // (counted in *evals); untextured pixels keep the invalid cost.
   void Start(int x, int y, float d, const float n[3], RefWindow* rw, LevelState* st,
@@ -425,100 +440,73 @@ class LevelSolver {
   // random ones elsewhere (geometric pass).
   void InitFrom(const ImageF32& depth, const ImageF32& normal, LevelState* st,
                 std::atomic<size_t>* counter, std::atomic<size_t>* textured) const {
-    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
-      RefWindow rw;
-      size_t evals = 0;
-      for (int y = rows.begin(); y < rows.end(); ++y)
-        for (int x = 0; x < st->width; ++x) {
-          const size_t i = st->Index(x, y);
-          float n[3] = {normal.At(x, y, 0), normal.At(x, y, 1), normal.At(x, y, 2)};
-          float d = depth.At(x, y);
-          float r[3];
-          cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
-          if (!(d >= dmin_ && d <= dmax_) || !(n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f)) {
-            Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
-            RandomNormal(x, y, &rng, n);
-            d = RandomDepth(&rng);
-          }
-          Start(x, y, d, n, &rw, st, &evals);
-        }
-      counter->fetch_add(evals, std::memory_order_relaxed);
-      textured->fetch_add(evals, std::memory_order_relaxed);
+    ForEachPixel(*st, counter, textured, [&](int x, int y, RefWindow& rw, size_t& evals) {
+      const size_t i = st->Index(x, y);
+      float n[3] = {normal.At(x, y, 0), normal.At(x, y, 1), normal.At(x, y, 2)};
+      float d = depth.At(x, y);
+      float r[3];
+      cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+      if (!(d >= dmin_ && d <= dmax_) || !(n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f)) {
+        Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
+        RandomNormal(x, y, &rng, n);
+        d = RandomDepth(&rng);
+      }
+      Start(x, y, d, n, &rw, st, &evals);
     });
   }
 
   // Replaces each cost in `st` by its photometric part (geometric pass, before output).
   void PhotometricCosts(LevelState* st, std::atomic<size_t>* counter) const {
-    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
-      RefWindow rw;
-      size_t evals = 0;
-      for (int y = rows.begin(); y < rows.end(); ++y)
-        for (int x = 0; x < st->width; ++x) {
-          const size_t i = st->Index(x, y);
-          if (!(st->cost[i] < kInvalidCost) || !Prepare(x, y, &rw)) continue;
-          const float n[3] = {st->nx[i], st->ny[i], st->nz[i]};
-          st->cost[i] = Evaluate(x, y, rw, st->d[i], n, false);
-          ++evals;
-        }
-      counter->fetch_add(evals, std::memory_order_relaxed);
+    ForEachPixel(*st, counter, nullptr, [&](int x, int y, RefWindow& rw, size_t& evals) {
+      const size_t i = st->Index(x, y);
+      if (!(st->cost[i] < kInvalidCost) || !Prepare(x, y, &rw)) return;
+      const float n[3] = {st->nx[i], st->ny[i], st->nz[i]};
+      st->cost[i] = Evaluate(x, y, rw, st->d[i], n, false);
+      ++evals;
     });
   }
 
   // Random hypotheses everywhere (coarsest level).
   void RandomInit(LevelState* st, std::atomic<size_t>* counter,
                   std::atomic<size_t>* textured) const {
-    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
-      RefWindow rw;
-      size_t evals = 0;
-      for (int y = rows.begin(); y < rows.end(); ++y)
-        for (int x = 0; x < st->width; ++x) {
-          const size_t i = st->Index(x, y);
-          Random rng(Random::Derive(o_.seed ^ 0x5EED, i));
-          float n[3];
-          RandomNormal(x, y, &rng, n);
-          const float d = RandomDepth(&rng);
-          Start(x, y, d, n, &rw, st, &evals);
-        }
-      counter->fetch_add(evals, std::memory_order_relaxed);
-      textured->fetch_add(evals, std::memory_order_relaxed);
+    ForEachPixel(*st, counter, textured, [&](int x, int y, RefWindow& rw, size_t& evals) {
+      const size_t i = st->Index(x, y);
+      Random rng(Random::Derive(o_.seed ^ 0x5EED, i));
+      float n[3];
+      RandomNormal(x, y, &rng, n);
+      const float d = RandomDepth(&rng);
+      Start(x, y, d, n, &rw, st, &evals);
     });
   }
 
   // Plane-exact upsampling of `coarse` (camera `ccam`) into `st`, costs evaluated here.
   void Upsample(const LevelState& coarse, const LevelCamera& ccam, LevelState* st,
                 std::atomic<size_t>* counter, std::atomic<size_t>* textured) const {
-    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
-      RefWindow rw;
-      size_t evals = 0;
-      for (int y = rows.begin(); y < rows.end(); ++y)
-        for (int x = 0; x < st->width; ++x) {
-          const size_t i = st->Index(x, y);
-          const int px = std::min(coarse.width - 1, (2 * x + 1) * coarse.width / (2 * st->width));
-          const int py = std::min(coarse.height - 1, (2 * y + 1) * coarse.height / (2 * st->height));
-          const size_t j = coarse.Index(px, py);
-          float n[3] = {coarse.nx[j], coarse.ny[j], coarse.nz[j]};
-          float d = 0;
-          bool ok = false;
-          if (coarse.d[j] > 0) {
-            float rp[3], r[3];
-            ccam.Ray(static_cast<float>(px), static_cast<float>(py), rp);
-            cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
-            const float q = coarse.d[j] * (n[0] * rp[0] + n[1] * rp[1] + n[2]);
-            const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
-            if (ndr < -1e-3f) {
-              d = q / ndr;
-              ok = d >= dmin_ && d <= dmax_;
-            }
-          }
-          if (!ok) {
-            Random rng(Random::Derive(o_.seed ^ 0xC0A5E, i));
-            RandomNormal(x, y, &rng, n);
-            d = RandomDepth(&rng);
-          }
-          Start(x, y, d, n, &rw, st, &evals);
+    ForEachPixel(*st, counter, textured, [&](int x, int y, RefWindow& rw, size_t& evals) {
+      const size_t i = st->Index(x, y);
+      const int px = std::min(coarse.width - 1, (2 * x + 1) * coarse.width / (2 * st->width));
+      const int py = std::min(coarse.height - 1, (2 * y + 1) * coarse.height / (2 * st->height));
+      const size_t j = coarse.Index(px, py);
+      float n[3] = {coarse.nx[j], coarse.ny[j], coarse.nz[j]};
+      float d = 0;
+      bool ok = false;
+      if (coarse.d[j] > 0) {
+        float rp[3], r[3];
+        ccam.Ray(static_cast<float>(px), static_cast<float>(py), rp);
+        cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+        const float q = coarse.d[j] * (n[0] * rp[0] + n[1] * rp[1] + n[2]);
+        const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
+        if (ndr < -1e-3f) {
+          d = q / ndr;
+          ok = d >= dmin_ && d <= dmax_;
         }
-      counter->fetch_add(evals, std::memory_order_relaxed);
-      textured->fetch_add(evals, std::memory_order_relaxed);
+      }
+      if (!ok) {
+        Random rng(Random::Derive(o_.seed ^ 0xC0A5E, i));
+        RandomNormal(x, y, &rng, n);
+        d = RandomDepth(&rng);
+      }
+      Start(x, y, d, n, &rw, st, &evals);
     });
   }
 
