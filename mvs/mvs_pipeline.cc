@@ -189,6 +189,25 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric"), [](const Maps& m) { return m.Bytes(); });
   LruCache<Maps> filtered(cache_bytes / 4, map_loader("geometric"), [](const Maps& m) { return m.Bytes(); });
   LruCache<Maps> refined(cache_bytes / 4, map_loader("refined"), [](const Maps& m) { return m.Bytes(); });
+  // A stage's maps of view i: written into the workspace under `kind` and cached.
+  auto store = [&](const char* kind, int i, const DepthNormalMap& m, LruCache<Maps>* cache) {
+    WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], kind), m.depth);
+    WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], kind), m.normal);
+    auto maps = std::make_shared<Maps>();
+    maps->depth = m.depth;
+    maps->normal = m.normal;
+    cache->Put(i, maps);
+  };
+  // Against the rendered depth, when there is one (measurement only): per image and summed.
+  auto measure = [&](int i, const ImageF32& depth, const ImageRgb8& rgb,
+                     std::optional<DepthAccuracy>* image, std::optional<DepthAccuracy>* total) {
+    if (!check_ground_truth) return;
+    if (auto gt = LoadGroundTruthDepth(d, d.views[i])) {
+      *image = CompareDepth(depth, *gt, rgb, DepthAccuracyOptions());
+      if (!*total) *total = DepthAccuracy();
+      (*total)->Add(**image);
+    }
+  };
 
   // 1. Depth and normal maps.
   res.images.resize(n);
@@ -224,22 +243,11 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
                                              &rep.patch_match);
       // State of the finest and next level plus the output maps.
       rep.working_set_bytes = ws + m.Bytes() + m.Bytes() / 4 * 2;
-      WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], "photometric"), m.depth);
-      WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], "photometric"), m.normal);
-      auto maps = std::make_shared<Maps>();
-      maps->depth = m.depth;
-      maps->normal = m.normal;
-      raw.Put(i, maps);
+      store("photometric", i, m, &raw);
       has_depth[i] = 1;
       res.pixels += rep.patch_match.pixels;
       res.pixels_estimated += rep.patch_match.estimated;
-      if (check_ground_truth) {
-        if (auto gt = LoadGroundTruthDepth(d, d.views[i])) {
-          rep.raw_accuracy = CompareDepth(m.depth, *gt, ref->rgb, DepthAccuracyOptions());
-          if (!res.raw_accuracy) res.raw_accuracy = DepthAccuracy();
-          res.raw_accuracy->Add(*rep.raw_accuracy);
-        }
-      }
+      measure(i, m.depth, ref->rgb, &rep.raw_accuracy, &res.raw_accuracy);
       spdlog::debug("mvs: {} {:.2f}s, {} of {} px estimated", rep.name, rep.patch_match.time_s,
                     rep.patch_match.estimated, rep.patch_match.pixels);
       progress.Add();
@@ -291,19 +299,8 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       const DepthNormalMap m = RunPatchMatchGeometric(
           rv, sv, sd, mine->depth, mine->normal, sel.depth_min_m[i], sel.depth_max_m[i],
           o.patch_match, static_cast<uint64_t>(d.views[i].image_id), &rep.geometric);
-      WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], "refined"), m.depth);
-      WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], "refined"), m.normal);
-      auto maps = std::make_shared<Maps>();
-      maps->depth = m.depth;
-      maps->normal = m.normal;
-      refined.Put(i, maps);
-      if (check_ground_truth) {
-        if (auto gt = LoadGroundTruthDepth(d, d.views[i])) {
-          rep.geometric_accuracy = CompareDepth(m.depth, *gt, ref->rgb, DepthAccuracyOptions());
-          if (!res.geometric_accuracy) res.geometric_accuracy = DepthAccuracy();
-          res.geometric_accuracy->Add(*rep.geometric_accuracy);
-        }
-      }
+      store("refined", i, m, &refined);
+      measure(i, m.depth, ref->rgb, &rep.geometric_accuracy, &res.geometric_accuracy);
       progress.Add();
     }
     raw.Clear();
@@ -343,13 +340,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       WritePfm(out_dir + "/normal/" + v.stem + ".pfm", out->normal);
       WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
       WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);
-      if (check_ground_truth) {
-        if (auto gt = LoadGroundTruthDepth(d, v)) {
-          rep.filtered_accuracy = CompareDepth(out->depth, *gt, images.Get(i)->rgb, DepthAccuracyOptions());
-          if (!res.filtered_accuracy) res.filtered_accuracy = DepthAccuracy();
-          res.filtered_accuracy->Add(*rep.filtered_accuracy);
-        }
-      }
+      measure(i, out->depth, images.Get(i)->rgb, &rep.filtered_accuracy, &res.filtered_accuracy);
       filtered.Put(i, out);
       rep.filter_time_s = Since(t_img);
       progress.Add();
