@@ -584,6 +584,39 @@ DepthNormalMap MakeOutput(const LevelState& st, size_t textured, double max_cost
   return out;
 }
 
+// What both passes share: the checked inputs, the depth bounds with their margin and the
+// colour-weight table.
+struct PassSetup {
+  static constexpr int kLut = 1024;
+  float dmin = 0, dmax = 0;
+  std::vector<float> lut = std::vector<float>(kLut);
+  PassSetup(const std::vector<StereoView>& sources, double depth_min_m, double depth_max_m,
+            const PatchMatchOptions& o) {
+    OFFSITE_CHECK(o.Check(), "invalid PatchMatchOptions");
+    OFFSITE_CHECK(!sources.empty() && sources.size() <= 32,
+                  "PatchMatch needs 1..32 sources, got {}", sources.size());
+    OFFSITE_CHECK(depth_min_m > 0 && depth_max_m > depth_min_m, "bad depth range [{}, {}]",
+                  depth_min_m, depth_max_m);
+    dmin = static_cast<float>(depth_min_m / (1 + o.depth_range_margin));
+    dmax = static_cast<float>(depth_max_m * (1 + o.depth_range_margin));
+    MakeColorWeightLut(o.sigma_color, kLut, lut.data());
+  }
+};
+
+// `iterations` red-black sweeps whose perturbations shrink from 2^(scale_level + iterations
+// - 1) times the finest-level ones; `rng_level` keys the random draws.
+void Sweeps(const LevelSolver& solver, LevelState* state, int rng_level, int scale_level,
+            int iterations, bool coarsest, bool far, const PatchMatchOptions& o,
+            std::atomic<size_t>* evals) {
+  for (int it = 0; it < iterations; ++it) {
+    const float scale = std::ldexp(1.0f, scale_level + iterations - 1 - it);
+    const float ds = std::min(0.5f, static_cast<float>(o.depth_perturbation) * scale);
+    const float ns = std::min(1.0f, static_cast<float>(o.normal_perturbation) * scale);
+    for (int colour = 0; colour < 2; ++colour)
+      solver.HalfSweep(state, colour, rng_level, it, ds, ns, coarsest, far, evals);
+  }
+}
+
 }  // namespace
 
 DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView>& sources,
@@ -591,26 +624,17 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
                              uint64_t image_key, PatchMatchStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
-  OFFSITE_CHECK(o.Check(), "invalid PatchMatchOptions");
-  OFFSITE_CHECK(!sources.empty() && sources.size() <= 32, "PatchMatch needs 1..32 sources, got {}",
-                sources.size());
-  OFFSITE_CHECK(depth_min_m > 0 && depth_max_m > depth_min_m, "bad depth range [{}, {}]",
-                depth_min_m, depth_max_m);
+  const PassSetup setup(sources, depth_min_m, depth_max_m, o);
   const int levels = static_cast<int>(ref.image->levels.size());
   for (const auto& s : sources)
     OFFSITE_CHECK(static_cast<int>(s.image->levels.size()) >= levels, "source pyramid too short");
   PatchMatchOptions opt = o;
   opt.seed = Random::Derive(o.seed, image_key);
-  const float dmin = static_cast<float>(depth_min_m / (1 + o.depth_range_margin));
-  const float dmax = static_cast<float>(depth_max_m * (1 + o.depth_range_margin));
   const WindowPattern pattern = MakeWindowPattern(o.window_samples, o.window_step_px, o.sigma_spatial_px);
   const WindowPattern finest_pattern =
       o.finest_window_samples > 0
           ? MakeWindowPattern(o.finest_window_samples, o.window_step_px, o.sigma_spatial_px)
           : pattern;
-  constexpr int kLut = 1024;
-  std::vector<float> lut(kLut);
-  MakeColorWeightLut(o.sigma_color, kLut, lut.data());
 
   std::atomic<size_t> evals{0};
   size_t textured_finest = 0;
@@ -621,8 +645,8 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
     const LevelCamera cam = MakeLevelCamera(ref.camera, img.width, img.height);
     LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
                        MakeSourceLevels(ref, sources, cam, level),
-                       level == 0 ? finest_pattern : pattern, lut.data(), kLut, opt,
-                       dmin, dmax);
+                       level == 0 ? finest_pattern : pattern, setup.lut.data(),
+                       PassSetup::kLut, opt, setup.dmin, setup.dmax);
     state.Resize(img.width, img.height);
     const bool coarsest = level == levels - 1;
     std::atomic<size_t> textured{0};
@@ -632,14 +656,8 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
       solver.Upsample(coarse, coarse_cam, &state, &evals, &textured);
     if (level == 0) textured_finest = textured;
     const int iterations = coarsest ? o.coarse_iterations : (level == 0 ? o.finest_iterations : o.fine_iterations);
-    for (int it = 0; it < iterations; ++it) {
-      const float scale = std::ldexp(1.0f, level + iterations - 1 - it);
-      const float ds = std::min(0.5f, static_cast<float>(o.depth_perturbation) * scale);
-      const float ns = std::min(1.0f, static_cast<float>(o.normal_perturbation) * scale);
-      for (int colour = 0; colour < 2; ++colour)
-        solver.HalfSweep(&state, colour, level, it, ds, ns, coarsest,
-                         level > 0 || o.finest_far_propagation, &evals);
-    }
+    Sweeps(solver, &state, level, level, iterations, coarsest,
+           level > 0 || o.finest_far_propagation, o, &evals);
     coarse = std::move(state);
     coarse_cam = cam;
   }
@@ -656,13 +674,9 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
                                       PatchMatchStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
-  OFFSITE_CHECK(o.Check(), "invalid PatchMatchOptions");
-  OFFSITE_CHECK(!sources.empty() && sources.size() <= 32, "PatchMatch needs 1..32 sources, got {}",
-                sources.size());
+  const PassSetup setup(sources, depth_min_m, depth_max_m, o);
   OFFSITE_CHECK(source_depths.size() == sources.size(), "{} source depth maps for {} sources",
                 source_depths.size(), sources.size());
-  OFFSITE_CHECK(depth_min_m > 0 && depth_max_m > depth_min_m, "bad depth range [{}, {}]",
-                depth_min_m, depth_max_m);
   const ImageF32& img = ref.image->levels.at(0);
   OFFSITE_CHECK(initial_depth.width == img.width && initial_depth.height == img.height &&
                     initial_normal.width == img.width && initial_normal.height == img.height &&
@@ -670,19 +684,14 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
                 "initial maps differ in size from the image");
   PatchMatchOptions opt = o;
   opt.seed = Random::Derive(o.seed, image_key ^ 0x9E0A);
-  const float dmin = static_cast<float>(depth_min_m / (1 + o.depth_range_margin));
-  const float dmax = static_cast<float>(depth_max_m * (1 + o.depth_range_margin));
   const WindowPattern pattern = MakeWindowPattern(
       o.finest_window_samples > 0 ? o.finest_window_samples : o.window_samples, o.window_step_px,
       o.sigma_spatial_px);
-  constexpr int kLut = 1024;
-  std::vector<float> lut(kLut);
-  MakeColorWeightLut(o.sigma_color, kLut, lut.data());
 
   const LevelCamera cam = MakeLevelCamera(ref.camera, img.width, img.height);
   LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
-                     MakeSourceLevels(ref, sources, cam, 0), pattern, lut.data(), kLut, opt, dmin,
-                     dmax);
+                     MakeSourceLevels(ref, sources, cam, 0), pattern, setup.lut.data(),
+                     PassSetup::kLut, opt, setup.dmin, setup.dmax);
   std::vector<GeomSource> geom;
   for (size_t j = 0; j < sources.size(); ++j) {
     GeomSource g;
@@ -715,14 +724,9 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
   LevelState state;
   state.Resize(img.width, img.height);
   solver.InitFrom(initial_depth, initial_normal, &state, &evals, &textured);
-  const int iterations = o.geometric_iterations;
-  for (int it = 0; it < iterations; ++it) {
-    const float scale = std::ldexp(1.0f, iterations - 1 - it);
-    const float ds = std::min(0.5f, static_cast<float>(o.depth_perturbation) * scale);
-    const float ns = std::min(1.0f, static_cast<float>(o.normal_perturbation) * scale);
-    for (int colour = 0; colour < 2; ++colour)
-      solver.HalfSweep(&state, colour, 16, it, ds, ns, false, o.finest_far_propagation, &evals);
-  }
+  // Random draws keyed apart from the first pass's levels (16), perturbations as at level 0.
+  Sweeps(solver, &state, 16, 0, o.geometric_iterations, false, o.finest_far_propagation, o,
+         &evals);
   // The output's cost (and max_cost) is the photometric one, as in the first pass; geometric
   // disagreement is left to the consistency filter.
   solver.PhotometricCosts(&state, &evals);
