@@ -24,24 +24,32 @@ std::string TempDir(const std::string& name) {
   return d.string();
 }
 
-TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
-  // A plane through the origin tilted 25 deg about the x axis (normal up and towards -y).
-  const double tilt = DegToRad(25);
+// A textured plane through the origin tilted `tilt_deg` about the x axis (normal up and
+// towards -y), rendered by a row of `cols` cameras 5 m apart into a fresh folder; its dataset.
+MvsDataset TiltedPlaneDataset(double tilt_deg, int width, int height, int cols,
+                              const std::string& name, Eigen::Vector3d* normal_out) {
+  const double tilt = DegToRad(tilt_deg);
   const Eigen::Vector3d normal(0, -std::sin(tilt), std::cos(tilt));
   const Eigen::Vector3d u(1, 0, 0), v = normal.cross(u);
   TriangleMesh plane;
   auto P = [&](double a, double b) { return Eigen::Vector3f((a * u + b * v).cast<float>()); };
   AddQuad(&plane, P(-60, -60), P(60, -60), P(60, 60), P(-60, 60), SurfaceLabel::kGround);
   SyntheticRenderOptions ro;
-  ro.width_px = 240;
-  ro.height_px = 180;
-  ro.grid_cols = 5;
+  ro.width_px = width;
+  ro.height_px = height;
+  ro.grid_cols = cols;
   ro.grid_rows = 1;
   ro.spacing_m = 5;
   ro.texture_cell_m = 0.5;
-  const std::string dir = TempDir("pm_plane");
+  const std::string dir = TempDir(name);
   WriteSyntheticRender(dir, ro, &plane);
-  const MvsDataset d = ReadMvsDataset(dir, 0);
+  if (normal_out) *normal_out = normal;
+  return ReadMvsDataset(dir, 0);
+}
+
+TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
+  Eigen::Vector3d normal;
+  const MvsDataset d = TiltedPlaneDataset(25, 240, 180, 5, "pm_plane", &normal);
   const ViewSelection sel = SelectViews(d, ViewSelectionOptions());
   PatchMatchOptions po;
   po.min_level_px = 100;  // two levels: exercise the plane-exact upsampling
@@ -97,22 +105,9 @@ TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
 // constant); with the source maps moved 5% away along their rays it must follow them off the
 // exact depth (a wrong transform or a term without effect would not).
 TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
-  const double tilt = DegToRad(15);
-  const Eigen::Vector3d normal(0, -std::sin(tilt), std::cos(tilt));
-  const Eigen::Vector3d u(1, 0, 0), v = normal.cross(u);
-  TriangleMesh plane;
-  auto P = [&](double a, double b) { return Eigen::Vector3f((a * u + b * v).cast<float>()); };
-  AddQuad(&plane, P(-60, -60), P(60, -60), P(60, 60), P(-60, 60), SurfaceLabel::kGround);
-  SyntheticRenderOptions ro;
-  ro.width_px = 160;
-  ro.height_px = 120;
-  ro.grid_cols = 3;
-  ro.grid_rows = 1;
-  ro.spacing_m = 5;
-  ro.texture_cell_m = 0.5;
-  const std::string dir = TempDir("pm_geometric");
-  WriteSyntheticRender(dir, ro, &plane);
-  const MvsDataset d = ReadMvsDataset(dir, 0);
+  Eigen::Vector3d normal;
+  constexpr int kWidth = 160, kHeight = 120;
+  const MvsDataset d = TiltedPlaneDataset(15, kWidth, kHeight, 3, "pm_geometric", &normal);
   const ViewSelection sel = SelectViews(d, ViewSelectionOptions());
   std::vector<GreyPyramid> pyr;
   std::vector<ImageRgb8> rgb;
@@ -121,7 +116,7 @@ TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
     rgb.push_back(LoadViewImage(d, view));
     pyr.push_back(MakeGreyPyramid(rgb.back(), 1));
     gt.push_back(*LoadGroundTruthDepth(d, view));
-    ASSERT_EQ(gt.back().width, ro.width_px);
+    ASSERT_EQ(gt.back().width, kWidth);
   }
   const int i = 1;
   StereoView ref{&pyr[i], d.camera, d.views[i].cam_from_world};
@@ -142,13 +137,13 @@ TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
   PatchMatchOptions po;
   po.geometric_iterations = 2;
   po.geometric_weight = 0.5;
-  const ImageF32 no_depth(ro.width_px, ro.height_px, 1, 0.f), no_normal(ro.width_px, ro.height_px, 3, 0.f);
+  const ImageF32 no_depth(kWidth, kHeight, 1, 0.f), no_normal(kWidth, kHeight, 3, 0.f);
   auto within = [&](const std::vector<const ImageF32*>& depths, double* est) {
     PatchMatchStats st;
     const DepthNormalMap m = RunPatchMatchGeometric(ref, src, depths, no_depth, no_normal,
                                                     sel.depth_min_m[i], sel.depth_max_m[i], po, 3, &st);
     EXPECT_EQ(st.levels, 1);
-    EXPECT_EQ(st.pixels, static_cast<size_t>(ro.width_px) * ro.height_px);
+    EXPECT_EQ(st.pixels, static_cast<size_t>(kWidth) * kHeight);
     const DepthAccuracy a = CompareDepth(m.depth, gt[i], rgb[i], DepthAccuracyOptions());
     if (est) *est = a.EstimatedShare();
     return a.textured ? double(a.within) / a.textured : 0.0;
@@ -167,11 +162,11 @@ TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
   // Zero iterations: the start itself (here the exact map) comes back where it is photo-
   // consistent, untouched.
   po.geometric_iterations = 0;
-  ImageF32 start_normal(ro.width_px, ro.height_px, 3, 0.f);
+  ImageF32 start_normal(kWidth, kHeight, 3, 0.f);
   Eigen::Vector3d n_cam = d.views[i].cam_from_world.linear() * normal;
   if (n_cam.z() > 0) n_cam = -n_cam;
-  for (int y = 0; y < ro.height_px; ++y)
-    for (int x = 0; x < ro.width_px; ++x)
+  for (int y = 0; y < kHeight; ++y)
+    for (int x = 0; x < kWidth; ++x)
       for (int c = 0; c < 3; ++c) start_normal.At(x, y, c) = static_cast<float>(n_cam[c]);
   const DepthNormalMap same = RunPatchMatchGeometric(ref, src, exact, gt[i], start_normal,
                                                      sel.depth_min_m[i], sel.depth_max_m[i], po, 3);
