@@ -248,11 +248,11 @@ inline bool IsEdge(float l, float c, float r, float u, float b, float threshold)
   return sx > limit || sy > limit;
 }
 
-// Calls edge(i) for every interior pixel 1 <= i < w - 1 of a row on a depth edge.
+// Calls edge(i) for every interior pixel from <= i < w - 1 of a row on a depth edge.
 template <typename Edge>
 void InteriorEdges(const float* u, const float* c, const float* b, int w, float threshold,
-                   Edge&& edge) {
-  for (int i = 1; i + 1 < w; ++i)
+                   Edge&& edge, int from = 1) {
+  for (int i = from; i + 1 < w; ++i)
     if (IsEdge(c[i - 1], c[i], c[i + 1], u[i], b[i], threshold)) edge(i);
 }
 
@@ -278,8 +278,7 @@ OFFSITE_AVX2 void InteriorEdgesAvx2(const float* u, const float* c, const float*
       bits &= bits - 1;
     }
   }
-  for (; i + 1 < w; ++i)
-    if (IsEdge(c[i - 1], c[i], c[i + 1], u[i], b[i], threshold)) edge(i);
+  InteriorEdges(u, c, b, w, threshold, edge, i);
 }
 
 // RGBA tile rows (top first) into the RGB image at (x0, y0). With `depth` (the tile's depth
