@@ -157,20 +157,15 @@ int Run(int argc, char** argv) {
   std::string nofly_source = scene ? "scene" : "default";
   if (plan.contains("parameters") && plan["parameters"].is_object() &&
       plan["parameters"].contains("nofly")) {
-    const Json& n = plan["parameters"]["nofly"];
-    try {
-      if (n.contains("radius_m")) in.nofly.radius_m = n["radius_m"].get<double>();
-      if (n.contains("min_altitude_m")) in.nofly.min_altitude_m = n["min_altitude_m"].get<double>();
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(fmt::format("{}/plan.json: parameters.nofly: {}", plan_dir, e.what()));
-    }
+    in.nofly = NoFlyOptions::FromJson(plan["parameters"]["nofly"],
+                                      plan_dir + "/plan.json: parameters.nofly", in.nofly);
     nofly_source = "plan.json";
   }
   if (nofly_radius >= 0) {
     in.nofly.radius_m = nofly_radius;
     nofly_source = "--nofly-radius-m";
   }
-  OFFSITE_REQUIRE(in.nofly.Check(), "export: invalid no-fly radius {}", in.nofly.radius_m);
+  OFFSITE_REQUIRE(in.nofly.Check(), "export: {}", in.nofly.Problem());
 
   // Georeference: --origin, else the scene's CRS, else its geodetic origin.
   std::string georef_source;

@@ -29,7 +29,7 @@ int Run(int argc, char** argv) {
       "planner, and writes plan.json, views.json, path.json, samples.ply, views.ply and "
       "proxy.json into --out. Defaults come from the \"planner\" object of scene.json."};
   std::string scene_arg, proxy_dir, detail, planner = "offsite", out_dir, options_file;
-  double height_noise = 0, view_distance = 0, nofly_radius = -1, min_altitude = -1;
+  double height_noise = 0, view_distance = 0, nofly_radius = -1, min_altitude = -1, max_altitude = -1;
   int views = -1, threads = -1;
   uint64_t seed = 1;
   app.add_option("scene", scene_arg, "scene name, scene.json (or its folder), or a mesh file")
@@ -53,6 +53,9 @@ int Run(int argc, char** argv) {
   app.add_option("--nofly-radius", nofly_radius, "r_b in metres (default: the scene's nofly.radius_m)");
   app.add_option("--min-altitude", min_altitude, "minimum flight altitude above ground, metres (default: "
                  "the scene's nofly.min_altitude_m, else r_b)");
+  app.add_option("--max-altitude", max_altitude, "altitude ceiling above ground, metres: no view or leg "
+                 "above it (e.g. 120 for the usual legal limit; 0 = none; default: the scene's "
+                 "nofly.max_altitude_m, else none)");
   app.add_option("--options", options_file, "a JSON file of planner options read over the scene's");
   app.add_option("--out", out_dir, "output folder")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
@@ -73,7 +76,8 @@ int Run(int argc, char** argv) {
   NoFlyOptions nofly = config.nofly;
   if (nofly_radius >= 0) nofly.radius_m = nofly_radius;
   if (min_altitude >= 0) nofly.min_altitude_m = min_altitude;
-  OFFSITE_REQUIRE(nofly.Check(), "plan: invalid no-fly radius {}", nofly.radius_m);
+  if (max_altitude >= 0) nofly.max_altitude_m = max_altitude;
+  OFFSITE_REQUIRE(nofly.Check(), "plan: {}", nofly.Problem());
   OFFSITE_REQUIRE(std::isfinite(height_noise) && height_noise >= 0,
                   "plan: --height-noise must be >= 0, got {}", height_noise);
 

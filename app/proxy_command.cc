@@ -170,9 +170,8 @@ int Run(int argc, char** argv) {
   summary["input"] = input;
   summary["options"] = options_json;
   summary["seed"] = result.proxy.seed;
-  summary["nofly"] = {{"radius_m", nofly.radius_m},
-                      {"min_altitude_m", nofly.MinAltitude()},
-                      {"prisms", zone.prisms.size()}};
+  summary["nofly"] = nofly.ToJson();
+  summary["nofly"]["prisms"] = zone.prisms.size();
   summary["counts"] = result.SummaryJson();
   summary["timings_s"] = result.SummaryJson()["timings_s"];
   summary["timings_s"]["write"] = write_s;

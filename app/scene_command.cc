@@ -82,8 +82,7 @@ Json SceneInfoJson(const Scene& scene) {
   j["surface_area_total_m2"] = stats.total_area_m2;
   j["triangles_by_label"] = tris;
   j["camera"] = scene.config.camera.ToJson();
-  j["nofly"] = {{"radius_m", scene.config.nofly.radius_m},
-                {"min_altitude_m", scene.config.nofly.MinAltitude()}};
+  j["nofly"] = scene.config.nofly.ToJson();
   return j;
 }
 

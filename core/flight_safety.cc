@@ -8,11 +8,11 @@
 
 namespace offsite {
 
-double NoFlyClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p,
+double PrismClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p,
                       int* building_id) {
   const double r = nofly.radius_m;
-  double best = p.z() - (proxy.ground_z_m + nofly.MinAltitude());
-  int who = -1;
+  double best = std::numeric_limits<double>::infinity();
+  int who = kNoBuilding;
   for (const auto& b : proxy.buildings) {
     for (const auto& l : b.layers) {
       // The zone of a layer: points within r of its footprint horizontally (outer ring:
@@ -38,14 +38,33 @@ double NoFlyClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen
   return best;
 }
 
+double NoFlyClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p,
+                      int* building_id) {
+  int who = kBelowFloor;
+  double best = p.z() - (proxy.ground_z_m + nofly.MinAltitude());
+  if (nofly.HasCeiling() && proxy.ground_z_m + nofly.max_altitude_m - p.z() < best) {
+    best = proxy.ground_z_m + nofly.max_altitude_m - p.z();
+    who = kAboveCeiling;
+  }
+  int building;
+  const double prisms = PrismClearance(proxy, nofly, p, &building);
+  if (prisms < best) {
+    best = prisms;
+    who = building;
+  }
+  if (building_id) *building_id = who;
+  return best;
+}
+
 SafetyReport CheckFlightSafety(const Proxy& proxy, const NoFlyOptions& nofly,
                                const std::vector<View>& views, const FlightPath& path,
                                const SafetyOptions& options) {
   OFFSITE_REQUIRE(options.Check(), "safety check: sample_step_m must be > 0");
   SafetyReport report;
   auto reason_of = [](int building) {
-    return building < 0 ? std::string("below minimum altitude")
-                        : fmt::format("no-fly zone of building {}", building);
+    if (building == kBelowFloor) return std::string("below minimum altitude");
+    if (building == kAboveCeiling) return std::string("above altitude ceiling");
+    return fmt::format("no-fly zone of building {}", building);
   };
   for (const auto& v : views) {
     int who;

@@ -1,6 +1,6 @@
 // An independent check of flight safety: every view and every path leg must stay outside
-// the no-fly zone (each building layer dilated by r_b, its top raised by r_b) and above the
-// minimum altitude. It measures distances to the proxy's own footprints directly and samples
+// the no-fly zone (each building layer dilated by r_b, its top raised by r_b), above the
+// minimum altitude and under the altitude ceiling when one is set. It measures distances to the proxy's own footprints directly and samples
 // every leg densely, sharing no code with the planner's safe-zone geometry.
 #pragma once
 
@@ -24,7 +24,7 @@ struct SafetyViolation {
   int leg_index = -1;
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   double clearance_m = 0;  // < 0: how far inside the zone
-  std::string reason;      // "no-fly zone of building N" or "below minimum altitude"
+  std::string reason;  // "no-fly zone of building N", "below minimum altitude", "above altitude ceiling"
 };
 
 struct SafetyReport {
@@ -36,9 +36,14 @@ struct SafetyReport {
 };
 
 // Signed clearance of p from the no-fly zone: > 0 outside (the distance to the nearest
-// point of the zone, or to the minimum-altitude plane), < 0 inside. `building_id` receives
-// the building responsible (-1 for the altitude floor).
+// point of the zone, or to the minimum-altitude or ceiling plane), < 0 inside. `building_id`
+// receives the building responsible (kBelowFloor, kAboveCeiling for the altitude limits).
+constexpr int kBelowFloor = -1, kAboveCeiling = -2, kNoBuilding = -3;
 double NoFlyClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p,
+                      int* building_id = nullptr);
+// The same for the dilated prisms alone (no altitude limits: a take-off and landing column
+// is below the floor by design); +inf without buildings, building_id kNoBuilding then.
+double PrismClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p,
                       int* building_id = nullptr);
 
 SafetyReport CheckFlightSafety(const Proxy& proxy, const NoFlyOptions& nofly,

@@ -212,12 +212,46 @@ TriangleMesh ProxySurfaceMesh(const Proxy& proxy) {
   return mesh;
 }
 
+std::string NoFlyOptions::Problem() const {
+  if (!(radius_m >= 0 && std::isfinite(radius_m)))
+    return fmt::format("no-fly radius must be finite and >= 0, got {}", radius_m);
+  if (!std::isfinite(min_altitude_m))
+    return fmt::format("minimum altitude must be finite, got {}", min_altitude_m);
+  if (!(max_altitude_m >= 0 && std::isfinite(max_altitude_m)))
+    return fmt::format("altitude ceiling must be finite and >= 0 (0 = none), got {}", max_altitude_m);
+  if (HasCeiling() && max_altitude_m <= MinAltitude())
+    return fmt::format("altitude ceiling {} m must lie above the minimum altitude {} m",
+                       max_altitude_m, MinAltitude());
+  return "";
+}
+
+bool NoFlyOptions::Check() const { return Problem().empty(); }
+
+Json NoFlyOptions::ToJson() const {
+  return Json{{"radius_m", radius_m},
+              {"min_altitude_m", MinAltitude()},
+              {"max_altitude_m", HasCeiling() ? max_altitude_m : 0.0}};
+}
+
+NoFlyOptions NoFlyOptions::FromJson(const Json& j, const std::string& context,
+                                    const NoFlyOptions& defaults) {
+  NoFlyOptions o = defaults;
+  StrictJson r(j, context);
+  r.Get("radius_m", &o.radius_m);
+  r.Get("min_altitude_m", &o.min_altitude_m);
+  r.Get("max_altitude_m", &o.max_altitude_m);
+  r.Finish();
+  OFFSITE_REQUIRE(o.Check(), "{}: {}", context, o.Problem());
+  return o;
+}
+
 NoFlyZone BuildNoFlyZone(const Proxy& proxy, const NoFlyOptions& options) {
-  OFFSITE_REQUIRE(options.Check(), "no-fly radius must be finite and >= 0, got {}", options.radius_m);
+  OFFSITE_REQUIRE(options.Check(), "no-fly zone: {}", options.Problem());
   NoFlyZone zone;
   zone.options = options;
   zone.ground_z_m = proxy.ground_z_m;
   zone.min_altitude_m = options.MinAltitude();
+  zone.max_altitude_m = options.HasCeiling() ? options.max_altitude_m : 0.0;
   for (const auto& b : proxy.buildings) {
     for (const auto& l : b.layers) {
       // A prism reaches the ground: the space under an upper layer is no safer to fly.

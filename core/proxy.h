@@ -65,12 +65,23 @@ TriangleMesh ProxySurfaceMesh(const Proxy& proxy);
 struct NoFlyOptions {
   double radius_m = 20.0;       // r_b: footprint offset and roof clearance, metres
   double min_altitude_m = -1;   // metres above ground; < 0 means "= radius_m"
+  double max_altitude_m = 0;    // metres above ground, the altitude ceiling; 0 = none
   double MinAltitude() const { return min_altitude_m < 0 ? radius_m : min_altitude_m; }
-  bool Check() const { return radius_m >= 0 && std::isfinite(radius_m); }
+  bool HasCeiling() const { return max_altitude_m > 0; }
+  // Radius finite and >= 0; a ceiling, when set, finite and above the minimum altitude.
+  bool Check() const;
+  // What is wrong, for error messages ("" when Check() holds).
+  std::string Problem() const;
+  // Resolved values: min_altitude_m as MinAltitude(), max_altitude_m 0 when there is none.
+  Json ToJson() const;
+  // Reads radius_m, min_altitude_m and max_altitude_m over `defaults` (unknown keys refused).
+  static NoFlyOptions FromJson(const Json& j, const std::string& context,
+                               const NoFlyOptions& defaults);
 };
 
 // The no-fly zone as dilated prisms: each layer's footprint offset by r_b (round joins),
-// from the ground up to z_top + r_b; and the minimum altitude above ground.
+// from the ground up to z_top + r_b; the minimum altitude above ground; and, when set, the
+// altitude ceiling (everything above it is no-fly too).
 struct NoFlyZone {
   struct Prism {
     Polygon footprint;  // dilated
@@ -80,6 +91,7 @@ struct NoFlyZone {
   std::vector<Prism> prisms;
   double ground_z_m = 0;
   double min_altitude_m = 0;  // above ground_z_m
+  double max_altitude_m = 0;  // above ground_z_m, the ceiling; 0 = none
   NoFlyOptions options;
 };
 NoFlyZone BuildNoFlyZone(const Proxy& proxy, const NoFlyOptions& options);

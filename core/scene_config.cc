@@ -71,13 +71,7 @@ SceneConfig SceneConfigFromJson(const Json& j, const std::string& path) {
   r.Get("roi_margin_m", &c.roi_margin_m);
   r.Get("ground_z_m", &c.ground_z_m);
   if (r.Has("camera")) c.camera = CameraOptions::FromJson(r.Raw("camera"), path + ": camera");
-  if (r.Has("nofly")) {
-    StrictJson n = r.Child("nofly");
-    n.Get("radius_m", &c.nofly.radius_m);
-    n.Get("min_altitude_m", &c.nofly.min_altitude_m);
-    n.Finish();
-    OFFSITE_REQUIRE(c.nofly.Check(), "{}: nofly.radius_m must be >= 0", path);
-  }
+  if (r.Has("nofly")) c.nofly = NoFlyOptions::FromJson(r.Raw("nofly"), path + ": nofly", c.nofly);
   if (r.Has("planner")) c.planner = r.Raw("planner");
   if (r.Has("proxy")) c.proxy = r.Raw("proxy");
   if (r.Has("evaluate")) c.evaluate = r.Raw("evaluate");
@@ -106,7 +100,10 @@ Json SceneConfigToJson(const SceneConfig& c) {
   j["roi_margin_m"] = c.roi_margin_m;
   j["ground_z_m"] = c.ground_z_m;
   j["camera"] = c.camera.ToJson();
-  j["nofly"] = {{"radius_m", c.nofly.radius_m}, {"min_altitude_m", c.nofly.min_altitude_m}};
+  // min_altitude_m as written (< 0: follows the radius), unlike NoFlyOptions::ToJson.
+  j["nofly"] = {{"radius_m", c.nofly.radius_m},
+                {"min_altitude_m", c.nofly.min_altitude_m},
+                {"max_altitude_m", c.nofly.max_altitude_m}};
   j["planner"] = c.planner;
   j["proxy"] = c.proxy;
   j["evaluate"] = c.evaluate;

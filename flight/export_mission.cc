@@ -319,7 +319,7 @@ ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
   j["forced"] = unsafe && o.force;
   if (!res.warning.empty()) j["warning"] = res.warning;
   j["notes"] = res.notes;
-  j["nofly"] = {{"radius_m", in.nofly.radius_m}, {"min_altitude_m", in.nofly.MinAltitude()}};
+  j["nofly"] = in.nofly.ToJson();
   j["options"] = o.ToJson();
   j["sources"] = in.sources;
   j["timing_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -64,7 +64,6 @@ MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& pat
     m.has_ground_truth = true;
   }
 
-  const Proxy floorless = WithoutAltitudeFloor(proxy);
   std::map<int, const View*> by_id;
   for (const auto& v : views) by_id[v.id] = &v;
   const double floor_z = proxy.ground_z_m + nofly.MinAltitude();
@@ -98,7 +97,7 @@ MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& pat
         const Eigen::Vector3d a = leg.waypoints[k], b = leg.waypoints[k + 1];
         SampleSegment(a, b, options.sample_step_m, [&](const Eigen::Vector3d& p) {
           if (surface) m.proxy_surface_min_m = std::min(m.proxy_surface_min_m, surface->Closest(p).distance);
-          m.prism_min_clearance_m = std::min(m.prism_min_clearance_m, NoFlyClearance(floorless, nofly, p));
+          m.prism_min_clearance_m = std::min(m.prism_min_clearance_m, PrismClearance(proxy, nofly, p));
           if ((p.head<2>() - plan.home.head<2>()).norm() > 1e-6)
             m.floor_min_margin_m = std::min(m.floor_min_margin_m, p.z() - floor_z);
           if (!truth) return;
@@ -201,8 +200,11 @@ MissionSafety CheckMission(const std::vector<View>& views, const FlightPath& pat
     for (size_t k = 0; k < m.views_above_limit.size(); ++k)
       ids += fmt::format("{}{} ({:.1f} m)", k ? ", " : "", m.views_above_limit[k].first,
                          m.views_above_limit[k].second);
-    m.problems.push_back(fmt::format("altitude: {} views above the {:.0f} m limit (refused, not clamped): {}",
-                                     m.views_above_limit.size(), options.max_altitude_m, ids));
+    m.problems.push_back(fmt::format("altitude: {} views above the {:.0f} m limit (refused, not clamped): {}; "
+                                     "plan again with `offsite plan ... --max-altitude {:.0f}` to keep "
+                                     "every view and leg under it",
+                                     m.views_above_limit.size(), options.max_altitude_m, ids,
+                                     options.max_altitude_m));
   }
   if (m.waypoints_above_limit > 0)
     m.problems.push_back(fmt::format(

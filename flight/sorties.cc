@@ -98,21 +98,10 @@ std::vector<Eigen::Vector3d> TransitRoute(const Eigen::Vector3d& home, const Eig
   return route;
 }
 
-Proxy WithoutAltitudeFloor(const Proxy& proxy) {
-  Proxy p = proxy;
-  p.ground_z_m = -1e9;  // NoFlyClearance then measures the prisms alone
-  return p;
-}
-
-double PrismClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p) {
-  return NoFlyClearance(WithoutAltitudeFloor(proxy), nofly, p);
-}
-
 Eigen::Vector3d DefaultHome(const Proxy& proxy, const NoFlyOptions& nofly,
                             const std::vector<View>& views, const SortieOptions& options,
                             double* outside_roi_m) {
   OFFSITE_REQUIRE(proxy.roi.valid(), "home: the proxy has no valid region of interest");
-  const Proxy floorless = WithoutAltitudeFloor(proxy);
   Vec2 centre = 0.5 * (proxy.roi.min + proxy.roi.max);
   if (!views.empty()) {
     centre.setZero();
@@ -131,7 +120,8 @@ Eigen::Vector3d DefaultHome(const Proxy& proxy, const NoFlyOptions& nofly,
       for (int s = 0; s < n; ++s) {
         const Vec2 q = a + (b - a) * (static_cast<double>(s) / n);
         const Eigen::Vector3d p(q.x(), q.y(), proxy.ground_z_m);
-        if (NoFlyClearance(floorless, nofly, p) < options.home_clearance_m) continue;
+        // Take-off and landing are below the altitude floor by design: the prisms alone.
+        if (PrismClearance(proxy, nofly, p) < options.home_clearance_m) continue;
         const double d = (q - centre).norm();
         if (d < best_d - 1e-9) {
           best_d = d;

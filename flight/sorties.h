@@ -86,14 +86,6 @@ Eigen::Vector3d DefaultHome(const Proxy& proxy, const NoFlyOptions& nofly,
                             const std::vector<View>& views, const SortieOptions& options,
                             double* outside_roi_m = nullptr);
 
-// A copy of the proxy whose altitude floor is out of reach, so that NoFlyClearance measures
-// the dilated prisms alone.
-Proxy WithoutAltitudeFloor(const Proxy& proxy);
-
-// Horizontal clearance of a ground point from the dilated prisms (the altitude floor does
-// not apply to take-off and landing).
-double PrismClearance(const Proxy& proxy, const NoFlyOptions& nofly, const Eigen::Vector3d& p);
-
 // Cuts the open tour into the fewest sorties that each fit the budget (dynamic programming
 // over cut points; ties broken by total time). Throws naming a view that cannot be flown
 // within one battery even alone.

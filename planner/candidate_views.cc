@@ -38,9 +38,11 @@ Json CandidateResult::ToJson() const {
               {"unrotated", unrotated},
               {"rotated", rotated},
               {"dropped", dropped},
+              {"under_ceiling", under_ceiling},
               {"first_position_failures",
                {{"in_nofly", first_in_nofly},
                 {"below_min_altitude", first_below_altitude},
+                {"above_ceiling", first_above_ceiling},
                 {"occluded", first_occluded},
                 {"gimbal", first_gimbal}}}};
 }
@@ -50,7 +52,8 @@ CandidateCheck CheckCandidatePosition(const SurfaceSample& s, const Eigen::Vecto
                                       const CandidateOptions& options) {
   CandidateCheck c;
   c.below_altitude = p.z() < zone.min_z_m();
-  c.in_nofly = !c.below_altitude && zone.Contains(p);
+  c.above_ceiling = p.z() > zone.max_z_m();
+  c.in_nofly = !c.below_altitude && !c.above_ceiling && zone.Contains(p);
   double yaw, pitch;
   YawPitchFromDirection(s.position - p, &yaw, &pitch);
   c.gimbal = pitch > DegToRad(options.max_pitch_deg) + 1e-12;
@@ -67,6 +70,7 @@ CandidateResult GenerateCandidateViews(const std::vector<SurfaceSample>& samples
     bool ok = false;
     Eigen::Vector3d position;
     int steps = 0;
+    bool under_ceiling = false;
     CandidateCheck first;
   };
   std::vector<Out> out(samples.size());
@@ -89,13 +93,18 @@ CandidateResult GenerateCandidateViews(const std::vector<SurfaceSample>& samples
         const Eigen::Vector3d dir =
             vertical ? Eigen::Vector3d::UnitZ()
                      : Eigen::Vector3d(std::cos(elev) * h + std::sin(elev) * Eigen::Vector3d::UnitZ());
-        const Eigen::Vector3d p = s.position + d * dir;
+        Eigen::Vector3d p = s.position + d * dir;
+        // Above the ceiling: down the sight line to it (dir.z() > 0 there, since the
+        // sample lies below the ceiling; one above it keeps p and fails).
+        const bool pull = p.z() > zone.max_z_m() && s.position.z() < zone.max_z_m();
+        if (pull) p = s.position + ((zone.max_z_m() - 1e-6 - s.position.z()) / dir.z()) * dir;
         const CandidateCheck c = CheckCandidatePosition(s, p, zone, caster, options);
         if (k == 0) out[i].first = c;
         if (c.ok()) {
           out[i].ok = true;
           out[i].position = p;
           out[i].steps = k;
+          out[i].under_ceiling = pull;
           break;
         }
         if (elev >= top - 1e-12) break;  // straight above and still failing: dropped
@@ -111,11 +120,13 @@ CandidateResult GenerateCandidateViews(const std::vector<SurfaceSample>& samples
     r.first_below_altitude += o.first.below_altitude;
     r.first_occluded += o.first.occluded;
     r.first_gimbal += o.first.gimbal;
+    r.first_above_ceiling += o.first.above_ceiling;
     if (!o.ok) {
       ++r.dropped;
       continue;
     }
     (o.steps == 0 ? r.unrotated : r.rotated)++;
+    r.under_ceiling += o.under_ceiling;
     View v;
     v.id = static_cast<int>(r.views.size());
     v.position = o.position;

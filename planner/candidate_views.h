@@ -2,7 +2,9 @@
 // along -n_i; a candidate in the no-fly zone, below the minimum altitude, or whose sight
 // line to s_i is occluded by the proxy is rotated about s_i towards +z in the vertical
 // plane through n_i (keeping the distance and pointing at s_i) until it passes; one that
-// still fails straight above s_i is dropped and counted.
+// still fails straight above s_i is dropped and counted. Under an altitude ceiling, a
+// position above it moves along its sight line towards s_i to the ceiling (closer, so a finer
+// GSD) and is checked there; a sample above the ceiling has no candidate.
 #pragma once
 
 #include <Eigen/Core>
@@ -32,8 +34,10 @@ struct CandidateResult {
   size_t unrotated = 0;     // passed at the first position
   size_t rotated = 0;       // passed after one or more rotation steps
   size_t dropped = 0;       // failed every position up to straight above the sample
+  size_t under_ceiling = 0; // views moved down their sight line to the altitude ceiling
   // Why the first position failed (a candidate may fail several ways; each is counted).
   size_t first_in_nofly = 0, first_below_altitude = 0, first_occluded = 0, first_gimbal = 0;
+  size_t first_above_ceiling = 0;  // samples above the ceiling themselves
   std::vector<int> rotation_steps;  // per view
   Json ToJson() const;
 };
@@ -41,7 +45,8 @@ struct CandidateResult {
 // Why a position fails, for tests and counts.
 struct CandidateCheck {
   bool in_nofly = false, below_altitude = false, occluded = false, gimbal = false;
-  bool ok() const { return !in_nofly && !below_altitude && !occluded && !gimbal; }
+  bool above_ceiling = false;
+  bool ok() const { return !in_nofly && !below_altitude && !occluded && !gimbal && !above_ceiling; }
 };
 CandidateCheck CheckCandidatePosition(const SurfaceSample& sample, const Eigen::Vector3d& position,
                                       const SafeZone& zone, const RayCaster& proxy_caster,

@@ -54,6 +54,14 @@ GridPlan PlanGrid(const Proxy& proxy, const CameraOptions& camera_options, const
   OFFSITE_REQUIRE(plan.altitude_m >= zone.min_z_m(),
                   "grid planner: altitude {:.1f} m is below the minimum flight altitude {:.1f} m",
                   plan.altitude_m, zone.min_z_m());
+  OFFSITE_REQUIRE(plan.altitude_m <= zone.max_z_m(),
+                  "grid planner: flight altitude {:.1f} m above ground ({}) is above the altitude "
+                  "ceiling {:.1f} m; lower the clearance or the altitude, or raise the ceiling",
+                  plan.height_above_ground_m,
+                  o.altitude_m >= 0 ? "as asked"
+                                    : fmt::format("tallest building {:.1f} m + clearance {:.1f} m",
+                                                  proxy.MaxTopZ() - proxy.ground_z_m, clearance),
+                  zone.max_z_m() - proxy.ground_z_m);
   const PinholeCamera cam = PinholeCamera::FromOptions(camera_options);
   plan.gsd_nadir_m = cam.GsdAt(plan.height_above_ground_m);
 

@@ -184,8 +184,7 @@ Json PlanResult::ToJson() const {
   j["seed"] = options.seed;
   j["parameters"] = {{"planner", options.ToJson()},
                      {"camera", camera.ToJson()},
-                     {"nofly", {{"radius_m", nofly.radius_m},
-                                {"min_altitude_m", nofly.MinAltitude()}}}};
+                     {"nofly", nofly.ToJson()}};
   j["derived"] = {{"view_distance_m", options.view_distance_m},
                   {"gsd_m", gsd_m},
                   {"horizontal_fov_deg", hfov_deg},

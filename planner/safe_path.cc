@@ -95,8 +95,9 @@ SafeLeg LegPlanner::Plan(const Eigen::Vector3d& a, const Eigen::Vector3d& b) con
   leg.straight = false;
   const double margin = zone_.margin_m();
   const Vec2 a2(a.x(), a.y()), b2(b.x(), b.y());
-  // The climb-cross-descend route above everything under the straight line: always clear
-  // (a view outside the zone has free air straight above it).
+  // The climb-cross-descend route above everything under the straight line: clear (a view
+  // outside the zone has free air straight above it) unless the altitude ceiling is lower,
+  // in which case its nodes are refused and the route goes around.
   const double over_z =
       std::max({a.z(), b.z(), zone_.MaxTopAlong(a2, b2) + margin});
   std::set<int> obstacles;

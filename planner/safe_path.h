@@ -1,10 +1,11 @@
 // Shortest flight legs outside the no-fly zone (paper Sec. 4.3; METHOD.md "Path"): straight
-// when the segment is clear of the dilated prisms and above the minimum altitude, otherwise a
+// when the segment is clear of the dilated prisms and between the altitude limits, otherwise a
 // shortest path over a visibility graph around or over the prisms in the way. Its nodes are
 // the corners of the routing rings (convex, a margin outside the prisms) of every prism met,
 // at the altitudes of both ends; "hop" nodes over each prism met (where the straight line
-// enters and leaves its routing ring, at its top plus the margin); and the always-valid
-// climb-cross-descend route above everything under the straight line. Edges are tested
+// enters and leaves its routing ring, at its top plus the margin); and the
+// climb-cross-descend route above everything under the straight line (always valid without
+// an altitude ceiling; nodes above a ceiling are refused). Edges are tested
 // with SafeZone::SegmentClear, so every returned segment is clear; prisms found blocking
 // edges join the graph for another round.
 #pragma once

@@ -106,8 +106,10 @@ SafeZone::SafeZone(const Proxy& proxy, const NoFlyOptions& nofly, double routing
     : margin_m_(routing_margin_m) {
   OFFSITE_REQUIRE(routing_margin_m > 0 && std::isfinite(routing_margin_m),
                   "safe zone: routing margin must be positive, got {}", routing_margin_m);
-  OFFSITE_REQUIRE(nofly.Check(), "safe zone: no-fly radius must be finite and >= 0");
+  OFFSITE_REQUIRE(nofly.Check(), "safe zone: {}", nofly.Problem());
   min_z_m_ = proxy.ground_z_m + nofly.MinAltitude();
+  max_z_m_ = nofly.HasCeiling() ? proxy.ground_z_m + nofly.max_altitude_m
+                                : std::numeric_limits<double>::infinity();
   // The prisms of core's BuildNoFlyZone (each layer's outer ring offset by r_b with round
   // joins, up to z_top + r_b), but with coarser arcs for fast segment tests: the offset grows
   // by core's arc allowance (0.05 m) plus our chord tolerance, so every chord lies outside
@@ -229,7 +231,7 @@ void SafeZone::VisitCellsAlong(const Vec2& a_in, const Vec2& b_in, Fn&& fn) cons
 }
 
 bool SafeZone::Contains(const Eigen::Vector3d& p) const {
-  if (p.z() < min_z_m_) return true;
+  if (p.z() < min_z_m_ || p.z() > max_z_m_) return true;
   if (cells_.empty()) return false;
   const int cx = static_cast<int>(std::floor((p.x() - grid_min_.x()) / cell_m_));
   const int cy = static_cast<int>(std::floor((p.y() - grid_min_.y()) / cell_m_));
@@ -261,7 +263,8 @@ bool SafeZone::SegmentHitsObstacle(int oi, const Eigen::Vector3d& a, const Eigen
 
 bool SafeZone::SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, int* blocker) const {
   if (blocker) *blocker = -1;
-  if (a.z() < min_z_m_ || b.z() < min_z_m_) return false;
+  // A straight segment's altitude lies between its ends'.
+  if (a.z() < min_z_m_ || b.z() < min_z_m_ || a.z() > max_z_m_ || b.z() > max_z_m_) return false;
   if (obstacles_.empty()) return true;
   const double zmin = std::min(a.z(), b.z());
   bool clear = true;

@@ -1,6 +1,6 @@
 // The planner's own geometry of the no-fly zone (METHOD.md "No-fly zone"): the dilated
 // prisms (as core's BuildNoFlyZone makes them, with coarser arcs that keep them a superset)
-// and the minimum altitude, with a 2D grid for fast point
+// the minimum altitude and the altitude ceiling (when set), with a 2D grid for fast point
 // and segment queries, and routing rings (convex, a margin outside the prisms) whose
 // corners are the nodes of the safe-zone visibility graph. Independent of core's
 // CheckFlightSafety, which re-checks every output.
@@ -34,10 +34,11 @@ class SafeZone {
   // routing_margin_m: how far outside the prisms the routing nodes lie (metres).
   SafeZone(const Proxy& proxy, const NoFlyOptions& nofly, double routing_margin_m = 1.0);
 
-  // True inside a prism (boundary included) or below the minimum altitude.
+  // True inside a prism (boundary included), below the minimum altitude or above the ceiling.
   bool Contains(const Eigen::Vector3d& p) const;
-  // True when the closed segment a-b stays outside every prism and above the minimum
-  // altitude. `blocker` (optional) receives the first obstacle hit (-1 for the altitude).
+  // True when the closed segment a-b stays outside every prism, above the minimum altitude
+  // and under the ceiling. `blocker` (optional) receives the first obstacle hit (-1 for
+  // either altitude limit).
   bool SegmentClear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, int* blocker = nullptr) const;
   // Every obstacle whose prism the segment enters.
   std::vector<int> Blockers(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
@@ -46,6 +47,7 @@ class SafeZone {
   double MaxTopAlong(const Vec2& a, const Vec2& b) const;
 
   double min_z_m() const { return min_z_m_; }  // ground + minimum altitude
+  double max_z_m() const { return max_z_m_; }  // ground + ceiling (+inf when none)
   double margin_m() const { return margin_m_; }
   const std::vector<Obstacle>& obstacles() const { return obstacles_; }
   const std::vector<RoutingRing>& rings() const { return rings_; }
@@ -61,7 +63,7 @@ class SafeZone {
   std::vector<Obstacle> obstacles_;
   std::vector<RoutingRing> rings_;
   std::vector<int> obstacle_ring_;
-  double min_z_m_ = 0, margin_m_ = 1, max_top_z_m_ = -1e300;
+  double min_z_m_ = 0, max_z_m_ = 0, margin_m_ = 1, max_top_z_m_ = -1e300;
   // Uniform grid over the obstacles' bounds: cell -> obstacle ids.
   Vec2 grid_min_ = Vec2::Zero();
   double cell_m_ = 25;

@@ -97,5 +97,42 @@ TEST(CandidateViews, MinimumAltitudeLiftsLowWallViews) {
   EXPECT_EQ(r.rotation_steps[0], 8);
 }
 
+TEST(CandidateViews, CeilingPullsViewsDownTheirSightLine) {
+  Proxy p = testing::EmptyProxy(200);
+  p.buildings.push_back(testing::Building(1, {testing::BoxLayer(0, 0, 20, 20, 0, 60)}));
+  NoFlyOptions nf = SmallNoFly();
+  nf.max_altitude_m = 80;
+  const SafeZone zone(p, nf);
+  const RayCaster caster(ProxySurfaceMesh(p));
+  SurfaceSample roof, wall, ground;
+  roof.position = {10, 10, 60};  // straight above at 30 m would be at 90 m
+  roof.normal = {0, 0, 1};
+  wall.position = {20, 10, 58};  // level at 30 m: fine, under the ceiling
+  wall.normal = {1, 0, 0};
+  ground.position = {100, 100, 0};
+  ground.normal = {0, 0, 1};
+  const CandidateResult r = GenerateCandidateViews({roof, wall, ground}, 30.0, zone, caster,
+                                                   CandidateOptions());
+  ASSERT_EQ(r.views.size(), 3u);
+  EXPECT_EQ(r.under_ceiling, 1u);
+  // The roof's view: straight above the sample, at the ceiling, 20 m away instead of 30.
+  EXPECT_NEAR((r.views[0].position - Eigen::Vector3d(10, 10, 80)).norm(), 0.0, 1e-5);
+  EXPECT_LE(r.views[0].position.z(), 80.0);
+  EXPECT_NEAR(RadToDeg(r.views[0].pitch_rad), -90.0, 1e-6);
+  EXPECT_NEAR((r.views[1].position - Eigen::Vector3d(50, 10, 58)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(r.views[2].position.z(), 30.0, 1e-9);
+  // Under a ceiling below the roof's own no-fly top (60 + 2), the roof has no view at all.
+  nf.max_altitude_m = 61;
+  const SafeZone low(p, nf);
+  const CandidateResult none = GenerateCandidateViews({roof}, 30.0, low, caster, CandidateOptions());
+  EXPECT_EQ(none.dropped, 1u);
+  // And a sample above the ceiling fails as such.
+  SurfaceSample top = roof;
+  top.position.z() = 90;
+  const CandidateCheck c = CheckCandidatePosition(top, {10, 10, 120}, zone, caster, CandidateOptions());
+  EXPECT_TRUE(c.above_ceiling);
+  EXPECT_FALSE(c.ok());
+}
+
 }  // namespace
 }  // namespace offsite

@@ -105,6 +105,36 @@ TEST(LegPlanner, GoesAroundOrOverAndStaysClear) {
   EXPECT_TRUE(rep.ok()) << rep.ToJson().dump();
 }
 
+TEST(LegPlanner, UnderACeilingGoesAroundWhatItWouldHaveCrossed) {
+  Proxy p = testing::EmptyProxy(300);
+  p.buildings.push_back(testing::Building(1, {testing::BoxLayer(0, 0, 10, 100, 0, 30)}));  // a long wall
+  NoFlyOptions nf = Nofly(5);
+  const SafeZone free_zone(p, nf);
+  const SafeLeg over = LegPlanner(free_zone).Plan({-20, 50, 20}, {30, 50, 20});
+  double top = 0;
+  for (const auto& w : over.waypoints) top = std::max(top, w.z());
+  EXPECT_GT(top, 35.0);  // without a ceiling the shortest way is over the wall
+  nf.max_altitude_m = 34;  // under the zone's top (30 + 5): over is closed
+  const SafeZone z(p, nf);
+  EXPECT_TRUE(z.Contains({200, 200, 35}));
+  EXPECT_FALSE(z.SegmentClear({-20, -20, 20}, {-20, 30, 40}));
+  EXPECT_TRUE(z.SegmentClear({-20, -20, 20}, {-20, 30, 30}));
+  const SafeLeg around = LegPlanner(z).Plan({-20, 50, 20}, {30, 50, 20});
+  EXPECT_FALSE(around.straight);
+  for (const auto& w : around.waypoints) EXPECT_LE(w.z(), 34.0);
+  EXPECT_GT(around.length_m, over.length_m);
+  std::vector<View> views(2);
+  views[0].id = 0;
+  views[0].position = {-20, 50, 20};
+  views[1].id = 1;
+  views[1].position = {30, 50, 20};
+  FlightPath path;
+  path.legs.push_back({0, 1, around.waypoints, around.length_m});
+  EXPECT_TRUE(CheckFlightSafety(p, nf, views, path).ok());
+  path.legs[0].waypoints = over.waypoints;  // the free route breaks the ceiling
+  EXPECT_FALSE(CheckFlightSafety(p, nf, views, path).ok());
+}
+
 TEST(Tour, ClosedTourThroughViewsIsSafeAndBounded) {
   const Proxy p = testing::SmallTown();
   const NoFlyOptions nf = Nofly(5);
