@@ -1,6 +1,8 @@
 """The run_benchmark command: jobs for scenes x planners x configurations, run or emitted."""
+
 import argparse
 import concurrent.futures
+import math
 import os
 import shlex
 import sys
@@ -31,12 +33,15 @@ def build_specs(args):
     for h in heights:
         if h not in jobs.HEIGHTS:
             raise HarnessError("unknown --heights '%s' (choose from %s)" % (h, ", ".join(jobs.HEIGHTS)))
+    if not (args.max_altitude >= 0 and math.isfinite(args.max_altitude)):
+        raise HarnessError("--max-altitude %g: must be >= 0 metres (0: none)" % args.max_altitude)
     specs = []
     for scene in args.scenes:
         for planner in parse_list(args.planners):
             if planner not in jobs.PLANNERS:
                 raise HarnessError("unknown planner '%s' (choose from %s)" % (planner, ", ".join(jobs.PLANNERS)))
-            common = dict(scene=scene, planner=planner, views=args.views, preset=args.preset, mvs=args.mvs,
+            common = dict(scene=scene, planner=planner, views=args.views, max_altitude=args.max_altitude,
+                          preset=args.preset, mvs=args.mvs,
                           stop_after=args.stop_after)
             if "truth" in heights:
                 for detail in parse_list(args.detail):
@@ -76,7 +81,10 @@ def run_specs(specs, preset, run_dir, n_jobs, record_history=True, run_id=None):
                 progress.add(1, spec.name)
             except HarnessError as e:
                 failed.append({"job": spec.name, "error": str(e)})
-                log("job %s FAILED: %s" % (spec.name, str(e).splitlines()[0]))
+                lines = str(e).splitlines()
+                # The step's own error line (offsite prints "error: ..." last), not only where the log is.
+                why = [l for l in lines[1:] if l.startswith("error:")]
+                log("job %s FAILED: %s%s" % (spec.name, lines[0], ("\n    " + why[-1]) if why else ""))
                 progress.add(1, spec.name + " failed")
             except Exception as e:  # a harness bug: report it with the job, keep going
                 failed.append({"job": spec.name, "error": traceback.format_exc()})
@@ -105,6 +113,8 @@ def emit(specs, args, run_dir, kind):
                "--no-setup", "--no-history", "--stop-after", args.stop_after, "--heights", s.heights]
         if s.views:
             cmd += ["--views", str(s.views)]
+        if s.max_altitude:
+            cmd += ["--max-altitude", repr(s.max_altitude)]
         # The results folder goes with each line: a cluster task's environment may differ.
         lines.append("OFFSITE_RESULTS=%s " % shlex.quote(util.RESULTS) + " ".join(shlex.quote(c) for c in cmd))
     joblist = os.path.join(run_dir, "jobs.txt")
@@ -143,6 +153,9 @@ def main(argv=None):
                          "from a synthetic satellite image's shadows), or both: truth,shadows (default truth)")
     ap.add_argument("--seeds", default="0", help="seed(s), comma list (default 0)")
     ap.add_argument("--views", type=int, default=0, help="view budget N for offsite planners (default: free)")
+    ap.add_argument("--max-altitude", type=float, default=0.0,
+                    help="altitude ceiling above ground in metres for every planner, e.g. 120 (default: the "
+                         "scene's nofly.max_altitude_m, else none)")
     ap.add_argument("--stop-after", default="evaluate", choices=["proxy", "plan", "render", "mvs", "evaluate"])
     ap.add_argument("--emit", choices=["slurm", "parallel"], help="write a cluster job list instead of running")
     add_common_args(ap)

@@ -30,6 +30,7 @@ class JobSpec:
     height_noise: float = 0.0
     seed: int = 0
     views: int = 0            # 0: the planner decides
+    max_altitude: float = 0.0  # altitude ceiling above ground, metres; 0: the scene's (none by default)
     preset: str = "standard"
     mvs: str = "builtin"      # builtin | colmap-sparse | external:DIR
     stop_after: str = "evaluate"  # proxy | plan | render | mvs | evaluate
@@ -43,6 +44,8 @@ class JobSpec:
             parts = [self.detail, "e%02d" % round(self.height_noise * 100), "s%d" % self.seed]
         if self.views:
             parts.append("v%d" % self.views)
+        if self.max_altitude:
+            parts.append("c%g" % self.max_altitude)
         if self.mvs != "builtin":
             parts.append(self.mvs.split(":")[0])
         return "-".join(parts)
@@ -165,9 +168,12 @@ class Runner:
         if spec.stop_after != "proxy":
             plan_args = lambda out: (["plan", spec.scene, "--proxy", steps["proxy"], "--planner", spec.planner,
                                       "--seed", str(spec.seed), "--out", out]
-                                     + (["--views", str(spec.views)] if spec.views else []))
-            steps["plan"] = self.step("plan", plan_args,
-                                      dict(scene_key, planner=spec.planner, seed=spec.seed, views=spec.views),
+                                     + (["--views", str(spec.views)] if spec.views else [])
+                                     + (["--max-altitude", repr(spec.max_altitude)] if spec.max_altitude else []))
+            plan_key = dict(scene_key, planner=spec.planner, seed=spec.seed, views=spec.views)
+            if spec.max_altitude:  # absent when unset: earlier runs' cache entries stay valid
+                plan_key["max_altitude"] = spec.max_altitude
+            steps["plan"] = self.step("plan", plan_args, plan_key,
                                       reads=[steps["proxy"]])
             steps["picture"] = self.step(
                 "picture",

@@ -4,7 +4,7 @@
 # registers them disabled for a fast inner loop.
 option(OFFSITE_E2E_FULL "Run the whole-loop end-to-end benchmark tests" ON)
 set(e2e_env "OFFSITE_BUILD_DIR=${CMAKE_BINARY_DIR};OFFSITE_SOURCE_DIR=${OFFSITE_SOURCE_DIR}")
-foreach(case RunBenchmarkQuick Resume NightlyRegression HeightsFromShadows EmitAndCollect BadInput)
+foreach(case RunBenchmarkQuick Resume NightlyRegression HeightsFromShadows EmitAndCollect Ceiling BadInput)
   add_test(NAME e2e/${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.py HarnessTest.test_${case})
   set_tests_properties(e2e/${case} PROPERTIES ENVIRONMENT "${e2e_env}" TIMEOUT 1500)

@@ -172,6 +172,31 @@ class HarnessTest(unittest.TestCase):
                          [("nadir", 0), ("nadir", 1), ("offsite", 0), ("offsite", 1)])
         self.assertTrue(all(r["views"] > 0 for r in rows))
 
+    def test_Ceiling(self):
+        # Under a 40 m ceiling the offsite plan of tiny keeps every view and leg below it; the
+        # nadir grid's one altitude (tallest building + clearance, 46.9 m) is refused, the
+        # other job goes on.
+        r = self.run_script(["run_benchmark", "tiny", "--planners", "offsite,nadir", "--max-altitude", "40",
+                             "--stop-after", "plan", "--no-setup", "--run-id", "ceil", "--no-history"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("above the altitude ceiling 40.0 m", r.stderr)
+        job = os.path.join(self.tmp, "ceil", "tiny", "offsite-detailed-e00-s0-c40")
+        with open(os.path.join(job, "plan", "plan.json")) as f:
+            plan = json.load(f)
+        self.assertEqual(plan["parameters"]["nofly"]["max_altitude_m"], 40)
+        self.assertTrue(plan["safety"]["ok"])  # core's independent check, ceiling included
+        with open(os.path.join(job, "plan", "views.json")) as f:
+            views = json.load(f)["views"]
+        with open(os.path.join(job, "plan", "path.json")) as f:
+            legs = json.load(f)["legs"]
+        self.assertGreater(len(views), 20)
+        self.assertLessEqual(max(v["position"][2] for v in views), 40.0)
+        self.assertLessEqual(max(w[2] for l in legs for w in l["waypoints"]), 40.0)
+        self.assertGreater(plan["candidate_views"]["under_ceiling"], 0)  # tiny's roof views stand higher
+        r = self.run_script(["run_benchmark", "tiny", "--max-altitude", "-3", "--no-setup"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("--max-altitude -3", r.stderr)
+
     def test_BadInput(self):
         r = self.run_script(["run_benchmark", "no-such-scene", "--preset", "quick", "--no-setup",
                              "--planners", "offsite", "--run-id", "bad", "--no-history"])
