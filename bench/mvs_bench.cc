@@ -6,6 +6,13 @@
 //                         [--patch-match-only] [--threads N]
 //   build/bench/bench_mvs --synthetic DIR [--width 1500] [--height 1000]
 //                         [--texture-cell M] [...]   (writes the synthetic scene first)
+//   build/bench/bench_mvs <render-dir> --out DIR --covisibility-only
+//                         (the diagnostic below on the filtered maps already in DIR)
+//
+// After a full run (and with --covisibility-only) a diagnostic restricts the figures to
+// the surface points another view sees at all (from the other views' rendered depth, every
+// 4th pixel in x and y): the share of textured pixels no method could match from two views
+// is left out. Measurement only, as everything rendered here.
 //
 // Full mode runs `RunMvs` (as `offsite mvs` does) into --out (default: a temporary folder)
 // and reports the filtered maps; --patch-match-only estimates the first --images maps only
@@ -13,11 +20,14 @@
 // CPU seconds are the process's CPU time per image: on a machine shared with other jobs
 // wall time stretches, CPU time does not; with both cores free, wall ~ CPU / 2.
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/error.h"
@@ -46,10 +56,105 @@ void PrintHeader() {
               "wall_s", "cpu_s", "mem_MB");
 }
 
+// The filtered maps in `out_dir`/depth against the rendered depth at every 4th pixel in x
+// and y: over all those pixels (*all) and over those whose surface point (from the rendered
+// depth) another view sees too (*covisible): in its image, in front of it and within 2% of
+// its rendered depth there (read at a quarter of the resolution).
+void CovisibilityDiagnostic(const MvsDataset& d, const std::string& out_dir, int threads,
+                            DepthAccuracy* all, DepthAccuracy* covisible) {
+  constexpr int kStep = 4;
+  const int n = static_cast<int>(d.views.size());
+  std::vector<ImageF32> coarse(n);
+  std::vector<PinholeCamera> coarse_cam(n);
+  auto parallel = [&](auto&& fn) {
+    std::atomic<int> next{0};
+    std::vector<std::thread> pool;
+    for (int t = 0; t < std::max(1, threads); ++t)
+      pool.emplace_back([&] {
+        for (int i; (i = next.fetch_add(1)) < n;) fn(i);
+      });
+    for (auto& th : pool) th.join();
+  };
+  parallel([&](int i) {
+    const auto gt = LoadGroundTruthDepth(d, d.views[i]);
+    if (!gt) return;
+    const int w = (gt->width + kStep - 1) / kStep, h = (gt->height + kStep - 1) / kStep;
+    ImageF32 c(w, h, 1, 0.f);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        c.At(x, y) = gt->At(std::min(x * kStep + kStep / 2, gt->width - 1),
+                            std::min(y * kStep + kStep / 2, gt->height - 1));
+    PinholeCamera cam = d.native_camera;
+    const double sx = static_cast<double>(w) / cam.width, sy = static_cast<double>(h) / cam.height;
+    cam.width = w;
+    cam.height = h;
+    cam.fx *= sx;
+    cam.cx *= sx;
+    cam.fy *= sy;
+    cam.cy *= sy;
+    coarse[i] = std::move(c);
+    coarse_cam[i] = cam;
+  });
+  std::vector<DepthAccuracy> a(n), b(n);
+  parallel([&](int i) {
+    const MvsView& v = d.views[i];
+    const std::string path = out_dir + "/depth/" + v.stem + ".pfm";
+    auto gt = LoadGroundTruthDepth(d, v);
+    if (!gt || !std::filesystem::exists(path)) return;
+    const ImageF32 est = ReadPfm(path);
+    const ImageRgb8 rgb = LoadViewImage(d, v);
+    // Other views nearest first: most points are seen by a neighbour.
+    std::vector<std::pair<double, int>> order;
+    for (int j = 0; j < n; ++j)
+      if (j != i && !coarse[j].data.empty())
+        order.push_back({(d.views[j].Center() - v.Center()).squaredNorm(), j});
+    std::sort(order.begin(), order.end());
+    ImageF32 gt_all(gt->width, gt->height, 1, 0.f), gt_cov = gt_all;
+    const Eigen::Isometry3d world_from_cam = v.cam_from_world.inverse();
+    for (int y = kStep / 2; y < gt->height; y += kStep)
+      for (int x = kStep / 2; x < gt->width; x += kStep) {
+        const float z = gt->At(x, y);
+        if (!(std::isfinite(z) && z > 0)) continue;
+        gt_all.At(x, y) = z;
+        const Eigen::Vector3d p =
+            world_from_cam * (d.native_camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
+        for (const auto& [dist, j] : order) {
+          const Eigen::Vector3d q = d.views[j].cam_from_world * p;
+          if (!(q.z() > 0)) continue;
+          const Eigen::Vector2d uv = coarse_cam[j].Project(q);
+          if (!coarse_cam[j].InImage(uv)) continue;
+          const float zj = coarse[j].At(static_cast<int>(uv.x()), static_cast<int>(uv.y()));
+          if (zj > 0 && std::abs(q.z() - zj) <= 0.02 * zj) {
+            gt_cov.At(x, y) = z;
+            break;
+          }
+        }
+      }
+    a[i] = CompareDepth(est, gt_all, rgb, DepthAccuracyOptions());
+    b[i] = CompareDepth(est, gt_cov, rgb, DepthAccuracyOptions());
+  });
+  *all = DepthAccuracy();
+  *covisible = DepthAccuracy();
+  for (int i = 0; i < n; ++i) {
+    all->Add(a[i]);
+    covisible->Add(b[i]);
+  }
+}
+
+void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int threads) {
+  DepthAccuracy all, cov;
+  CovisibilityDiagnostic(d, out_dir, threads, &all, &cov);
+  std::printf("diagnostic, every 4th pixel: all textured %zu px: %.1f%% estimated, %.1f%% within "
+              "1%%; seen by another view %zu px (%.1f%%): %.1f%% estimated, %.1f%% within 1%%\n",
+              all.textured, 100 * all.EstimatedShare(), 100 * all.WithinShare(), cov.textured,
+              all.textured ? 100.0 * cov.textured / all.textured : 0.0,
+              100 * cov.EstimatedShare(), 100 * cov.WithinShare());
+}
+
 int Main(int argc, char** argv) {
   std::string render_dir, out_dir, options_file, synthetic_dir;
   int images = 0, threads = 0;
-  bool pm_only = false;
+  bool pm_only = false, covisibility_only = false;
   SyntheticRenderOptions so;
   so.width_px = 1500;
   so.height_px = 1000;
@@ -66,6 +171,7 @@ int Main(int argc, char** argv) {
     else if (a == "--images") images = std::atoi(next().c_str());
     else if (a == "--threads") threads = std::atoi(next().c_str());
     else if (a == "--patch-match-only") pm_only = true;
+    else if (a == "--covisibility-only") covisibility_only = true;
     else if (a == "--synthetic") synthetic_dir = next();
     else if (a == "--width") so.width_px = std::atoi(next().c_str());
     else if (a == "--height") so.height_px = std::atoi(next().c_str());
@@ -89,6 +195,13 @@ int Main(int argc, char** argv) {
   if (!options_file.empty()) o = MvsOptions::FromJson(ReadJsonFile(options_file), options_file, o);
   if (threads > 0) o.threads = threads;
 
+  const int diag_threads =
+      o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  if (covisibility_only) {
+    OFFSITE_REQUIRE(!out_dir.empty(), "--covisibility-only needs --out DIR (a finished run)");
+    PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads);
+    return 0;
+  }
   if (!pm_only) {
     if (out_dir.empty())
       out_dir = (std::filesystem::temp_directory_path() / "offsite_bench_mvs").string();
@@ -100,9 +213,10 @@ int Main(int argc, char** argv) {
     std::vector<double> wall, cpu;
     for (const auto& im : r.images) {
       if (!im.filtered_accuracy) continue;
-      // Depth map seconds: the photometric and (when it ran) the geometric pass.
-      const double wall_s = im.patch_match.time_s + im.geometric.time_s;
-      const double cpu_s = im.patch_match.cpu_s + im.geometric.cpu_s;
+      // Depth map seconds: the first pass, the photometric and the geometric pass (those
+      // that ran).
+      const double wall_s = im.first_pass.time_s + im.patch_match.time_s + im.geometric.time_s;
+      const double cpu_s = im.first_pass.cpu_s + im.patch_match.cpu_s + im.geometric.cpu_s;
       PrintRow(im.name, *im.filtered_accuracy, wall_s, cpu_s, im.working_set_bytes / 1048576.0);
       wall.push_back(wall_s);
       cpu.push_back(cpu_s);
@@ -116,13 +230,16 @@ int Main(int argc, char** argv) {
                     100 * r.geometric_accuracy->EstimatedShare(),
                     100 * r.geometric_accuracy->WithinShare());
     }
-    std::printf("stages (wall s): view selection %.2f, patch match %.1f, geometric pass %.1f, "
+    std::printf("stages (wall s): view selection %.2f, first pass %.1f, reselection %.2f, "
+                "patch match %.1f, geometric pass %.1f, "
                 "filter %.1f, fusion %.1f, "
                 "workspace %.1f, total %.1f (%.2f per image); CPU %.1f s (%.2f per image)\n",
-                r.view_selection_s, r.patch_match_s, r.geometric_s, r.filter_s, r.fusion_s, r.write_s, r.total_s,
+                r.view_selection_s, r.first_pass_s, r.reselection_s, r.patch_match_s, r.geometric_s, r.filter_s, r.fusion_s, r.write_s, r.total_s,
                 r.total_s / std::max(1, r.num_views), r.cpu_s, r.cpu_s / std::max(1, r.num_views));
     std::printf("fused points %zu; peak RSS %.0f MB; outputs in %s\n", r.fused_points,
                 r.peak_rss_mb, out_dir.c_str());
+    if (r.filtered_accuracy)
+      PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads);
     return 0;
   }
 

@@ -47,6 +47,55 @@ ViewSelectionOptions ViewSelectionOptions::FromJson(const Json& j, const std::st
   return o;
 }
 
+bool SourceReselectionOptions::Check() const {
+  return first_pass_level >= 0 && first_pass_level < 8 && num_candidates >= 1 &&
+         probe_step_px >= 1 && Finite(max_relative_depth_error) &&
+         max_relative_depth_error > 0 && max_relative_depth_error < 1 &&
+         Finite(min_parallax_deg) && min_parallax_deg >= 0 && Finite(full_parallax_deg) &&
+         full_parallax_deg > min_parallax_deg && Finite(wide_parallax_deg) &&
+         wide_parallax_deg >= full_parallax_deg && wide_parallax_deg < 90 &&
+         Finite(depth_percentile) && depth_percentile >= 0 && depth_percentile < 0.5 &&
+         Finite(depth_range_margin) && depth_range_margin >= 0 && min_agreeing_points >= 1;
+}
+
+Json SourceReselectionOptions::ToJson() const {
+  return Json{{"enabled", enabled},
+              {"first_pass_level", first_pass_level},
+              {"num_candidates", num_candidates},
+              {"probe_step_px", probe_step_px},
+              {"max_relative_depth_error", max_relative_depth_error},
+              {"min_parallax_deg", min_parallax_deg},
+              {"full_parallax_deg", full_parallax_deg},
+              {"wide_parallax_deg", wide_parallax_deg},
+              {"depth_percentile", depth_percentile},
+              {"depth_range_margin", depth_range_margin},
+              {"min_agreeing_points", min_agreeing_points}};
+}
+
+SourceReselectionOptions SourceReselectionOptions::FromJson(
+    const Json& j, const std::string& context, const SourceReselectionOptions& defaults) {
+  SourceReselectionOptions o = defaults;
+  StrictJson r(j, context);
+  r.Get("enabled", &o.enabled);
+  r.Get("first_pass_level", &o.first_pass_level);
+  r.Get("num_candidates", &o.num_candidates);
+  r.Get("probe_step_px", &o.probe_step_px);
+  r.Get("max_relative_depth_error", &o.max_relative_depth_error);
+  r.Get("min_parallax_deg", &o.min_parallax_deg);
+  r.Get("full_parallax_deg", &o.full_parallax_deg);
+  r.Get("wide_parallax_deg", &o.wide_parallax_deg);
+  r.Get("depth_percentile", &o.depth_percentile);
+  r.Get("depth_range_margin", &o.depth_range_margin);
+  r.Get("min_agreeing_points", &o.min_agreeing_points);
+  r.Finish();
+  Require(o.Check(), context,
+          "first_pass_level in [0, 7], num_candidates >= 1, probe_step_px >= 1, "
+          "max_relative_depth_error in (0, 1), 0 <= min_parallax_deg < full_parallax_deg <= "
+          "wide_parallax_deg < 90, depth_percentile "
+          "in [0, 0.5), depth_range_margin >= 0, min_agreeing_points >= 1");
+  return o;
+}
+
 bool PatchMatchOptions::Check() const {
   return window_samples >= 2 && window_samples <= 16 && window_step_px >= 1 &&
          window_step_px <= 8 && (finest_window_samples == 0 ||
@@ -192,7 +241,7 @@ bool MvsOptions::Check() const {
                         (Finite(depth_min_m) && Finite(depth_max_m) && depth_min_m > 0 &&
                          depth_max_m > depth_min_m);
   return max_image_size_px >= 0 && threads >= 0 && range_ok && cache_mb >= 16 &&
-         view_selection.Check() && patch_match.Check() && filter.Check() && fusion.Check();
+         view_selection.Check() && reselection.Check() && patch_match.Check() && filter.Check() && fusion.Check();
 }
 
 Json MvsOptions::ToJson() const {
@@ -204,6 +253,7 @@ Json MvsOptions::ToJson() const {
               {"keep_photometric", keep_photometric},
               {"write_workspace", write_workspace},
               {"view_selection", view_selection.ToJson()},
+              {"reselection", reselection.ToJson()},
               {"patch_match", patch_match.ToJson()},
               {"filter", filter.ToJson()},
               {"fusion", fusion.ToJson()}};
@@ -224,6 +274,9 @@ MvsOptions MvsOptions::FromJson(const Json& j, const std::string& context,
     o.view_selection = ViewSelectionOptions::FromJson(r.Raw("view_selection"),
                                                       context + ": view_selection",
                                                       o.view_selection);
+  if (r.Has("reselection"))
+    o.reselection = SourceReselectionOptions::FromJson(r.Raw("reselection"),
+                                                       context + ": reselection", o.reselection);
   if (r.Has("patch_match"))
     o.patch_match = PatchMatchOptions::FromJson(r.Raw("patch_match"), context + ": patch_match",
                                                 o.patch_match);

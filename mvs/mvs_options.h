@@ -27,6 +27,36 @@ struct ViewSelectionOptions {
                                        const ViewSelectionOptions& defaults);
 };
 
+// Source views and depth ranges chosen again from a first, coarse photometric pass (run
+// with the pose-selected sources): each reference's estimated points are projected into
+// its pose-ranked candidates and count for a candidate only where that candidate's own
+// first-pass depth agrees (the point is visible there, not occluded, and both estimates
+// hold); a candidate scores the parallax weight times the distance ratio summed over its
+// agreeing points. The depth range becomes the spread of the reference's agreeing points.
+// The full photometric and geometric passes and the filter then use the new choice.
+struct SourceReselectionOptions {
+  bool enabled = true;
+  int first_pass_level = 2;        // pyramid level the first pass stops at (0 = finest)
+  int num_candidates = 40;         // pose-ranked candidates scored per reference
+  int probe_step_px = 2;           // px (first-pass resolution) between probed pixels
+  double max_relative_depth_error = 0.02;  // |z - d_candidate| / d_candidate: agreeing
+  // Parallax weight of an agreeing point: 0 below min_parallax_deg, rising linearly to 1
+  // at full_parallax_deg, 1 up to wide_parallax_deg, exp(-((a - wide) / 10 deg)^2) beyond:
+  // a few degrees already give 1% depth at 0.5 px, wider baselines match worse. (The
+  // planner's w1 * w3, peaking near 25 deg, dropped the 5..10 deg neighbours that match
+  // best: 46.9% of textured pixels kept on a 48-view NY-1 subset against 49.4% before.)
+  double min_parallax_deg = 1.0;   // deg
+  double full_parallax_deg = 4.0;  // deg
+  double wide_parallax_deg = 20.0; // deg
+  double depth_percentile = 0.01;  // range of the agreeing depths: [p, 1 - p] quantiles
+  double depth_range_margin = 0.15;  // relative: [lo / (1 + m), hi * (1 + m)]
+  int min_agreeing_points = 100;   // fewer: the view keeps its pose-based choice and range
+  bool Check() const;
+  Json ToJson() const;
+  static SourceReselectionOptions FromJson(const Json& j, const std::string& context,
+                                           const SourceReselectionOptions& defaults);
+};
+
 // PatchMatch stereo with slanted planes, coarse to fine.
 struct PatchMatchOptions {
   int window_samples = 4;          // samples per side of the matching window
@@ -109,6 +139,7 @@ struct MvsOptions {
                                   // geometric pass, *.refined.bin) maps
   bool write_workspace = true;    // write the COLMAP dense workspace layout
   ViewSelectionOptions view_selection;
+  SourceReselectionOptions reselection;
   PatchMatchOptions patch_match;
   ConsistencyFilterOptions filter;
   FusionOptions fusion;

@@ -86,7 +86,10 @@ Json MvsResult::ToJson() const {
   const double median = per_image.empty() ? 0 : per_image[per_image.size() / 2];
   const double median_geometric =
       per_image_geometric.empty() ? 0 : per_image_geometric[per_image_geometric.size() / 2];
+  j["reselection"] = options.reselection.enabled ? reselection.ToJson() : Json(nullptr);
   j["timings_s"] = {{"view_selection", view_selection_s},
+                    {"first_pass", first_pass_s},
+                    {"reselection", reselection_s},
                     {"patch_match", patch_match_s},
                     {"patch_match_median_per_image", median},
                  {"geometric_pass", geometric_s},
@@ -104,6 +107,9 @@ Json MvsResult::ToJson() const {
     Json e = {{"name", im.name},
               {"sources", im.sources},
               {"depth_range_m", {im.depth_min_m, im.depth_max_m}},
+              {"pose_sources", im.pose_sources},
+              {"pose_depth_range_m", {im.pose_depth_min_m, im.pose_depth_max_m}},
+              {"first_pass_s", im.first_pass.time_s},
               {"pixels", im.patch_match.pixels},
               {"textured", im.patch_match.textured},
               {"estimated", im.patch_match.estimated},
@@ -153,8 +159,9 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   res.width = d.camera.width;
   res.height = d.camera.height;
   auto t = Clock::now();
-  const ViewSelection sel =
-      SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m, o.filter.num_check_views);
+  const SourceReselectionOptions& ro = o.reselection;
+  ViewSelection sel = SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m,
+                                  std::max(o.filter.num_check_views, ro.enabled ? ro.num_candidates : 0));
   res.view_selection_s = Since(t);
   res.depth_range_source = sel.depth_range_source;
   res.views_without_sources = sel.views_without_sources;
@@ -209,16 +216,69 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
     }
   };
 
-  // 1. Depth and normal maps.
-  res.images.resize(n);
-  std::vector<char> has_depth(n, 0);
+  // The PatchMatch sources of view i under `selection` (the first k_src), their images held.
   const int k_src = o.view_selection.num_sources;
+  auto source_views = [&](const ViewSelection& selection, int i,
+                          std::vector<std::shared_ptr<const ViewData>>* held) {
+    std::vector<StereoView> sv;
+    const auto& srcs = selection.sources[i];
+    for (size_t s = 0; s < srcs.size() && static_cast<int>(s) < k_src; ++s) {
+      held->push_back(images.Get(srcs[s].view));
+      sv.push_back({&held->back()->pyramid, d.camera, d.views[srcs[s].view].cam_from_world});
+    }
+    return sv;
+  };
+  res.images.resize(n);
+  for (int i = 0; i < n; ++i) {
+    MvsImageReport& rep = res.images[i];
+    rep.name = d.views[i].name;
+    rep.pose_depth_min_m = sel.depth_min_m[i];
+    rep.pose_depth_max_m = sel.depth_max_m[i];
+    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < k_src; ++s)
+      rep.pose_sources.push_back(d.views[sel.sources[i][s].view].name);
+  }
+
+  // 0. A quick first pass (pose-selected sources, coarse levels only), then the sources and
+  // depth ranges chosen again from its maps.
+  t = Clock::now();
+  if (ro.enabled) {
+    const int first_level = std::min(ro.first_pass_level, levels - 1);
+    std::vector<ImageF32> first(n);
+    Progress progress("mvs first pass", n);
+    for (int i = 0; i < n; ++i) {
+      if (sel.sources[i].empty() || sel.depth_max_m[i] <= 0) {
+        progress.Add();
+        continue;
+      }
+      const auto ref = images.Get(i);
+      std::vector<std::shared_ptr<const ViewData>> held;
+      const std::vector<StereoView> sv = source_views(sel, i, &held);
+      const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
+      first[i] = RunPatchMatch(rv, sv, sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
+                               static_cast<uint64_t>(d.views[i].image_id),
+                               &res.images[i].first_pass, first_level)
+                     .depth;
+      progress.Add();
+    }
+    res.first_pass_s = Since(t);
+    t = Clock::now();
+    sel = ReselectViews(d, sel, first, ro, k_src, o.filter.num_check_views, &res.reselection);
+    res.reselection_s = Since(t);
+    res.views_without_sources = sel.views_without_sources;
+    spdlog::info("mvs: sources chosen again from the first pass: {} views reselected, {} kept "
+                 "their pose choice, {} of {} first-pass points agree with a candidate, {} "
+                 "sources changed",
+                 res.reselection.views_reselected, res.reselection.views_kept,
+                 res.reselection.agreeing, res.reselection.probes, res.reselection.sources_changed);
+  }
+
+  // 1. Depth and normal maps.
+  std::vector<char> has_depth(n, 0);
   t = Clock::now();
   {
     Progress progress("mvs depth maps", n);
     for (int i = 0; i < n; ++i) {
       MvsImageReport& rep = res.images[i];
-      rep.name = d.views[i].name;
       rep.depth_min_m = sel.depth_min_m[i];
       rep.depth_max_m = sel.depth_max_m[i];
       const auto& srcs = sel.sources[i];
@@ -229,13 +289,11 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       }
       const auto ref = images.Get(i);
       std::vector<std::shared_ptr<const ViewData>> held;
-      std::vector<StereoView> sv;
+      const std::vector<StereoView> sv = source_views(sel, i, &held);
       size_t ws = ref->Bytes();
-      for (size_t s = 0; s < srcs.size() && static_cast<int>(s) < k_src; ++s) {
-        held.push_back(images.Get(srcs[s].view));
-        sv.push_back({&held.back()->pyramid, d.camera, d.views[srcs[s].view].cam_from_world});
+      for (size_t s = 0; s < held.size(); ++s) {
         rep.sources.push_back(d.views[srcs[s].view].name);
-        ws += held.back()->Bytes();
+        ws += held[s]->Bytes();
       }
       const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
       const DepthNormalMap m = RunPatchMatch(rv, sv, sel.depth_min_m[i], sel.depth_max_m[i],
@@ -282,12 +340,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       const auto mine = raw.Get(i);
       std::vector<std::shared_ptr<const ViewData>> held;
       std::vector<std::shared_ptr<const Maps>> held_maps;
-      std::vector<StereoView> sv;
+      const std::vector<StereoView> sv = source_views(sel, i, &held);
       std::vector<const ImageF32*> sd;
-      for (size_t s = 0; s < srcs.size() && static_cast<int>(s) < k_src; ++s) {
+      for (size_t s = 0; s < sv.size(); ++s) {
         const int v = srcs[s].view;
-        held.push_back(images.Get(v));
-        sv.push_back({&held.back()->pyramid, d.camera, d.views[v].cam_from_world});
         if (has_depth[v]) {
           held_maps.push_back(raw.Get(v));
           sd.push_back(&held_maps.back()->depth);

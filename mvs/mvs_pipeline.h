@@ -1,4 +1,5 @@
-// The whole built-in MVS on a render folder: source-view selection from the poses,
+// The whole built-in MVS on a render folder: source-view selection from the poses, a quick
+// coarse first pass whose maps choose the sources and depth ranges again (occlusion-aware),
 // PatchMatch depth and normal maps, geometric-consistency filtering, fusion, and the outputs
 // (fused.ply, depth/ and normal/ PFMs, the COLMAP dense workspace, mvs.json).
 #pragma once
@@ -12,6 +13,7 @@
 #include "mvs/depth_metrics.h"
 #include "mvs/mvs_options.h"
 #include "mvs/patch_match.h"
+#include "mvs/view_selection.h"
 
 namespace offsite {
 
@@ -19,6 +21,9 @@ struct MvsImageReport {
   std::string name;
   std::vector<std::string> sources;   // PatchMatch sources, best first
   double depth_min_m = 0, depth_max_m = 0;
+  std::vector<std::string> pose_sources;  // as chosen from the poses (the first pass's)
+  double pose_depth_min_m = 0, pose_depth_max_m = 0;
+  PatchMatchStats first_pass;         // the coarse first pass (pixels 0 when it did not run)
   PatchMatchStats patch_match;
   PatchMatchStats geometric;          // the geometric pass (pixels 0 when it did not run)
   FilterStats filter;
@@ -35,6 +40,7 @@ struct MvsResult {
   int num_views = 0;
   std::string depth_range_source;
   int views_without_sources = 0;
+  ReselectionStats reselection;       // sources chosen again from the first pass
   std::vector<MvsImageReport> images;
   size_t pixels = 0, pixels_estimated = 0, pixels_kept = 0;
   size_t fused_points = 0, fusion_clusters = 0, fusion_dropped_few_views = 0;
@@ -42,7 +48,7 @@ struct MvsResult {
   bool uses_avx2 = false;
   int threads = 0;
   // Timings (wall seconds) and process CPU seconds.
-  double view_selection_s = 0, patch_match_s = 0, geometric_s = 0, filter_s = 0, fusion_s = 0, write_s = 0,
+  double view_selection_s = 0, first_pass_s = 0, reselection_s = 0, patch_match_s = 0, geometric_s = 0, filter_s = 0, fusion_s = 0, write_s = 0,
          total_s = 0, cpu_s = 0;
   double peak_rss_mb = 0;
   std::optional<DepthAccuracy> raw_accuracy, filtered_accuracy;  // over all images

@@ -621,11 +621,13 @@ void Sweeps(const LevelSolver& solver, LevelState* state, int rng_level, int sca
 
 DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView>& sources,
                              double depth_min_m, double depth_max_m, const PatchMatchOptions& o,
-                             uint64_t image_key, PatchMatchStats* stats) {
+                             uint64_t image_key, PatchMatchStats* stats, int output_level) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
   const PassSetup setup(sources, depth_min_m, depth_max_m, o);
   const int levels = static_cast<int>(ref.image->levels.size());
+  OFFSITE_CHECK(output_level >= 0 && output_level < levels, "output level {} of {} levels",
+                output_level, levels);
   for (const auto& s : sources)
     OFFSITE_CHECK(static_cast<int>(s.image->levels.size()) >= levels, "source pyramid too short");
   PatchMatchOptions opt = o;
@@ -640,7 +642,7 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
   size_t textured_finest = 0;
   LevelState state, coarse;
   LevelCamera coarse_cam;
-  for (int level = levels - 1; level >= 0; --level) {
+  for (int level = levels - 1; level >= output_level; --level) {
     const ImageF32& img = ref.image->levels[level];
     const LevelCamera cam = MakeLevelCamera(ref.camera, img.width, img.height);
     LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
@@ -654,7 +656,7 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
       solver.RandomInit(&state, &evals, &textured);
     else
       solver.Upsample(coarse, coarse_cam, &state, &evals, &textured);
-    if (level == 0) textured_finest = textured;
+    if (level == output_level) textured_finest = textured;
     const int iterations = coarsest ? o.coarse_iterations : (level == 0 ? o.finest_iterations : o.fine_iterations);
     Sweeps(solver, &state, level, level, iterations, coarsest,
            level > 0 || o.finest_far_propagation, o, &evals);
@@ -662,7 +664,8 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
     coarse_cam = cam;
   }
 
-  DepthNormalMap out = MakeOutput(coarse, textured_finest, o.max_cost, levels, evals, t0, cpu0, stats);
+  DepthNormalMap out = MakeOutput(coarse, textured_finest, o.max_cost, levels - output_level,
+                                  evals, t0, cpu0, stats);
   return out;
 }
 

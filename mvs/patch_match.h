@@ -60,11 +60,12 @@ struct PatchMatchStats {
 double ProcessCpuSeconds();
 
 // Depth and normal map of `ref` from `sources` (at least one), with depths searched in
-// [depth_min_m, depth_max_m] (grown by options.depth_range_margin).
+// [depth_min_m, depth_max_m] (grown by options.depth_range_margin). The levels below
+// `output_level` are skipped: the map has that pyramid level's size (a quick first pass).
 DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView>& sources,
                              double depth_min_m, double depth_max_m,
                              const PatchMatchOptions& options, uint64_t image_key,
-                             PatchMatchStats* stats = nullptr);
+                             PatchMatchStats* stats = nullptr, int output_level = 0);
 
 // The geometric pass (COLMAP's geom_consistency): `ref`'s photometric map
 // (initial_depth, initial_normal; depth 0 = none, a random start there) refined at the

@@ -246,3 +246,172 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
 }
 
 }  // namespace offsite
+
+namespace offsite {
+
+Json ReselectionStats::ToJson() const {
+  return Json{{"views_reselected", views_reselected},
+              {"views_kept_pose_choice", views_kept},
+              {"views_filled_from_poses", views_filled},
+              {"probes", probes},
+              {"agreeing_probes", agreeing},
+              {"sources_changed", sources_changed}};
+}
+
+ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
+                            const std::vector<ImageF32>& depths,
+                            const SourceReselectionOptions& o, int num_sources,
+                            int keep_at_least, ReselectionStats* stats) {
+  OFFSITE_CHECK(o.Check(), "invalid SourceReselectionOptions");
+  const size_t n = d.views.size();
+  OFFSITE_CHECK(depths.size() == n && pose.sources.size() == n, "{} depth maps for {} views",
+                depths.size(), n);
+  OFFSITE_CHECK(num_sources >= 1, "num_sources {} < 1", num_sources);
+  const size_t keep = static_cast<size_t>(std::max(num_sources, keep_at_least));
+  // The camera of each map: the dataset camera scaled to the map's size.
+  auto map_camera = [&](const ImageF32& m) {
+    PinholeCamera c = d.camera;
+    const double sx = static_cast<double>(m.width) / d.camera.width;
+    const double sy = static_cast<double>(m.height) / d.camera.height;
+    c.width = m.width;
+    c.height = m.height;
+    c.fx *= sx;
+    c.cx *= sx;
+    c.fy *= sy;
+    c.cy *= sy;
+    return c;
+  };
+  ViewSelection sel = pose;
+  std::vector<ReselectionStats> per(n);
+  const double min_alpha = DegToRad(o.min_parallax_deg);
+  const double full_alpha = DegToRad(o.full_parallax_deg), wide_alpha = DegToRad(o.wide_parallax_deg);
+  const double falloff = DegToRad(10.0);
+  auto weight = [&](double alpha) {
+    if (alpha < full_alpha) return (alpha - min_alpha) / (full_alpha - min_alpha);
+    if (alpha <= wide_alpha) return 1.0;
+    const double t = (alpha - wide_alpha) / falloff;
+    return std::exp(-t * t);
+  };
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    ReselectionStats& st = per[i];
+    const ImageF32& mi = depths[i];
+    const auto& pose_src = pose.sources[i];
+    auto keep_pose = [&] {
+      ++st.views_kept;
+      if (sel.sources[i].size() > keep) sel.sources[i].resize(keep);
+    };
+    if (mi.data.empty() || pose_src.empty()) return keep_pose();
+    OFFSITE_CHECK(mi.channels == 1, "first-pass depth map of {} has {} channels",
+                  d.views[i].name, mi.channels);
+    const PinholeCamera ci = map_camera(mi);
+    const Eigen::Isometry3d world_from_i = d.views[i].cam_from_world.inverse();
+    const Eigen::Vector3d centre_i = d.views[i].Center();
+    struct Candidate {
+      int view = -1;
+      const ImageF32* depth = nullptr;
+      PinholeCamera camera;
+      Eigen::Isometry3d from_world;
+      Eigen::Vector3d centre;
+      double score = 0;
+      size_t agreeing = 0;
+      std::vector<double> parallax;
+    };
+    std::vector<Candidate> cands;
+    for (size_t k = 0; k < pose_src.size() && static_cast<int>(k) < o.num_candidates; ++k) {
+      const int j = pose_src[k].view;
+      if (depths[j].data.empty()) continue;
+      Candidate c;
+      c.view = j;
+      c.depth = &depths[j];
+      c.camera = map_camera(depths[j]);
+      c.from_world = d.views[j].cam_from_world;
+      c.centre = d.views[j].Center();
+      cands.push_back(std::move(c));
+    }
+    std::vector<double> agreeing_depths;
+    const int step = o.probe_step_px;
+    for (int y = step / 2; y < mi.height; y += step)
+      for (int x = step / 2; x < mi.width; x += step) {
+        const float z = mi.At(x, y);
+        if (!(z > 0)) continue;
+        ++st.probes;
+        const Eigen::Vector3d p =
+            world_from_i * (ci.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
+        const Eigen::Vector3d to_i = centre_i - p;
+        bool agreed = false;
+        for (Candidate& c : cands) {
+          const Eigen::Vector3d q = c.from_world * p;
+          if (!(q.z() > 0)) continue;
+          const Eigen::Vector2d uv = c.camera.Project(q);
+          if (!c.camera.InImage(uv)) continue;
+          const float dj = c.depth->At(static_cast<int>(uv.x()), static_cast<int>(uv.y()));
+          // Agreement: the candidate sees this very surface (no occluder in front of it,
+          // not farther either) and both estimates hold.
+          if (!(dj > 0) || std::abs(q.z() - dj) > o.max_relative_depth_error * dj) continue;
+          const Eigen::Vector3d to_j = c.centre - p;
+          const double da = to_i.norm(), db = to_j.norm();
+          if (!(da > 0 && db > 0)) continue;
+          const double alpha = std::acos(std::clamp(to_i.dot(to_j) / (da * db), -1.0, 1.0));
+          if (alpha < min_alpha) continue;
+          agreed = true;
+          ++c.agreeing;
+          c.parallax.push_back(alpha);
+          c.score += weight(alpha) * std::min(da, db) / std::max(da, db);
+        }
+        if (agreed) agreeing_depths.push_back(z);
+      }
+    st.agreeing = agreeing_depths.size();
+    if (static_cast<int>(agreeing_depths.size()) < o.min_agreeing_points) return keep_pose();
+    ++st.views_reselected;
+    const double lo = Percentile(agreeing_depths, o.depth_percentile);
+    const double hi = Percentile(agreeing_depths, 1 - o.depth_percentile);
+    sel.depth_min_m[i] = lo / (1 + o.depth_range_margin);
+    sel.depth_max_m[i] = std::max(hi * (1 + o.depth_range_margin), 1.01 * sel.depth_min_m[i]);
+    std::vector<SourceView> chosen;
+    for (const Candidate& c : cands) {
+      if (!(c.score > 0)) continue;
+      SourceView s;
+      s.view = c.view;
+      s.score = c.score / st.probes;
+      s.shared_fraction = static_cast<double>(c.agreeing) / st.probes;
+      s.median_parallax_deg = RadToDeg(Percentile(c.parallax, 0.5));
+      chosen.push_back(s);
+    }
+    std::sort(chosen.begin(), chosen.end(), [](const SourceView& a, const SourceView& b) {
+      return a.score != b.score ? a.score > b.score : a.view < b.view;
+    });
+    if (static_cast<int>(chosen.size()) < num_sources) {
+      // Too few candidates agree anywhere: the rest of the PatchMatch sources pose-ranked.
+      ++st.views_filled;
+      for (const SourceView& s : pose_src) {
+        if (static_cast<int>(chosen.size()) >= num_sources) break;
+        if (std::none_of(chosen.begin(), chosen.end(), [&](const SourceView& c) { return c.view == s.view; }))
+          chosen.push_back(s);
+      }
+    }
+    if (chosen.size() > keep) chosen.resize(keep);
+    for (size_t k = 0; k < chosen.size() && static_cast<int>(k) < num_sources; ++k) {
+      bool was = false;
+      for (size_t m = 0; m < pose_src.size() && static_cast<int>(m) < num_sources; ++m)
+        was = was || pose_src[m].view == chosen[k].view;
+      st.sources_changed += !was;
+    }
+    sel.sources[i] = std::move(chosen);
+  });
+  ReselectionStats total;
+  for (const ReselectionStats& s : per) {
+    total.views_reselected += s.views_reselected;
+    total.views_kept += s.views_kept;
+    total.views_filled += s.views_filled;
+    total.probes += s.probes;
+    total.agreeing += s.agreeing;
+    total.sources_changed += s.sources_changed;
+  }
+  sel.views_without_sources = 0;
+  for (size_t i = 0; i < n; ++i)
+    if (sel.sources[i].empty()) ++sel.views_without_sources;
+  if (stats) *stats = total;
+  return sel;
+}
+
+}  // namespace offsite

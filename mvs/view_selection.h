@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "core/image.h"
+#include "core/json_io.h"
 #include "mvs/mvs_dataset.h"
 #include "mvs/mvs_options.h"
 
@@ -37,6 +39,26 @@ struct ViewSelection {
 // checks against more views than PatchMatch matches with).
 ViewSelection SelectViews(const MvsDataset& dataset, const ViewSelectionOptions& options,
                           double depth_min_m = 0, double depth_max_m = 0, int keep_at_least = 0);
+
+struct ReselectionStats {
+  int views_reselected = 0;   // new sources and depth range from the first-pass maps
+  int views_kept = 0;         // too few agreeing points (or no first-pass map): pose choice kept
+  int views_filled = 0;       // fewer agreeing candidates than num_sources: the rest pose-ranked
+  size_t probes = 0;          // first-pass estimates probed, over all views
+  size_t agreeing = 0;        // of those, agreeing with at least one candidate's map
+  size_t sources_changed = 0;  // PatchMatch sources that were not among the pose-based ones
+  Json ToJson() const;
+};
+
+// Sources and depth ranges chosen again from first-pass depth maps (see
+// SourceReselectionOptions): `depths[i]` is view i's first-pass depth map at any resolution
+// of the dataset camera's aspect (0 = no estimate; an empty image = no map), `pose` the
+// selection that pass used, its sources being the candidates (the first num_candidates).
+// Keeps the best max(num_sources, keep_at_least) sources per view.
+ViewSelection ReselectViews(const MvsDataset& dataset, const ViewSelection& pose,
+                            const std::vector<ImageF32>& depths,
+                            const SourceReselectionOptions& options, int num_sources,
+                            int keep_at_least, ReselectionStats* stats = nullptr);
 
 // The reconstructability parallax weight w1(alpha) * w3(alpha) (k1 = 32, a1 = pi/16,
 // k3 = 8, a3 = pi/4), in [0, 1].

@@ -1,4 +1,5 @@
-// Source-view selection and depth ranges from the poses, and the strict options.
+// Source-view selection and depth ranges from the poses and again from first-pass depth
+// maps, and the strict options.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -85,6 +86,105 @@ TEST(ViewSelection, SourcesAndDepthRangesOnTheSyntheticGrid) {
   EXPECT_DOUBLE_EQ(sel3.depth_min_m[0], 10);
 }
 
+// Three oblique views (pitch -60 deg, facing north) 10 m apart over the ground z = 0: the
+// reference R (view 0) in the middle, the other two east and west of it, mirroring each
+// other about R, so that the poses score them alike.
+MvsDataset ThreeViewDataset() {
+  MvsDataset d;
+  d.dir = "three-views";
+  d.camera.width = d.native_camera.width = 64;
+  d.camera.height = d.native_camera.height = 48;
+  d.camera.fx = d.camera.fy = 50;
+  d.camera.cx = 32;
+  d.camera.cy = 24;
+  d.native_camera = d.camera;
+  const double xs[3] = {0, 10, -10};
+  for (int i = 0; i < 3; ++i) {
+    MvsView v;
+    v.index = i;
+    v.image_id = i + 1;
+    v.name = "0000" + std::to_string(i) + ".png";
+    v.stem = "0000" + std::to_string(i);
+    v.cam_from_world = WorldFromCam(Eigen::Vector3d(xs[i], -29, 50), 0, DegToRad(-60)).inverse();
+    d.views.push_back(v);
+  }
+  return d;
+}
+
+// Depth along the optical axis of the ground z = 0 at every pixel of view v, times `scale`
+// (scale < 1: something nearer hides the ground).
+ImageF32 GroundDepth(const MvsDataset& d, const MvsView& v, float scale) {
+  ImageF32 m(d.camera.width, d.camera.height, 1, 0.f);
+  const Eigen::Vector3d c = v.Center();
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      const Eigen::Vector3d r = d.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5));
+      const double dz = (v.WorldFromCamRotation() * r).z();
+      if (dz < -1e-6) m.At(x, y) = scale * static_cast<float>(-c.z() / dz);
+    }
+  return m;
+}
+
+TEST(ViewSelection, ReselectionDropsAnOccludedSourceAndTightensTheRange) {
+  const MvsDataset d = ThreeViewDataset();
+  ViewSelectionOptions vo;
+  vo.num_sources = 1;
+  const ViewSelection pose = SelectViews(d, vo, 5, 500, 2);
+  ASSERT_EQ(pose.sources[0].size(), 2u);
+  // The poses alone cannot tell the two apart; the one they rank first, A, is the one that
+  // sees an occluder (at half the ground's distance) everywhere, B sees the ground.
+  EXPECT_NEAR(pose.sources[0][0].score, pose.sources[0][1].score, 1e-9);
+  const int a = pose.sources[0][0].view, b = pose.sources[0][1].view;
+  ASSERT_EQ(a + b, 3);
+  std::vector<ImageF32> maps(3);
+  maps[0] = GroundDepth(d, d.views[0], 1);
+  maps[a] = GroundDepth(d, d.views[a], 0.5f);
+  maps[b] = GroundDepth(d, d.views[b], 1);
+  // R's map has gross outliers at every 7th pixel (3 m and 400 m), which agree with no one.
+  float lo = 1e30f, hi = 0;
+  for (size_t k = 0; k < maps[0].data.size(); ++k) {
+    float& z = maps[0].data[k];
+    if (!(z > 0)) continue;
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+    if (k % 7 == 0) z = (k % 14 == 0) ? 3.f : 400.f;
+  }
+  SourceReselectionOptions ro;
+  ro.depth_percentile = 0;
+  ro.depth_range_margin = 0.05;
+  ReselectionStats st;
+  const ViewSelection sel = ReselectViews(d, pose, maps, ro, 1, 2, &st);
+  ASSERT_FALSE(sel.sources[0].empty());
+  EXPECT_EQ(sel.sources[0][0].view, b) << "B, which sees the ground R sees";
+  for (const SourceView& s : sel.sources[0]) EXPECT_NE(s.view, a) << "A is occluded";
+  EXPECT_GT(sel.sources[0][0].shared_fraction, 0.5);
+  EXPECT_GT(sel.sources[0][0].median_parallax_deg, 5.0);
+  // The range holds the true ground depths of R and is far tighter than the outliers'.
+  EXPECT_LE(sel.depth_min_m[0], lo);
+  EXPECT_GE(sel.depth_max_m[0], hi);
+  EXPECT_GT(sel.depth_min_m[0], 0.9 * lo);
+  EXPECT_LT(sel.depth_max_m[0], 1.1 * hi);
+  EXPECT_LT(sel.depth_max_m[0] / sel.depth_min_m[0], pose.depth_max_m[0] / pose.depth_min_m[0] / 10);
+  // B keeps R (it agrees; A is occluded); A's points agree with no one: it keeps its pose
+  // choice and range. Only R's source changed.
+  EXPECT_EQ(sel.sources[b][0].view, 0);
+  for (const SourceView& s : sel.sources[b]) EXPECT_NE(s.view, a);
+  EXPECT_EQ(st.sources_changed, 1u);
+  EXPECT_EQ(st.views_reselected, 2);
+  EXPECT_EQ(st.views_kept, 1);
+  EXPECT_EQ(sel.depth_min_m[a], pose.depth_min_m[a]);
+  EXPECT_EQ(sel.sources[a][0].view, pose.sources[a][0].view);
+
+  // A view without a first-pass map keeps its pose choice and range, and is no candidate.
+  maps[b] = ImageF32();
+  const ViewSelection sel2 = ReselectViews(d, pose, maps, ro, 1, 2, &st);
+  EXPECT_EQ(sel2.depth_min_m[b], pose.depth_min_m[b]);
+  ASSERT_EQ(sel2.sources[b].size(), pose.sources[b].size());
+  EXPECT_EQ(sel2.sources[b][0].view, pose.sources[b][0].view);
+  EXPECT_EQ(st.views_kept, 3) << "R now has no agreeing candidate either";
+  EXPECT_EQ(sel2.depth_min_m[0], pose.depth_min_m[0]);
+}
+
 TEST(MvsOptions, StrictJsonAndRoundTrip) {
   MvsOptions o;
   o.max_image_size_px = 800;
@@ -115,6 +215,20 @@ TEST(MvsOptions, StrictJsonAndRoundTrip) {
   EXPECT_THROW(MvsOptions::FromJson(Json::parse(R"({"patch_match": {"geometric_max_error_px": 0}})"),
                                     "x", MvsOptions()),
                Error);
+  // The reselection's options.
+  MvsOptions r;
+  r.reselection.enabled = false;
+  r.reselection.first_pass_level = 1;
+  r.reselection.num_candidates = 17;
+  r.reselection.depth_percentile = 0.05;
+  EXPECT_EQ(MvsOptions::FromJson(r.ToJson(), "x", MvsOptions()).ToJson(), r.ToJson());
+  for (const char* bad : {R"({"reselection": {"first_pass_level": -1}})",
+                          R"({"reselection": {"num_candidates": 0}})",
+                          R"({"reselection": {"depth_percentile": 0.5}})",
+                          R"({"reselection": {"max_relative_depth_error": 0}})",
+                          R"({"reselection": {"probe_step_px": 0}})",
+                          R"({"reselection": {"candidates": 3}})"})
+    EXPECT_THROW(MvsOptions::FromJson(Json::parse(bad), "x", MvsOptions()), Error) << bad;
 }
 
 TEST(MvsDataset, ScaledCameraKeepsTheFieldOfView) {
