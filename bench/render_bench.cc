@@ -9,6 +9,8 @@
 //                            [--pipeline 0|1 (default: the dataset writer's, 1)]
 #include <spdlog/spdlog.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -27,6 +29,14 @@
 
 using namespace offsite;
 using Clock = std::chrono::steady_clock;
+
+// Process CPU seconds (all threads, llvmpipe's included): less disturbed than wall time by
+// other work on the machine.
+static double ProcessCpuS() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 static double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -62,6 +72,7 @@ int main(int argc, char** argv) {
   std::string scene_name = "NY-1", sizes = "6000x4000,1500x1000", plan_dir, out_dir = "/tmp/offsite_render_bench";
   int num_views = 8, msaa = RenderOptions{}.msaa_samples;  // as `offsite render`
   bool dataset = true, pipeline = DatasetOptions{}.pipeline;
+  bool world_texture = RenderOptions{}.world_texture;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
     else if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];
@@ -71,6 +82,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--msaa")) msaa = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--dataset")) dataset = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--pipeline")) pipeline = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--world-texture")) world_texture = std::atoi(argv[i + 1]) != 0;
   }
   spdlog::set_level(spdlog::level::warn);
   const Scene scene = LoadScene(scene_name);
@@ -85,6 +97,7 @@ int main(int argc, char** argv) {
               scene.mesh.num_triangles(), views.size(), msaa);
   RenderOptions ro;
   ro.msaa_samples = msaa;
+  ro.world_texture = world_texture;
   std::filesystem::create_directories(out_dir);
 
   size_t pos = 0;
@@ -101,11 +114,13 @@ int main(int argc, char** argv) {
     renderer.SetMesh(scene.mesh);
     RenderedImage im;
     renderer.Render(cam, views[0].WorldFromCam(), &im);  // warm-up: shader JIT, buffers
-    std::vector<double> render_s, readback_s, png_s, depth_s, total_s;
+    std::vector<double> render_s, readback_s, png_s, depth_s, total_s, render_cpu_s;
     double png_bytes = 0;
     std::string png;  // storage reused, as the dataset writer does
     for (const View& v : views) {
+      const double cpu0 = ProcessCpuS();
       renderer.Render(cam, v.WorldFromCam(), &im);
+      render_cpu_s.push_back(ProcessCpuS() - cpu0);
       auto t0 = Clock::now();
       EncodePng(im.color, PngOptions(), &png);
       const double encode = Since(t0);
@@ -125,11 +140,12 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "%s (%d tile%s): median render %.3f s, readback %.3f s, PNG encode %.3f s "
-        "(%.1f MB, %.2f bytes/px), depth write %.3f s; sum %.3f s per image\n",
+        "(%.1f MB, %.2f bytes/px), depth write %.3f s; sum %.3f s per image; render + "
+        "readback %.3f CPU s\n",
         size.c_str(), im.timings.tiles, im.timings.tiles > 1 ? "s" : "", Median(render_s),
         Median(readback_s), Median(png_s), png_bytes / views.size() / 1e6,
         png_bytes / views.size() / (static_cast<double>(cam.width) * cam.height), Median(depth_s),
-        Median(total_s));
+        Median(total_s), Median(render_cpu_s));
 
     if (!dataset) continue;
     // As `offsite render` runs it: encoding of image i behind rendering of image i + 1.
@@ -137,10 +153,13 @@ int main(int argc, char** argv) {
     dopt.resume = false;
     dopt.pipeline = pipeline;
     const std::string dir = out_dir + "/dataset_" + size;
+    const double cpu0 = ProcessCpuS();
     const DatasetResult r = RenderDataset(scene.mesh, views, co, ro, dopt, dir);
-    std::printf("%s dataset (%s, PNG + PFM): %.3f s wall per image (setup %.2f s)\n",
+    const double cpu_s = ProcessCpuS() - cpu0;
+    std::printf("%s dataset (%s, PNG + PFM): %.3f s wall per image (setup %.2f s); %.3f CPU s "
+                "per image (setup included)\n",
                 size.c_str(), pipeline ? "pipelined" : "not pipelined",
-                (r.total_s - r.setup_s) / r.num_rendered, r.setup_s);
+                (r.total_s - r.setup_s) / r.num_rendered, r.setup_s, cpu_s / r.num_rendered);
     std::fflush(stdout);
   }
   return 0;

@@ -29,6 +29,12 @@ struct vec3 {
   vec3& operator*=(float s) { x *= s; y *= s; z *= s; return *this; }
 };
 
+struct vec4 {
+  float x = 0, y = 0, z = 0, w = 0;
+  vec4() = default;
+  vec4(float x_, float y_, float z_, float w_) : x(x_), y(y_), z(z_), w(w_) {}
+};
+
 inline vec3 operator+(vec3 a, vec3 b) { return vec3(a.x + b.x, a.y + b.y, a.z + b.z); }
 inline vec3 operator-(vec3 a, vec3 b) { return vec3(a.x - b.x, a.y - b.y, a.z - b.z); }
 inline vec3 operator*(vec3 a, vec3 b) { return vec3(a.x * b.x, a.y * b.y, a.z * b.z); }

@@ -94,7 +94,12 @@ vec4 ClipFromCam(vec3 pc) {
 }
 )GLSL";
 
+// Which variant a mesh program is: IMAGE_TEXTURE, WORLD_TEXTURE and LIGHTING are 0 or 1.
+// With the world texture, what it needs of a face (WtFace) is worked out per vertex and
+// passed flat; so is the normal, turned to the side the camera sees (the same at every
+// vertex of a plane, so the provoking vertex's is the face's).
 const char* const kMeshVs = R"GLSL(
+#define FACE_TEXTURE (WORLD_TEXTURE != 0 && IMAGE_TEXTURE == 0)
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_albedo;
@@ -106,6 +111,9 @@ out vec3 v_albedo;
 out vec2 v_uv;
 flat out vec3 v_normal;
 flat out ivec2 v_label_building;
+#if FACE_TEXTURE
+flat out WtFace v_face;
+#endif
 invariant gl_Position;  // the depth pre-pass and the colour pass must agree bit for bit
 void main() {
   vec3 pc = u_cam_from_world * (a_position - u_cam_position);
@@ -113,19 +121,28 @@ void main() {
   v_depth = pc.z;
   v_albedo = a_albedo;
   v_uv = a_uv;
-  v_normal = a_normal;
+  vec3 n = a_normal;
+  if (dot(n, u_cam_position - a_position) < 0.0) n = -n;
+  v_normal = n;
   v_label_building = a_label_building;
+#if FACE_TEXTURE
+  v_face = WtFaceOf(n, a_label_building.x, a_label_building.y);
+#endif
   gl_Position = ClipFromCam(pc);
 }
 )GLSL";
 
 const char* const kMeshColorFs = R"GLSL(
+#define FACE_TEXTURE (WORLD_TEXTURE != 0 && IMAGE_TEXTURE == 0)
 in vec3 v_world;
 in float v_depth;
 in vec3 v_albedo;
 in vec2 v_uv;
 flat in vec3 v_normal;
 flat in ivec2 v_label_building;
+#if FACE_TEXTURE
+flat in WtFace v_face;
+#endif
 uniform sampler2D u_texture;
 uniform vec3 u_sun_dir;
 uniform float u_sun;
@@ -137,7 +154,6 @@ layout(location = 0) out vec4 o_color;
 void main() {
   vec3 to_cam = u_cam_position - v_world;
   vec3 n = v_normal;
-  if (dot(n, to_cam) < 0.0) n = -n;
   vec3 albedo = v_albedo;
 #if IMAGE_TEXTURE
   vec3 t = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
@@ -145,8 +161,8 @@ void main() {
 #elif WORLD_TEXTURE
   float cos_incidence = abs(dot(n, to_cam)) / max(length(to_cam), 1e-9);
   float footprint_m = v_depth * u_inv_focal_px / max(cos_incidence, 0.25);
-  albedo = WtAlbedo(v_world, n, v_label_building.x, v_label_building.y, albedo, footprint_m,
-                    u_texture_scale, u_texture_contrast);
+  albedo = WtFaceAlbedo(v_world, v_face, v_label_building.x, albedo, footprint_m,
+                        u_texture_scale, u_texture_contrast);
 #endif
 #if LIGHTING
   vec3 c = WtShade(albedo, n, u_sun_dir, u_sun, u_ambient);
@@ -544,7 +560,7 @@ struct Renderer::Impl {
     const std::string head = std::string("#version 450 core\n") + defines + kCameraGlsl;
     const std::string texture = WorldTextureGlsl();
     GLuint p = gl.CreateProgram();
-    std::vector<GLuint> shaders = {Compile(GL_VERTEX_SHADER, head + vs, name),
+    std::vector<GLuint> shaders = {Compile(GL_VERTEX_SHADER, head + texture + "\n" + vs, name),
                                    Compile(GL_FRAGMENT_SHADER, head + texture + "\n" + fs, name)};
     if (!gs.empty()) shaders.push_back(Compile(GL_GEOMETRY_SHADER, head + gs, name));
     for (GLuint s : shaders) gl.AttachShader(p, s);
@@ -563,14 +579,17 @@ struct Renderer::Impl {
     return p;
   }
 
+  static std::string MeshDefines(bool image_texture, bool world_texture, bool lighting) {
+    return fmt::format("#define IMAGE_TEXTURE {}\n#define WORLD_TEXTURE {}\n#define LIGHTING {}\n",
+                       image_texture ? 1 : 0, world_texture ? 1 : 0, lighting ? 1 : 0);
+  }
+
   GLuint ColorProgram(bool image_texture, bool world_texture, bool lighting) {
     const int key = (image_texture ? 1 : 0) | (world_texture ? 2 : 0) | (lighting ? 4 : 0);
     auto it = color_programs.find(key);
     if (it != color_programs.end()) return it->second;
-    const std::string defines = fmt::format(
-        "#define IMAGE_TEXTURE {}\n#define WORLD_TEXTURE {}\n#define LIGHTING {}\n",
-        image_texture ? 1 : 0, world_texture ? 1 : 0, lighting ? 1 : 0);
-    const GLuint p = Link("mesh colour", kMeshVs, kMeshColorFs, "", defines);
+    const GLuint p = Link("mesh colour", kMeshVs, kMeshColorFs, "",
+                          MeshDefines(image_texture, world_texture, lighting));
     gl.UseProgram(p);
     gl.Uniform1i(gl.GetUniformLocation(p, "u_texture"), 0);
     color_programs[key] = p;
@@ -676,7 +695,8 @@ Renderer::Renderer(const RenderOptions& options) : options_(options) {
                   "msaa_samples {} exceeds the GL limit {}", options.msaa_samples,
                   m.context.max_samples());
   m.ColorProgram(false, options.world_texture, options.lighting);
-  m.prepass_program = m.Link("depth pre-pass", kMeshVs, kPrepassFs);
+  m.prepass_program =
+      m.Link("depth pre-pass", kMeshVs, kPrepassFs, "", Impl::MeshDefines(false, false, false));
   m.point_program = m.Link("overlay points", kOverlayVs, kOverlayFs, kPointGs);
   m.line_program = m.Link("overlay lines", kOverlayVs, kOverlayFs, kLineGs);
   gl.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);

@@ -1,7 +1,7 @@
 // The world-space procedural texture and the shading, written once in the common subset of
 // GLSL 4.50 and C++17 (see render/glsl_compat.h). world_texture.cc compiles this text as
 // C++ (the CPU twin) and also stringizes it into the fragment shader, so both run the same
-// function. Rules for this file: no swizzles beyond .x/.y/.z, no out parameters, no arrays,
+// function. Rules for this file: no swizzles beyond .x/.y/.z/.w, no out parameters, no arrays,
 // float literals with an f suffix, unsigned literals with a u suffix, balanced parentheses,
 // and no preprocessor lines (the text becomes one macro argument).
 //
@@ -35,12 +35,14 @@ float WtLattice(int x, int y, int seed) {
 }
 
 // Value noise in [0, 1] on the unit lattice, smooth (cubic fade) between lattice points.
-float WtValueNoise(float px, float py, int seed) {
+// `seed_hash` is uint(seed) * 0xcb1ab31fu (the caller steps it from octave to octave).
+float WtValueNoise(float px, float py, uint seed_hash) {
   float fx = floor(px);
   float fy = floor(py);
   uint hx = uint(int(fx)) * 0x8da6b343u;
-  uint hy = (uint(int(fy)) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu);
-  uint hy1 = ((uint(int(fy)) + 1u) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu);
+  uint hy0 = uint(int(fy)) * 0xd8163841u;
+  uint hy = hy0 ^ seed_hash;
+  uint hy1 = (hy0 + 0xd8163841u) ^ seed_hash;  // (y + 1) * k, one multiplication fewer
   float tx = px - fx;
   float ty = py - fy;
   float ux = tx * tx * (3.0f - 2.0f * tx);
@@ -56,13 +58,9 @@ float WtValueNoise(float px, float py, int seed) {
 // octaves never line up.
 const float kWtLacunarity = 2.6f;
 
-// Octaves of value noise with wavelengths from coarsest_m shrinking by kWtLacunarity down to
-// finest_m, each octave's amplitude `gain` times the previous one. An octave fades out
-// between four and two pixel footprints; finer ones are not evaluated. Normalised by all
-// octaves down to finest_m (so fading only removes detail, as a mip-map does): standard
-// deviation about 0.17 with every octave present; mean 0.
-float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, float footprint_m,
-            int seed) {
+// The normalisation of WtFbm: the root sum of squared amplitudes of all octaves from
+// coarsest_m down to finest_m (a constant of the face, so computed once per vertex).
+float WtFbmNorm(float coarsest_m, float finest_m, float gain) {
   float total_sq = 0.0f;
   float amp = 1.0f;
   float wl = coarsest_m;
@@ -72,20 +70,32 @@ float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, fl
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;
   }
+  return sqrt(max(total_sq, 1e-12f));
+}
+
+// Octaves of value noise with wavelengths from coarsest_m shrinking by kWtLacunarity down to
+// finest_m, each octave's amplitude `gain` times the previous one. An octave fades out
+// between four and two pixel footprints; finer ones are not evaluated. Divided by `norm`,
+// WtFbmNorm of the same octaves (so fading only removes detail, as a mip-map does):
+// standard deviation about 0.17 with every octave present; mean 0.
+float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, float norm,
+            float footprint_m, int seed) {
   float sum = 0.0f;
-  amp = 1.0f;
-  wl = coarsest_m;
+  float amp = 1.0f;
+  float wl = coarsest_m;
   float freq = 1.0f / coarsest_m;
   float fade = 0.5f / footprint_m;
+  uint seed_hash = uint(seed) * 0xcb1ab31fu;  // octave i: uint(seed + 101 i) * 0xcb1ab31fu
   for (int i = 0; i < 16; ++i) {
     float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
     if (wl < finest_m || w <= 0.0f) break;
-    sum += amp * w * (WtValueNoise(px * freq, py * freq, seed + 101 * i) - 0.5f);
+    sum += amp * w * (WtValueNoise(px * freq, py * freq, seed_hash) - 0.5f);
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;
     freq *= kWtLacunarity;
+    seed_hash += 101u * 0xcb1ab31fu;
   }
-  return sum / sqrt(max(total_sq, 1e-12f));
+  return sum / norm;
 }
 
 // Integral over [0, x] of the indicator of lines of width w (cell units) at [k, k + w).
@@ -110,16 +120,6 @@ float WtCellWeight(float cell_m, float footprint_m) {
   return clamp(cell_m / (2.0f * footprint_m) - 1.0f, 0.0f, 1.0f);
 }
 
-// 2-D coordinates on the surface, projected by face orientation: near-horizontal faces use
-// world (x, y), so terrain and flat roofs are seamless; other faces use (along the face
-// horizontally, up the slope), so courses of bricks and rows of tiles stay level.
-vec2 WtSurfaceCoords(vec3 p, vec3 n) {
-  if (abs(n.z) > 0.9f) return vec2(p.x, p.y);
-  vec3 t = normalize(vec3(-n.y, n.x, 0.0f));
-  vec3 b = cross(n, t);
-  return vec2(dot(p, t), dot(p, b));
-}
-
 // Base albedo by surface label for meshes without colours (linear RGB).
 vec3 WtDefaultAlbedo(int label) {
   if (label == 1) return vec3(0.30f, 0.30f, 0.28f);  // ground
@@ -132,52 +132,105 @@ vec3 WtDefaultAlbedo(int label) {
   return vec3(0.55f, 0.55f, 0.55f);
 }
 
-// The textured albedo at world point p on a face with unit normal n (either side), label and
-// building id (-1 for none), base albedo `base` (linear RGB), pixel footprint on the surface
-// footprint_m (metres per pixel), a scale multiplying every wavelength and a contrast
-// multiplying every amplitude.
-//
-// Written without branches on the label (parameters are selected instead): llvmpipe runs
-// both sides of a branch, so every pixel pays for one noise sum and one pattern only.
-vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footprint_m,
-              float scale, float contrast) {
-  vec3 q = p / scale;
-  float fp = max(footprint_m / scale, 1e-5f);
-  vec2 uv = WtSurfaceCoords(q, n);
-  float u = uv.x;
-  float v = uv.y;
-  // Walls of one building in three are brick, the others plaster; sloped roofs have tiles.
+// The finest wavelength of the noise (m).
+const float kWtFinestM = 0.003f;
+
+// What the texture needs of a face that is constant over it (a function of its normal,
+// label and building only): computed once per vertex, where the fragment shader would
+// compute it for every pixel.
+struct WtFace {
+  vec3 t;       // surface coordinate axes: (u, v) = (dot(q, t), dot(q, b)) at q = p / scale
+  vec3 b;
+  vec4 noise;   // coarsest wavelength (m), gain, amplitude, WtFbmNorm; if the face is not grass
+  float grass_norm;  // WtFbmNorm with the grass gain (ground faces of grass colour)
+  vec4 bond;    // running bond: row height, column width (m), line widths of rows and columns
+  vec4 tint;    // cell size of the tint (m), its seed, its amplitude, 0
+  int kind;     // 0 plain, 1 brick, 2 roof tiles
+  int seed;     // noise seed
+};
+
+// The face constants for unit normal n (on the side seen), label and building id (-1 for
+// none). Walls of one building in three are brick, the others plaster; sloped roofs have
+// tiles.
+WtFace WtFaceOf(vec3 n, int label, int building_id) {
+  WtFace f;
+  // 2-D coordinates on the surface, projected by face orientation: near-horizontal faces use
+  // world (x, y), so terrain and flat roofs are seamless; other faces use (along the face
+  // horizontally, up the slope), so courses of bricks and rows of tiles stay level.
+  if (abs(n.z) > 0.9f) {
+    f.t = vec3(1.0f, 0.0f, 0.0f);
+    f.b = vec3(0.0f, 1.0f, 0.0f);
+  } else {
+    f.t = normalize(vec3(-n.y, n.x, 0.0f));
+    f.b = cross(n, f.t);
+  }
   uint style = building_id >= 0 ? WtHash(uint(building_id) * 0x9e3779b9u) % 3u : 1u;
   bool brick = label == 2 && style == 0u && abs(n.z) <= 0.9f;
   bool tiles = label == 3 && abs(n.z) <= 0.97f;
   bool patterned = brick || tiles;
-  bool grass = label == 7 || (label == 1 && base.y > 1.15f * base.x && base.y > 1.15f * base.z);
   bool ground = label == 1 || label == 7;
   // One noise sum, its parameters by surface: stains and grain on plaster, concrete and
-  // roofing; asphalt speckle or grass on the ground; faint on glass.
+  // roofing; asphalt speckle on the ground (grass: see WtFaceAlbedo); faint on glass.
   float coarsest = ground ? 4.0f : (patterned || label == 5 ? 2.0f : 3.0f);
-  float gain = grass ? 1.15f : (label == 5 ? 1.0f : (patterned ? 1.05f : 1.1f));
-  float amp = grass ? 1.4f : (label == 5 ? 0.6f : (patterned ? 0.8f : 1.2f));
-  float noise = WtFbm(u, v, coarsest, 0.003f, gain, fp, 13 + 4 * label);
+  float gain = label == 7 ? 1.15f : (label == 5 ? 1.0f : (patterned ? 1.05f : 1.1f));
+  float amp = label == 7 ? 1.4f : (label == 5 ? 0.6f : (patterned ? 0.8f : 1.2f));
+  f.noise = vec4(coarsest, gain, amp, WtFbmNorm(coarsest, kWtFinestM, gain));
+  f.grass_norm = WtFbmNorm(coarsest, kWtFinestM, 1.15f);
   // One running-bond pattern: brick courses (lighter mortar) or rows of roof tiles
-  // (shadowed gaps), box-filtered so that it fades to its mean where too fine to show.
-  float row_h = brick ? 0.075f : 0.30f;
-  float col_w = brick ? 0.24f : 0.22f;
-  float row = v / row_h;
+  // (shadowed gaps).
+  f.bond = brick ? vec4(0.075f, 0.24f, 0.16f, 0.05f) : vec4(0.30f, 0.22f, 0.12f, 0.06f);
+  f.tint = brick ? vec4(0.075f, 7.0f, 0.35f, 0.0f) : vec4(0.22f, 19.0f, 0.40f, 0.0f);
+  f.kind = brick ? 1 : (tiles ? 2 : 0);
+  f.seed = 13 + 4 * label;
+  return f;
+}
+
+// The textured albedo at world point p of face f (WtFaceOf) with label `label`, base albedo
+// `base` (linear RGB), pixel footprint on the surface footprint_m (metres per pixel), a
+// scale multiplying every wavelength and a contrast multiplying every amplitude.
+//
+// Written without branches (parameters are selected instead): llvmpipe runs both sides of a
+// branch, so every pixel pays for one noise sum and one pattern only.
+vec3 WtFaceAlbedo(vec3 p, WtFace f, int label, vec3 base, float footprint_m, float scale,
+                  float contrast) {
+  vec3 q = p / scale;
+  float fp = max(footprint_m / scale, 1e-5f);
+  float u = dot(q, f.t);
+  float v = dot(q, f.b);
+  bool brick = f.kind == 1;
+  bool tiles = f.kind == 2;
+  // Grass by label, or ground of a green base colour (which may vary over the face).
+  bool grass = label == 7 || (label == 1 && base.y > 1.15f * base.x && base.y > 1.15f * base.z);
+  float gain = grass ? 1.15f : f.noise.y;
+  float amp = grass ? 1.4f : f.noise.z;
+  float norm = grass ? f.grass_norm : f.noise.w;
+  float noise = WtFbm(u, v, f.noise.x, kWtFinestM, gain, norm, fp, f.seed);
+  // The running bond, box-filtered so that it fades to its mean where too fine to show.
+  float row = v / f.bond.x;
   float row_i = floor(row);
-  float col = u / col_w + 0.5f * float(int(row_i) & 1);
-  float line_row = WtLineCover(row, brick ? 0.16f : 0.12f, fp / row_h);
-  float line_col = WtLineCover(col, brick ? 0.05f : 0.06f, fp / col_w);
-  float tint = (WtLattice(int(floor(col)), int(row_i), brick ? 7 : 19) - 0.5f) *
-               WtCellWeight(brick ? 0.075f : 0.22f, fp);
-  vec3 bricks = mix(base * (1.0f + contrast * 0.35f * tint), vec3(0.58f, 0.56f, 0.52f),
+  float col = u / f.bond.y + 0.5f * float(int(row_i) & 1);
+  float line_row = WtLineCover(row, f.bond.z, fp / f.bond.x);
+  float line_col = WtLineCover(col, f.bond.w, fp / f.bond.y);
+  float tint = (WtLattice(int(floor(col)), int(row_i), int(f.tint.y)) - 0.5f) *
+               WtCellWeight(f.tint.x, fp);
+  vec3 bricks = mix(base * (1.0f + contrast * f.tint.z * tint), vec3(0.58f, 0.56f, 0.52f),
                     0.85f * (1.0f - (1.0f - line_row) * (1.0f - line_col)));
   vec3 roof_tiles = base * ((1.0f - 0.45f * line_row) * (1.0f - 0.30f * line_col) *
-                            (1.0f + contrast * 0.40f * tint));
+                            (1.0f + contrast * f.tint.z * tint));
   vec3 albedo = brick ? bricks : (tiles ? roof_tiles : base);
   albedo *= 1.0f + contrast * amp * noise;
   if (grass) albedo.y *= 1.0f + contrast * 0.4f * noise;
   return clamp(albedo, 0.0f, 1.0f);
+}
+
+// The textured albedo at world point p on a face with unit normal n (either side), label and
+// building id (-1 for none), base albedo `base` (linear RGB), pixel footprint on the surface
+// footprint_m (metres per pixel), a scale multiplying every wavelength and a contrast
+// multiplying every amplitude: WtFaceAlbedo of WtFaceOf.
+vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footprint_m,
+              float scale, float contrast) {
+  return WtFaceAlbedo(p, WtFaceOf(n, label, building_id), label, base, footprint_m, scale,
+                      contrast);
 }
 
 // Diffuse sun plus sky ambient (brighter on faces looking up). n is the unit normal on the

@@ -42,6 +42,7 @@ struct Case {
   int building;
   Eigen::Vector3d normal;
   const char* what;
+  double side = 1;  // -1: seen from behind (the shader turns the normal to the camera)
 };
 
 TEST(WorldTexture, ShaderMatchesCpuTwin) {
@@ -60,6 +61,8 @@ TEST(WorldTexture, ShaderMatchesCpuTwin) {
       {SurfaceLabel::kWindow, 5, Eigen::Vector3d(0, -1, 0), "window"},
       {SurfaceLabel::kVegetation, -1, Eigen::Vector3d(0.1, 0, 0.995), "vegetation"},
       {SurfaceLabel::kUnknown, -1, Eigen::Vector3d(0.3, -0.7, 0.648), "unlabelled"},
+      {SurfaceLabel::kWall, 0, Eigen::Vector3d(0.6, -0.8, 0), "brick wall from behind", -1},
+      {SurfaceLabel::kRoof, 4, Eigen::Vector3d(0, -0.5, 0.866), "roof from below", -1},
   };
   for (const int samples : {1, 4}) {
     RenderOptions ro;
@@ -75,7 +78,7 @@ TEST(WorldTexture, ShaderMatchesCpuTwin) {
       const Eigen::Vector3d n = c.normal.normalized();
       renderer.SetMesh(Plane(centre, n, c.label, c.building));
       // Look at the plane from 9 to 25 m, obliquely, so footprints vary across the image.
-      const Eigen::Vector3d eye = centre + 14.0 * n + Eigen::Vector3d(2.0, -3.0, 1.5);
+      const Eigen::Vector3d eye = centre + c.side * 14.0 * n + Eigen::Vector3d(2.0, -3.0, 1.5);
       double yaw, pitch;
       YawPitchFromDirection(centre - eye, &yaw, &pitch);
       const Eigen::Isometry3d pose = WorldFromCam(eye, yaw, pitch);
@@ -109,7 +112,7 @@ TEST(WorldTexture, ShaderMatchesCpuTwin) {
       }
       EXPECT_GT(checked, 50);
       EXPECT_EQ(off_by_more_than_2, 0) << c.what << " (" << samples << " samples)";
-      std::printf("%-12s %d samples: %d pixels, largest difference %d/255\n", c.what, samples,
+      std::printf("%-22s %d samples: %d pixels, largest difference %d/255\n", c.what, samples,
                   checked, worst);
     }
   }
