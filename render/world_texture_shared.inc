@@ -21,11 +21,13 @@ uint WtHash(uint x) {
   return x;
 }
 
-// Finishes a lattice hash: a value in [0, 1) from mixed coordinate bits.
+// Finishes a lattice hash: a value in [0, 1) from mixed coordinate bits. One xor-shift-
+// multiply round (its high bits, which depend on every input bit) and a final xor-shift:
+// four of these per octave are most of the texture's cost, and a second round changed no
+// statistic of the texture (contrast, spectrum) measurably.
 float WtUnit(uint h) {
   h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
-  h = (h ^ (h >> 12u)) * 0x297a2d39u;
-  h ^= h >> 15u;
+  h ^= h >> 12u;
   return float(h >> 8u) * (1.0f / 16777216.0f);
 }
 
