@@ -26,12 +26,17 @@ PinholeCamera ScaledCamera(const PinholeCamera& camera, int max_size_px) {
   const int longer = std::max(camera.width, camera.height);
   if (max_size_px <= 0 || longer <= max_size_px) return camera;
   const double s = static_cast<double>(max_size_px) / longer;
+  return CameraAtSize(camera, std::max(1, static_cast<int>(std::lround(camera.width * s))),
+                      std::max(1, static_cast<int>(std::lround(camera.height * s))));
+}
+
+PinholeCamera CameraAtSize(const PinholeCamera& camera, int width, int height) {
   PinholeCamera c = camera;
-  c.width = std::max(1, static_cast<int>(std::lround(camera.width * s)));
-  c.height = std::max(1, static_cast<int>(std::lround(camera.height * s)));
+  c.width = width;
+  c.height = height;
   // Continuous pixel coordinates scale per axis (pixel i covers [i, i + 1)).
-  const double sx = static_cast<double>(c.width) / camera.width;
-  const double sy = static_cast<double>(c.height) / camera.height;
+  const double sx = static_cast<double>(width) / camera.width;
+  const double sy = static_cast<double>(height) / camera.height;
   c.fx = camera.fx * sx;
   c.cx = camera.cx * sx;
   c.fy = camera.fy * sy;

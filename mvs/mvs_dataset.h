@@ -47,6 +47,9 @@ MvsDataset ReadMvsDataset(const std::string& render_dir, int max_image_size_px);
 
 // The camera scaled so that its longer side is at most max_size_px (0 = unchanged).
 PinholeCamera ScaledCamera(const PinholeCamera& camera, int max_size_px);
+// The camera of an image of width x height pixels covering the same view (intrinsics scaled
+// per axis).
+PinholeCamera CameraAtSize(const PinholeCamera& camera, int width, int height);
 
 // Width and height from a PNG or JPEG header without decoding; false if not recognised.
 bool ReadImageFileSize(const std::string& path, int* width, int* height);

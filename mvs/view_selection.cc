@@ -245,10 +245,6 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
   return sel;
 }
 
-}  // namespace offsite
-
-namespace offsite {
-
 Json ReselectionStats::ToJson() const {
   return Json{{"views_reselected", views_reselected},
               {"views_kept_pose_choice", views_kept},
@@ -269,18 +265,7 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
   OFFSITE_CHECK(num_sources >= 1, "num_sources {} < 1", num_sources);
   const size_t keep = static_cast<size_t>(std::max(num_sources, keep_at_least));
   // The camera of each map: the dataset camera scaled to the map's size.
-  auto map_camera = [&](const ImageF32& m) {
-    PinholeCamera c = d.camera;
-    const double sx = static_cast<double>(m.width) / d.camera.width;
-    const double sy = static_cast<double>(m.height) / d.camera.height;
-    c.width = m.width;
-    c.height = m.height;
-    c.fx *= sx;
-    c.cx *= sx;
-    c.fy *= sy;
-    c.cy *= sy;
-    return c;
-  };
+  auto map_camera = [&](const ImageF32& m) { return CameraAtSize(d.camera, m.width, m.height); };
   ViewSelection sel = pose;
   std::vector<ReselectionStats> per(n);
   const double min_alpha = DegToRad(o.min_parallax_deg);
