@@ -11,28 +11,15 @@ bool CameraOptions::Check() const {
 
 CameraOptions CameraOptions::FromJson(const Json& j, const std::string& context,
                                       const CameraOptions& defaults) {
-  CameraOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("focal_mm", &o.focal_mm);
-  r.Get("sensor_width_mm", &o.sensor_width_mm);
-  r.Get("width_px", &o.width_px);
-  r.Get("height_px", &o.height_px);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: camera needs positive focal_mm, sensor_width_mm, width_px, height_px",
-                  context);
-  return o;
+  return ReadCheckedFields(j, context, defaults,
+                           "camera needs positive focal_mm, sensor_width_mm, width_px, height_px");
 }
 
 CameraOptions CameraOptions::FromJson(const Json& j, const std::string& context) {
   return FromJson(j, context, CameraOptions());
 }
 
-Json CameraOptions::ToJson() const {
-  return Json{{"focal_mm", focal_mm},
-              {"sensor_width_mm", sensor_width_mm},
-              {"width_px", width_px},
-              {"height_px", height_px}};
-}
+Json CameraOptions::ToJson() const { return WriteFields(*this); }
 
 PinholeCamera PinholeCamera::FromOptions(const CameraOptions& o) {
   PinholeCamera c;

@@ -18,6 +18,14 @@ struct CameraOptions {
   double sensor_width_mm = 36.0;  // mm, sensor width (full frame)
   int width_px = 6000;            // px
   int height_px = 4000;           // px
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("focal_mm", s.focal_mm);
+    v("sensor_width_mm", s.sensor_width_mm);
+    v("width_px", s.width_px);
+    v("height_px", s.height_px);
+  }
   bool Check() const;
   // Fields absent from `j` keep the values of `defaults`.
   static CameraOptions FromJson(const Json& j, const std::string& context,

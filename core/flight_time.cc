@@ -20,40 +20,16 @@ bool FlightTimeOptions::Check() const {
 
 FlightTimeOptions FlightTimeOptions::FromJson(const Json& j, const std::string& context,
                                               const FlightTimeOptions& defaults) {
-  FlightTimeOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("speed_mps", &o.speed_mps);
-  r.Get("accel_mps2", &o.accel_mps2);
-  r.Get("climb_mps", &o.climb_mps);
-  r.Get("descent_mps", &o.descent_mps);
-  r.Get("hover_s", &o.hover_s);
-  r.Get("yaw_rate_dps", &o.yaw_rate_dps);
-  r.Get("gimbal_rate_dps", &o.gimbal_rate_dps);
-  r.Get("corner_straight_deg", &o.corner_straight_deg);
-  r.Get("rotate_while_moving", &o.rotate_while_moving);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(),
-                  "{}: flight-time options need speed, acceleration, climb, descent, yaw and "
-                  "gimbal rates > 0, hover_s >= 0 and corner_straight_deg in [0, 180)",
-                  context);
-  return o;
+  return ReadCheckedFields(j, context, defaults,
+                           "flight-time options need speed, acceleration, climb, descent, yaw and "
+                           "gimbal rates > 0, hover_s >= 0 and corner_straight_deg in [0, 180)");
 }
 
 FlightTimeOptions FlightTimeOptions::FromJson(const Json& j, const std::string& context) {
   return FromJson(j, context, FlightTimeOptions());
 }
 
-Json FlightTimeOptions::ToJson() const {
-  return Json{{"speed_mps", speed_mps},
-              {"accel_mps2", accel_mps2},
-              {"climb_mps", climb_mps},
-              {"descent_mps", descent_mps},
-              {"hover_s", hover_s},
-              {"yaw_rate_dps", yaw_rate_dps},
-              {"gimbal_rate_dps", gimbal_rate_dps},
-              {"corner_straight_deg", corner_straight_deg},
-              {"rotate_while_moving", rotate_while_moving}};
-}
+Json FlightTimeOptions::ToJson() const { return WriteFields(*this); }
 
 double TrapezoidTime(double length_m, double speed_mps, double accel_mps2) {
   if (length_m <= 0) return 0;

@@ -26,6 +26,19 @@ struct FlightTimeOptions {
   double gimbal_rate_dps = 60.0;   // deg/s, gimbal pitch rate
   double corner_straight_deg = 10.0;  // deg, turns below this are flown through without a stop
   bool rotate_while_moving = true;    // yaw and gimbal changes overlap the leg's motion
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("speed_mps", s.speed_mps);
+    v("accel_mps2", s.accel_mps2);
+    v("climb_mps", s.climb_mps);
+    v("descent_mps", s.descent_mps);
+    v("hover_s", s.hover_s);
+    v("yaw_rate_dps", s.yaw_rate_dps);
+    v("gimbal_rate_dps", s.gimbal_rate_dps);
+    v("corner_straight_deg", s.corner_straight_deg);
+    v("rotate_while_moving", s.rotate_while_moving);
+  }
   bool Check() const;
   // Fields absent from `j` keep the values of `defaults`; unknown keys are errors.
   static FlightTimeOptions FromJson(const Json& j, const std::string& context,

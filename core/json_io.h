@@ -5,6 +5,8 @@
 
 #include <set>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 #include "core/error.h"
 
@@ -59,6 +61,68 @@ class StrictJson {
   std::string context_;
   std::set<std::string> used_;
 };
+
+// Options structs name each of their JSON fields once, in a static member template
+//
+//   template <class S, class V> static void Fields(S& s, V&& v) {
+//     v("forward_overlap", s.forward_overlap);   // key, member (S is T or const T)
+//     v("tsp", s.tsp);                           // a nested options struct
+//   }
+//
+// and read and write themselves with ReadFields / WriteFields. A member that is itself an
+// options struct (a static FromJson(json, context, defaults) and a ToJson()) goes through
+// those, so its own checks and messages apply, with the context "context: key".
+namespace json_fields_detail {
+template <class T, class = void>
+struct IsOptions : std::false_type {};
+template <class T>
+struct IsOptions<T, std::void_t<decltype(T::FromJson(std::declval<const Json&>(), std::string(),
+                                                     std::declval<const T&>())),
+                                decltype(std::declval<const T&>().ToJson())>> : std::true_type {};
+}  // namespace json_fields_detail
+
+// `defaults` with every key of `j` that T::Fields names read over it; any other key is an
+// error naming `context`. The caller checks the values.
+template <class T>
+T ReadFields(const Json& j, const std::string& context, const T& defaults) {
+  T o = defaults;
+  StrictJson r(j, context);
+  T::Fields(o, [&](const char* key, auto& field) {
+    using F = std::decay_t<decltype(field)>;
+    if constexpr (json_fields_detail::IsOptions<F>::value) {
+      if (r.Has(key)) field = F::FromJson(r.Raw(key), context + ": " + key, field);
+    } else {
+      r.Get(key, &field);
+    }
+  });
+  r.Finish();
+  return o;
+}
+
+// ReadFields, then T::Check(); a failed check throws "<context>: <requirement>", e.g. the
+// requirement "needs 0 <= overlap_ratio < 1 and oversampling >= 1".
+template <class T>
+T ReadCheckedFields(const Json& j, const std::string& context, const T& defaults,
+                    const char* requirement) {
+  T o = ReadFields(j, context, defaults);
+  if (!o.Check()) throw Error(context + ": " + requirement);
+  return o;
+}
+
+// Every field T::Fields names, as a JSON object.
+template <class T>
+Json WriteFields(const T& o) {
+  Json j = Json::object();
+  T::Fields(o, [&](const char* key, const auto& field) {
+    using F = std::decay_t<decltype(field)>;
+    if constexpr (json_fields_detail::IsOptions<F>::value) {
+      j[key] = field.ToJson();
+    } else {
+      j[key] = field;
+    }
+  });
+  return j;
+}
 
 // Fields every output JSON carries: format_version and the offsite revision. No time
 // stamp, so that the same inputs give byte-identical files; add UtcTimestamp() to

@@ -228,19 +228,15 @@ std::string NoFlyOptions::Problem() const {
 bool NoFlyOptions::Check() const { return Problem().empty(); }
 
 Json NoFlyOptions::ToJson() const {
-  return Json{{"radius_m", radius_m},
-              {"min_altitude_m", MinAltitude()},
-              {"max_altitude_m", HasCeiling() ? max_altitude_m : 0.0}};
+  NoFlyOptions resolved = *this;
+  resolved.min_altitude_m = MinAltitude();
+  resolved.max_altitude_m = HasCeiling() ? max_altitude_m : 0.0;
+  return WriteFields(resolved);
 }
 
 NoFlyOptions NoFlyOptions::FromJson(const Json& j, const std::string& context,
                                     const NoFlyOptions& defaults) {
-  NoFlyOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("radius_m", &o.radius_m);
-  r.Get("min_altitude_m", &o.min_altitude_m);
-  r.Get("max_altitude_m", &o.max_altitude_m);
-  r.Finish();
+  NoFlyOptions o = ReadFields(j, context, defaults);
   OFFSITE_REQUIRE(o.Check(), "{}: {}", context, o.Problem());
   return o;
 }

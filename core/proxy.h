@@ -68,6 +68,13 @@ struct NoFlyOptions {
   double max_altitude_m = 0;    // metres above ground, the altitude ceiling; 0 = none
   double MinAltitude() const { return min_altitude_m < 0 ? radius_m : min_altitude_m; }
   bool HasCeiling() const { return max_altitude_m > 0; }
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("radius_m", s.radius_m);
+    v("min_altitude_m", s.min_altitude_m);
+    v("max_altitude_m", s.max_altitude_m);
+  }
   // Radius finite and >= 0; a ceiling, when set, finite and above the minimum altitude.
   bool Check() const;
   // What is wrong, for error messages ("" when Check() holds).

@@ -20,44 +20,7 @@ bool ExportOptions::Check() const {
 }
 
 ExportOptions ExportOptions::FromJson(const Json& j, const std::string& context) {
-  ExportOptions o;
-  StrictJson r(j, context);
-  r.Get("format", &o.format);
-  if (r.Has("time")) o.time = FlightTimeOptions::FromJson(r.Raw("time"), context + ": time", o.time);
-  if (r.Has("sorties")) {
-    StrictJson s = r.Child("sorties");
-    s.Get("battery_min", &o.sorties.battery_min);
-    s.Get("reserve_fraction", &o.sorties.reserve_fraction);
-    s.Get("transit_margin_m", &o.sorties.transit_margin_m);
-    s.Get("home_clearance_m", &o.sorties.home_clearance_m);
-    s.Get("home_step_m", &o.sorties.home_step_m);
-    s.Get("home_search_m", &o.sorties.home_search_m);
-    s.Finish();
-  }
-  if (r.Has("safety")) {
-    StrictJson s = r.Child("safety");
-    s.Get("max_altitude_m", &o.safety.max_altitude_m);
-    s.Get("gimbal_min_deg", &o.safety.gimbal_min_deg);
-    s.Get("gimbal_max_deg", &o.safety.gimbal_max_deg);
-    s.Get("min_ground_truth_clearance_m", &o.safety.min_ground_truth_clearance_m);
-    s.Get("sample_step_m", &o.safety.sample_step_m);
-    s.Finish();
-  }
-  if (r.Has("files")) {
-    StrictJson f = r.Child("files");
-    f.Get("qgc_firmware", &o.files.qgc_firmware);
-    f.Get("qgc_gimbal", &o.files.qgc_gimbal);
-    f.Get("qgc_camera", &o.files.qgc_camera);
-    f.Get("dji_drone_enum", &o.files.dji_drone_enum);
-    f.Get("dji_drone_sub_enum", &o.files.dji_drone_sub_enum);
-    f.Get("dji_payload_enum", &o.files.dji_payload_enum);
-    f.Get("dji_rth_height_m", &o.files.dji_rth_height_m);
-    f.Finish();
-  }
-  r.Get("force", &o.force);
-  r.Get("max_waypoints", &o.max_waypoints);
-  r.Get("litchi_min_spacing_m", &o.litchi_min_spacing_m);
-  r.Finish();
+  ExportOptions o = ReadFields(j, context, ExportOptions());
   o.files.speed_mps = o.time.speed_mps;
   o.files.hover_s = o.time.hover_s;
   o.files.yaw_rate_dps = o.time.yaw_rate_dps;
@@ -65,16 +28,7 @@ ExportOptions ExportOptions::FromJson(const Json& j, const std::string& context)
   return o;
 }
 
-Json ExportOptions::ToJson() const {
-  return Json{{"format", format},
-              {"time", time.ToJson()},
-              {"sorties", sorties.ToJson()},
-              {"safety", safety.ToJson()},
-              {"files", files.ToJson()},
-              {"force", force},
-              {"max_waypoints", max_waypoints},
-              {"litchi_min_spacing_m", litchi_min_spacing_m}};
-}
+Json ExportOptions::ToJson() const { return WriteFields(*this); }
 
 // Files a previous export listed; only plain names with our extensions are touched.
 static void RemovePreviousExport(const std::string& dir) {

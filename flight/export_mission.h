@@ -31,6 +31,18 @@ struct ExportOptions {
   bool force = false;             // export despite safety violations (files are marked)
   int max_waypoints = -1;         // per file; -1 = the format's cap, 0 = no cap
   double litchi_min_spacing_m = 0.5;  // m, Litchi (DJI SDK) rejects closer waypoints
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("format", s.format);
+    v("time", s.time);
+    v("sorties", s.sorties);
+    v("safety", s.safety);
+    v("files", s.files);
+    v("force", s.force);
+    v("max_waypoints", s.max_waypoints);
+    v("litchi_min_spacing_m", s.litchi_min_spacing_m);
+  }
   bool Check() const;
   // Reads an options file's object; absent keys keep the defaults; unknown keys are errors.
   static ExportOptions FromJson(const Json& j, const std::string& context);

@@ -13,17 +13,17 @@ bool FormatOptions::Check() const {
          (qgc_camera == "image-capture" || qgc_camera == "digicam") && dji_rth_height_m >= 0;
 }
 
+FormatOptions FormatOptions::FromJson(const Json& j, const std::string& context,
+                                      const FormatOptions& defaults) {
+  return ReadFields(j, context, defaults);  // checked with the speeds, by ExportOptions
+}
+
 Json FormatOptions::ToJson() const {
-  return Json{{"speed_mps", speed_mps},
-              {"hover_s", hover_s},
-              {"yaw_rate_dps", yaw_rate_dps},
-              {"qgc_firmware", qgc_firmware},
-              {"qgc_gimbal", qgc_gimbal},
-              {"qgc_camera", qgc_camera},
-              {"dji_drone_enum", dji_drone_enum},
-              {"dji_drone_sub_enum", dji_drone_sub_enum},
-              {"dji_payload_enum", dji_payload_enum},
-              {"dji_rth_height_m", dji_rth_height_m}};
+  Json j = WriteFields(*this);
+  j["speed_mps"] = speed_mps;
+  j["hover_s"] = hover_s;
+  j["yaw_rate_dps"] = yaw_rate_dps;
+  return j;
 }
 
 std::string MissionPart::FileStem() const {

@@ -29,8 +29,20 @@ struct FormatOptions {
   int dji_drone_sub_enum = 0;   // 0 = M3E
   int dji_payload_enum = 66;    // 66 = Mavic 3E camera
   double dji_rth_height_m = 0;  // m above take-off; 0 = the sortie's highest transit altitude
+  // The keys an options file sets (speed, hover and yaw rate follow the flight-time model).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("qgc_firmware", s.qgc_firmware);
+    v("qgc_gimbal", s.qgc_gimbal);
+    v("qgc_camera", s.qgc_camera);
+    v("dji_drone_enum", s.dji_drone_enum);
+    v("dji_drone_sub_enum", s.dji_drone_sub_enum);
+    v("dji_payload_enum", s.dji_payload_enum);
+    v("dji_rth_height_m", s.dji_rth_height_m);
+  }
   bool Check() const;
-  Json ToJson() const;
+  static FormatOptions FromJson(const Json& j, const std::string& context, const FormatOptions& defaults);
+  Json ToJson() const;  // the fields and speed_mps, hover_s, yaw_rate_dps
 };
 
 // A mission point as the files carry it.

@@ -17,13 +17,14 @@ bool MissionSafetyOptions::Check() const {
          sample_step_m > 0;
 }
 
-Json MissionSafetyOptions::ToJson() const {
-  return Json{{"max_altitude_m", max_altitude_m},
-              {"gimbal_min_deg", gimbal_min_deg},
-              {"gimbal_max_deg", gimbal_max_deg},
-              {"min_ground_truth_clearance_m", min_ground_truth_clearance_m},
-              {"sample_step_m", sample_step_m}};
+MissionSafetyOptions MissionSafetyOptions::FromJson(const Json& j, const std::string& context,
+                                                    const MissionSafetyOptions& defaults) {
+  return ReadCheckedFields(j, context, defaults,
+                           "needs a finite max_altitude_m > 0, gimbal_min_deg < gimbal_max_deg, "
+                           "min_ground_truth_clearance_m >= 0 and sample_step_m > 0");
 }
+
+Json MissionSafetyOptions::ToJson() const { return WriteFields(*this); }
 
 // The proxy's walls and roofs (its ground triangles say how high the drone is, not how close
 // it comes to a building).

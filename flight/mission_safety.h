@@ -27,7 +27,18 @@ struct MissionSafetyOptions {
   double gimbal_max_deg = 30.0;         // deg, highest gimbal pitch
   double min_ground_truth_clearance_m = 2.0;  // m, closest a flown sample may come to the truth
   double sample_step_m = 0.25;          // m, sampling along every leg
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("max_altitude_m", s.max_altitude_m);
+    v("gimbal_min_deg", s.gimbal_min_deg);
+    v("gimbal_max_deg", s.gimbal_max_deg);
+    v("min_ground_truth_clearance_m", s.min_ground_truth_clearance_m);
+    v("sample_step_m", s.sample_step_m);
+  }
   bool Check() const;
+  static MissionSafetyOptions FromJson(const Json& j, const std::string& context,
+                                       const MissionSafetyOptions& defaults);
   Json ToJson() const;
 };
 

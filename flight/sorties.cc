@@ -18,14 +18,17 @@ bool SortieOptions::Check() const {
          std::isfinite(home_search_m) && home_search_m >= 0;
 }
 
+SortieOptions SortieOptions::FromJson(const Json& j, const std::string& context,
+                                      const SortieOptions& defaults) {
+  return ReadCheckedFields(j, context, defaults,
+                           "needs battery_min > 0, 0 <= reserve_fraction < 1, home_step_m > 0 and "
+                           "finite margins >= 0");
+}
+
 Json SortieOptions::ToJson() const {
-  return Json{{"battery_min", battery_min},
-              {"reserve_fraction", reserve_fraction},
-              {"budget_s", BudgetS()},
-              {"transit_margin_m", transit_margin_m},
-              {"home_clearance_m", home_clearance_m},
-              {"home_step_m", home_step_m},
-              {"home_search_m", home_search_m}};
+  Json j = WriteFields(*this);
+  j["budget_s"] = BudgetS();
+  return j;
 }
 
 const char* MissionPointKindName(MissionPoint::Kind kind) {

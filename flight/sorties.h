@@ -24,9 +24,20 @@ struct SortieOptions {
   double home_clearance_m = 5.0;    // m, a default home point keeps this far outside the zone
   double home_step_m = 2.0;         // m, spacing of candidate home points on the ROI edge
   double home_search_m = 200.0;     // m, how far outside the ROI edge a default home may lie
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("battery_min", s.battery_min);
+    v("reserve_fraction", s.reserve_fraction);
+    v("transit_margin_m", s.transit_margin_m);
+    v("home_clearance_m", s.home_clearance_m);
+    v("home_step_m", s.home_step_m);
+    v("home_search_m", s.home_search_m);
+  }
   bool Check() const;
   double BudgetS() const { return battery_min * 60.0 * (1.0 - reserve_fraction); }
-  Json ToJson() const;
+  static SortieOptions FromJson(const Json& j, const std::string& context, const SortieOptions& defaults);
+  Json ToJson() const;  // the fields and budget_s
 };
 
 // A point of a flown mission in the local frame.

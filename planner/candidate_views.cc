@@ -16,22 +16,12 @@ bool CandidateOptions::Check() const {
 
 CandidateOptions CandidateOptions::FromJson(const Json& j, const std::string& context,
                                             const CandidateOptions& defaults) {
-  CandidateOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("rotation_step_deg", &o.rotation_step_deg);
-  r.Get("max_pitch_deg", &o.max_pitch_deg);
-  r.Get("surface_offset_m", &o.surface_offset_m);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs 0 < rotation_step_deg <= 90, max_pitch_deg in [-90, 90], "
-                  "surface_offset_m >= 0", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults,
+                           "needs 0 < rotation_step_deg <= 90, max_pitch_deg in [-90, 90], "
+                           "surface_offset_m >= 0");
 }
 
-Json CandidateOptions::ToJson() const {
-  return Json{{"rotation_step_deg", rotation_step_deg},
-              {"max_pitch_deg", max_pitch_deg},
-              {"surface_offset_m", surface_offset_m}};
-}
+Json CandidateOptions::ToJson() const { return WriteFields(*this); }
 
 Json CandidateResult::ToJson() const {
   return Json{{"candidates", views.size()},

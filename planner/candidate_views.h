@@ -23,6 +23,13 @@ struct CandidateOptions {
   double rotation_step_deg = 5.0;   // deg, rotation towards +z per try (METHOD.md: 5 deg)
   double max_pitch_deg = 30.0;      // deg, gimbal's upper pitch limit (looking up)
   double surface_offset_m = 0.01;   // metres; sight lines start this far off the surface
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("rotation_step_deg", s.rotation_step_deg);
+    v("max_pitch_deg", s.max_pitch_deg);
+    v("surface_offset_m", s.surface_offset_m);
+  }
   bool Check() const;
   static CandidateOptions FromJson(const Json& j, const std::string& context,
                                    const CandidateOptions& defaults);

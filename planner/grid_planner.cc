@@ -12,24 +12,10 @@ bool GridOptions::Check() const {
 }
 
 GridOptions GridOptions::FromJson(const Json& j, const std::string& context, const GridOptions& d) {
-  GridOptions o = d;
-  StrictJson r(j, context);
-  r.Get("forward_overlap", &o.forward_overlap);
-  r.Get("side_overlap", &o.side_overlap);
-  r.Get("tilt_deg", &o.tilt_deg);
-  r.Get("altitude_m", &o.altitude_m);
-  r.Get("clearance_m", &o.clearance_m);
-  r.Get("oblique", &o.oblique);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs overlaps in [0, 1) and tilt_deg in (0, 90]", context);
-  return o;
+  return ReadCheckedFields(j, context, d, "needs overlaps in [0, 1) and tilt_deg in (0, 90]");
 }
 
-Json GridOptions::ToJson() const {
-  return Json{{"forward_overlap", forward_overlap}, {"side_overlap", side_overlap},
-              {"tilt_deg", tilt_deg},               {"altitude_m", altitude_m},
-              {"clearance_m", clearance_m},         {"oblique", oblique}};
-}
+Json GridOptions::ToJson() const { return WriteFields(*this); }
 
 Json GridPlan::ToJson() const {
   return Json{{"views", views.size()},

@@ -27,6 +27,16 @@ struct GridOptions {
   double altitude_m = -1;        // metres (absolute z); < 0: tallest building + clearance
   double clearance_m = -1;       // metres above the tallest building; < 0: r_b + 10 m
   bool oblique = true;           // false: the nadir grid only
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("forward_overlap", s.forward_overlap);
+    v("side_overlap", s.side_overlap);
+    v("tilt_deg", s.tilt_deg);
+    v("altitude_m", s.altitude_m);
+    v("clearance_m", s.clearance_m);
+    v("oblique", s.oblique);
+  }
   bool Check() const;
   static GridOptions FromJson(const Json& j, const std::string& context, const GridOptions& defaults);
   Json ToJson() const;

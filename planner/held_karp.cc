@@ -11,18 +11,10 @@ namespace offsite {
 
 HeldKarpOptions HeldKarpOptions::FromJson(const Json& j, const std::string& context,
                                           const HeldKarpOptions& d) {
-  HeldKarpOptions o = d;
-  StrictJson r(j, context);
-  r.Get("max_iterations", &o.max_iterations);
-  r.Get("time_limit_s", &o.time_limit_s);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs max_iterations >= 1 and time_limit_s >= 0", context);
-  return o;
+  return ReadCheckedFields(j, context, d, "needs max_iterations >= 1 and time_limit_s >= 0");
 }
 
-Json HeldKarpOptions::ToJson() const {
-  return Json{{"max_iterations", max_iterations}, {"time_limit_s", time_limit_s}};
-}
+Json HeldKarpOptions::ToJson() const { return WriteFields(*this); }
 
 namespace {
 

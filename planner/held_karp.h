@@ -14,6 +14,12 @@ namespace offsite {
 struct HeldKarpOptions {
   int max_iterations = 1000;   // subgradient steps
   double time_limit_s = 10;    // seconds
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("max_iterations", s.max_iterations);
+    v("time_limit_s", s.time_limit_s);
+  }
   bool Check() const { return max_iterations >= 1 && time_limit_s >= 0; }
   static HeldKarpOptions FromJson(const Json& j, const std::string& context,
                                   const HeldKarpOptions& defaults);

@@ -19,33 +19,13 @@ bool MaxiMinOptions::Check() const {
 
 MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& context,
                                         const MaxiMinOptions& defaults) {
-  MaxiMinOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("support_set_size", &o.support_set_size);
-  r.Get("max_sweeps", &o.max_sweeps);
-  r.Get("time_limit_s", &o.time_limit_s);
-  r.Get("similarity_eps_m", &o.similarity_eps_m);
-  r.Get("support_radius_factor", &o.support_radius_factor);
-  r.Get("floor_tolerance", &o.floor_tolerance);
-  r.Get("step2_keep_weak_floors", &o.step2_keep_weak_floors);
-  r.Get("step2_search", &o.step2_search);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs support_set_size >= 1, max_sweeps >= 0, time_limit_s >= 0, "
-                  "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0, "
-                  "step2_search seed | neighbourhood", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults,
+                           "needs support_set_size >= 1, max_sweeps >= 0, time_limit_s >= 0, "
+                           "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0,"
+                           " step2_search seed | neighbourhood");
 }
 
-Json MaxiMinOptions::ToJson() const {
-  return Json{{"support_set_size", support_set_size},
-              {"max_sweeps", max_sweeps},
-              {"time_limit_s", time_limit_s},
-              {"similarity_eps_m", similarity_eps_m},
-              {"support_radius_factor", support_radius_factor},
-              {"floor_tolerance", floor_tolerance},
-              {"step2_keep_weak_floors", step2_keep_weak_floors},
-              {"step2_search", step2_search}};
-}
+Json MaxiMinOptions::ToJson() const { return WriteFields(*this); }
 
 Json StepFigures::ToJson() const {
   return Json{{"views", views},     {"H", H},           {"R", R},

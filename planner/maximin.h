@@ -44,6 +44,18 @@ struct MaxiMinOptions {
   // Outgoing view of a step-2 swap: "seed" (METHOD.md: the seed v_i itself) or
   // "neighbourhood" (the seed or any selected view sharing a sample with the incoming one).
   std::string step2_search = "seed";
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("support_set_size", s.support_set_size);
+    v("max_sweeps", s.max_sweeps);
+    v("time_limit_s", s.time_limit_s);
+    v("similarity_eps_m", s.similarity_eps_m);
+    v("support_radius_factor", s.support_radius_factor);
+    v("floor_tolerance", s.floor_tolerance);
+    v("step2_keep_weak_floors", s.step2_keep_weak_floors);
+    v("step2_search", s.step2_search);
+  }
   bool Check() const;
   static MaxiMinOptions FromJson(const Json& j, const std::string& context,
                                  const MaxiMinOptions& defaults);

@@ -42,6 +42,21 @@ struct PlannerOptions {
   TourOptions tour;
   GridOptions oblique;            // the oblique baseline (nadir + four oblique grids)
   GridOptions nadir = NadirGridDefaults();  // the nadir baseline
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("view_distance_m", s.view_distance_m);
+    v("views", s.view_budget);
+    v("seed", s.seed);
+    v("threads", s.threads);
+    v("sampling", s.sampling);
+    v("candidates", s.candidates);
+    v("visibility", s.visibility);
+    v("maximin", s.maximin);
+    v("tour", s.tour);
+    v("oblique", s.oblique);
+    v("nadir", s.nadir);
+  }
   bool Check() const;
   // Fields absent from `j` keep the values of `defaults`.
   static PlannerOptions FromJson(const Json& j, const std::string& context,

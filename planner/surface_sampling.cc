@@ -18,18 +18,11 @@ bool SamplingOptions::Check() const {
 
 SamplingOptions SamplingOptions::FromJson(const Json& j, const std::string& context,
                                           const SamplingOptions& defaults) {
-  SamplingOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("overlap_ratio", &o.overlap_ratio);
-  r.Get("oversampling", &o.oversampling);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs 0 <= overlap_ratio < 1 and oversampling >= 1", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults,
+                           "needs 0 <= overlap_ratio < 1 and oversampling >= 1");
 }
 
-Json SamplingOptions::ToJson() const {
-  return Json{{"overlap_ratio", overlap_ratio}, {"oversampling", oversampling}};
-}
+Json SamplingOptions::ToJson() const { return WriteFields(*this); }
 
 Json SamplingResult::ToJson() const {
   return Json{{"samples", samples.size()},

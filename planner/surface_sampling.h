@@ -24,6 +24,12 @@ struct SurfaceSample {
 struct SamplingOptions {
   double overlap_ratio = 0.85;  // unitless; D_disk = d_prj * (1 - overlap_ratio)
   double oversampling = 20.0;   // Monte Carlo points per disk area (pi D^2 / 4) before pruning
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("overlap_ratio", s.overlap_ratio);
+    v("oversampling", s.oversampling);
+  }
   bool Check() const;
   static SamplingOptions FromJson(const Json& j, const std::string& context,
                                   const SamplingOptions& defaults);

@@ -17,26 +17,12 @@ bool TourOptions::Check() const {
 }
 
 TourOptions TourOptions::FromJson(const Json& j, const std::string& context, const TourOptions& d) {
-  TourOptions o = d;
-  StrictJson r(j, context);
-  r.Get("routing_margin_m", &o.routing_margin_m);
-  r.Get("leg_rounds", &o.leg_rounds);
-  if (r.Has("tsp")) o.tsp = TspOptions::FromJson(r.Raw("tsp"), context + ": tsp", o.tsp);
-  if (r.Has("held_karp"))
-    o.held_karp = HeldKarpOptions::FromJson(r.Raw("held_karp"), context + ": held_karp", o.held_karp);
-  r.Get("bound_refinements", &o.bound_refinements);
-  r.Get("max_bound_nodes", &o.max_bound_nodes);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs routing_margin_m > 0, leg_rounds >= 1, "
-                  "bound_refinements >= 0, max_bound_nodes >= 0", context);
-  return o;
+  return ReadCheckedFields(j, context, d,
+                           "needs routing_margin_m > 0, leg_rounds >= 1, bound_refinements >= 0, "
+                           "max_bound_nodes >= 0");
 }
 
-Json TourOptions::ToJson() const {
-  return Json{{"routing_margin_m", routing_margin_m}, {"leg_rounds", leg_rounds},
-              {"tsp", tsp.ToJson()},                 {"held_karp", held_karp.ToJson()},
-              {"bound_refinements", bound_refinements}, {"max_bound_nodes", max_bound_nodes}};
-}
+Json TourOptions::ToJson() const { return WriteFields(*this); }
 
 double EdgeCost(double l, double alpha) { return l * std::exp(alpha / std::max(l, 0.1)); }
 

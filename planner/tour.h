@@ -33,6 +33,16 @@ struct TourOptions {
   HeldKarpOptions held_karp;
   int bound_refinements = 6;      // rounds of making the 1-tree's edges exact
   int max_bound_nodes = 12000;    // no bound above this many views (dense matrix memory)
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("routing_margin_m", s.routing_margin_m);
+    v("leg_rounds", s.leg_rounds);
+    v("tsp", s.tsp);
+    v("held_karp", s.held_karp);
+    v("bound_refinements", s.bound_refinements);
+    v("max_bound_nodes", s.max_bound_nodes);
+  }
   bool Check() const;
   static TourOptions FromJson(const Json& j, const std::string& context, const TourOptions& defaults);
   Json ToJson() const;

@@ -18,26 +18,12 @@ bool TspOptions::Check() const {
 }
 
 TspOptions TspOptions::FromJson(const Json& j, const std::string& context, const TspOptions& d) {
-  TspOptions o = d;
-  StrictJson r(j, context);
-  r.Get("neighbours", &o.neighbours);
-  r.Get("or_opt_max_segment", &o.or_opt_max_segment);
-  r.Get("kicks_per_node", &o.kicks_per_node);
-  r.Get("max_kicks", &o.max_kicks);
-  r.Get("time_limit_s", &o.time_limit_s);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: needs neighbours >= 1, or_opt_max_segment >= 1, kicks >= 0, "
-                  "time_limit_s >= 0", context);
-  return o;
+  return ReadCheckedFields(j, context, d,
+                           "needs neighbours >= 1, or_opt_max_segment >= 1, kicks >= 0, "
+                           "time_limit_s >= 0");
 }
 
-Json TspOptions::ToJson() const {
-  return Json{{"neighbours", neighbours},
-              {"or_opt_max_segment", or_opt_max_segment},
-              {"kicks_per_node", kicks_per_node},
-              {"max_kicks", max_kicks},
-              {"time_limit_s", time_limit_s}};
-}
+Json TspOptions::ToJson() const { return WriteFields(*this); }
 
 Json TspResult::ToJson() const {
   return Json{{"cost", cost},

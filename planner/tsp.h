@@ -20,6 +20,15 @@ struct TspOptions {
   int kicks_per_node = 30;     // iterated local search: kicks = kicks_per_node * n ...
   int max_kicks = 50000;       // ... capped here
   double time_limit_s = 30;    // seconds; safety net (results then depend on speed)
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("neighbours", s.neighbours);
+    v("or_opt_max_segment", s.or_opt_max_segment);
+    v("kicks_per_node", s.kicks_per_node);
+    v("max_kicks", s.max_kicks);
+    v("time_limit_s", s.time_limit_s);
+  }
   bool Check() const;
   static TspOptions FromJson(const Json& j, const std::string& context, const TspOptions& defaults);
   Json ToJson() const;

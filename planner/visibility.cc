@@ -12,6 +12,11 @@
 
 namespace offsite {
 
+VisibilityOptions VisibilityOptions::FromJson(const Json& j, const std::string& ctx,
+                                              const VisibilityOptions& d) {
+  return ReadCheckedFields(j, ctx, d, "needs d_max_factor > 0 and surface_offset_m >= 0");
+}
+
 Json VisibilityModel::Stats::ToJson() const {
   return Json{{"in_range", in_range},           {"outside_image", outside_image},
               {"occluded", occluded},           {"visible_before_eq4", visible},

@@ -26,7 +26,16 @@ namespace offsite {
 struct VisibilityOptions {
   double d_max_factor = 2.0;       // unitless; d_max = d_max_factor * d_GSD (paper: 2)
   double surface_offset_m = 0.01;  // metres; sight lines start this far off the surface
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("d_max_factor", s.d_max_factor);
+    v("surface_offset_m", s.surface_offset_m);
+  }
   bool Check() const { return d_max_factor > 0 && surface_offset_m >= 0; }
+  static VisibilityOptions FromJson(const Json& j, const std::string& context,
+                                    const VisibilityOptions& defaults);
+  Json ToJson() const { return WriteFields(*this); }
 };
 
 class VisibilityModel {

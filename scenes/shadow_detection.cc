@@ -27,43 +27,10 @@ bool ShadowDetectionOptions::Check() const {
 
 ShadowDetectionOptions ShadowDetectionOptions::FromJson(const Json& j, const std::string& context,
                                                         const ShadowDetectionOptions& defaults) {
-  ShadowDetectionOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("low_percentile", &o.low_percentile);
-  r.Get("high_percentile", &o.high_percentile);
-  r.Get("background_window_m", &o.background_window_m);
-  r.Get("full_contrast", &o.full_contrast);
-  r.Get("saturation_weight", &o.saturation_weight);
-  r.Get("median_gate", &o.median_gate);
-  r.Get("meanshift_spatial_radius_px", &o.meanshift_spatial_radius_px);
-  r.Get("meanshift_color_radius", &o.meanshift_color_radius);
-  r.Get("meanshift_max_level", &o.meanshift_max_level);
-  r.Get("segment_color_tolerance", &o.segment_color_tolerance);
-  r.Get("vote_likelihood", &o.vote_likelihood);
-  r.Get("vote_fraction", &o.vote_fraction);
-  r.Get("open_radius_px", &o.open_radius_px);
-  r.Get("min_shadow_area_m2", &o.min_shadow_area_m2);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: invalid shadow detection options", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults, "invalid shadow detection options");
 }
 
-Json ShadowDetectionOptions::ToJson() const {
-  return Json{{"low_percentile", low_percentile},
-              {"high_percentile", high_percentile},
-              {"background_window_m", background_window_m},
-              {"full_contrast", full_contrast},
-              {"saturation_weight", saturation_weight},
-              {"median_gate", median_gate},
-              {"meanshift_spatial_radius_px", meanshift_spatial_radius_px},
-              {"meanshift_color_radius", meanshift_color_radius},
-              {"meanshift_max_level", meanshift_max_level},
-              {"segment_color_tolerance", segment_color_tolerance},
-              {"vote_likelihood", vote_likelihood},
-              {"vote_fraction", vote_fraction},
-              {"open_radius_px", open_radius_px},
-              {"min_shadow_area_m2", min_shadow_area_m2}};
-}
+Json ShadowDetectionOptions::ToJson() const { return WriteFields(*this); }
 
 Json ShadowMask::SummaryJson() const {
   return Json{{"width_px", width},

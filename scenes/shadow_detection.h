@@ -42,6 +42,24 @@ struct ShadowDetectionOptions {
   int open_radius_px = 1;                // pixels; morphological opening of the mask (0 = off)
   double min_shadow_area_m2 = 4.0;       // m^2; smaller shadow components are dropped (counted)
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("low_percentile", s.low_percentile);
+    v("high_percentile", s.high_percentile);
+    v("background_window_m", s.background_window_m);
+    v("full_contrast", s.full_contrast);
+    v("saturation_weight", s.saturation_weight);
+    v("median_gate", s.median_gate);
+    v("meanshift_spatial_radius_px", s.meanshift_spatial_radius_px);
+    v("meanshift_color_radius", s.meanshift_color_radius);
+    v("meanshift_max_level", s.meanshift_max_level);
+    v("segment_color_tolerance", s.segment_color_tolerance);
+    v("vote_likelihood", s.vote_likelihood);
+    v("vote_fraction", s.vote_fraction);
+    v("open_radius_px", s.open_radius_px);
+    v("min_shadow_area_m2", s.min_shadow_area_m2);
+  }
   bool Check() const;
   static ShadowDetectionOptions FromJson(const Json& j, const std::string& context,
                                          const ShadowDetectionOptions& defaults);

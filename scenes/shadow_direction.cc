@@ -29,31 +29,10 @@ bool ShadowDirectionOptions::Check() const {
 
 ShadowDirectionOptions ShadowDirectionOptions::FromJson(const Json& j, const std::string& context,
                                                         const ShadowDirectionOptions& defaults) {
-  ShadowDirectionOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("rho_px", &o.rho_px);
-  r.Get("theta_deg", &o.theta_deg);
-  r.Get("min_line_length_m", &o.min_line_length_m);
-  r.Get("footprint_exclusion_px", &o.footprint_exclusion_px);
-  r.Get("max_lines", &o.max_lines);
-  r.Get("num_directions", &o.num_directions);
-  r.Get("peak_separation_deg", &o.peak_separation_deg);
-  r.Get("scan_step_deg", &o.scan_step_deg);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: invalid shadow direction options", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults, "invalid shadow direction options");
 }
 
-Json ShadowDirectionOptions::ToJson() const {
-  return Json{{"rho_px", rho_px},
-              {"theta_deg", theta_deg},
-              {"min_line_length_m", min_line_length_m},
-              {"footprint_exclusion_px", footprint_exclusion_px},
-              {"max_lines", max_lines},
-              {"num_directions", num_directions},
-              {"peak_separation_deg", peak_separation_deg},
-              {"scan_step_deg", scan_step_deg}};
-}
+Json ShadowDirectionOptions::ToJson() const { return WriteFields(*this); }
 
 Json ShadowDirections::SummaryJson() const {
   Json d = Json::array();

@@ -25,6 +25,18 @@ struct ShadowDirectionOptions {
   double scan_step_deg = 5.0;          // choosing the azimuth automatically: also score every
                                        // direction at this step (0 = Hough candidates only)
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("rho_px", s.rho_px);
+    v("theta_deg", s.theta_deg);
+    v("min_line_length_m", s.min_line_length_m);
+    v("footprint_exclusion_px", s.footprint_exclusion_px);
+    v("max_lines", s.max_lines);
+    v("num_directions", s.num_directions);
+    v("peak_separation_deg", s.peak_separation_deg);
+    v("scan_step_deg", s.scan_step_deg);
+  }
   bool Check() const;
   static ShadowDirectionOptions FromJson(const Json& j, const std::string& context,
                                          const ShadowDirectionOptions& defaults);

@@ -38,39 +38,10 @@ bool ShadowHeightOptions::Check() const {
 
 ShadowHeightOptions ShadowHeightOptions::FromJson(const Json& j, const std::string& context,
                                                   const ShadowHeightOptions& defaults) {
-  ShadowHeightOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("ray_spacing_px", &o.ray_spacing_px);
-  r.Get("min_facing_cos", &o.min_facing_cos);
-  r.Get("step_px", &o.step_px);
-  r.Get("start_tolerance_px", &o.start_tolerance_px);
-  r.Get("max_gap_px", &o.max_gap_px);
-  r.Get("max_shadow_length_m", &o.max_shadow_length_m);
-  r.Get("agreement_tolerance", &o.agreement_tolerance);
-  r.Get("agreement_min_px", &o.agreement_min_px);
-  r.Get("min_hit_fraction", &o.min_hit_fraction);
-  r.Get("min_rays", &o.min_rays);
-  r.Get("flag_fraction", &o.flag_fraction);
-  r.Get("length_percentile", &o.length_percentile);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: invalid shadow height options", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults, "invalid shadow height options");
 }
 
-Json ShadowHeightOptions::ToJson() const {
-  return Json{{"ray_spacing_px", ray_spacing_px},
-              {"min_facing_cos", min_facing_cos},
-              {"step_px", step_px},
-              {"start_tolerance_px", start_tolerance_px},
-              {"max_gap_px", max_gap_px},
-              {"max_shadow_length_m", max_shadow_length_m},
-              {"agreement_tolerance", agreement_tolerance},
-              {"agreement_min_px", agreement_min_px},
-              {"min_hit_fraction", min_hit_fraction},
-              {"min_rays", min_rays},
-              {"flag_fraction", flag_fraction},
-              {"length_percentile", length_percentile}};
-}
+Json ShadowHeightOptions::ToJson() const { return WriteFields(*this); }
 
 Json ShadowHeightResult::SummaryJson() const {
   return Json{{"buildings", buildings.size()},

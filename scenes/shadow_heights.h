@@ -36,6 +36,22 @@ struct ShadowHeightOptions {
                                       // the image that raises the building's flag
   double length_percentile = 50.0;    // percent; L_s = this percentile of the runs (median)
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("ray_spacing_px", s.ray_spacing_px);
+    v("min_facing_cos", s.min_facing_cos);
+    v("step_px", s.step_px);
+    v("start_tolerance_px", s.start_tolerance_px);
+    v("max_gap_px", s.max_gap_px);
+    v("max_shadow_length_m", s.max_shadow_length_m);
+    v("agreement_tolerance", s.agreement_tolerance);
+    v("agreement_min_px", s.agreement_min_px);
+    v("min_hit_fraction", s.min_hit_fraction);
+    v("min_rays", s.min_rays);
+    v("flag_fraction", s.flag_fraction);
+    v("length_percentile", s.length_percentile);
+  }
   bool Check() const;
   static ShadowHeightOptions FromJson(const Json& j, const std::string& context,
                                       const ShadowHeightOptions& defaults);

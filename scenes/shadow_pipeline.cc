@@ -20,26 +20,10 @@ double Seconds(std::chrono::steady_clock::time_point a) {
 HeightsOptions HeightsOptions::FromJson(const Json& j, const std::string& context,
                                         const HeightsOptions& defaults) {
   OFFSITE_REQUIRE(j.is_object(), "{}: heights options must be a JSON object", context);
-  HeightsOptions o = defaults;
-  StrictJson r(j, context);
-  if (r.Has("detection"))
-    o.detection = ShadowDetectionOptions::FromJson(r.Raw("detection"), context + ": detection", o.detection);
-  if (r.Has("direction"))
-    o.direction = ShadowDirectionOptions::FromJson(r.Raw("direction"), context + ": direction", o.direction);
-  if (r.Has("heights"))
-    o.heights = ShadowHeightOptions::FromJson(r.Raw("heights"), context + ": heights", o.heights);
-  if (r.Has("sun_search"))
-    o.sun_search = SunSearchOptions::FromJson(r.Raw("sun_search"), context + ": sun_search", o.sun_search);
-  r.Finish();
-  return o;
+  return ReadFields(j, context, defaults);
 }
 
-Json HeightsOptions::ToJson() const {
-  return Json{{"detection", detection.ToJson()},
-              {"direction", direction.ToJson()},
-              {"heights", heights.ToJson()},
-              {"sun_search", sun_search.ToJson()}};
-}
+Json HeightsOptions::ToJson() const { return WriteFields(*this); }
 
 Json ShadowHeightsRun::SunJson() const {
   Json j{{"source", sun_source},

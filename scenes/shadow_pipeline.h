@@ -25,6 +25,14 @@ struct HeightsOptions {
   ShadowHeightOptions heights;
   SunSearchOptions sun_search;
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("detection", s.detection);
+    v("direction", s.direction);
+    v("heights", s.heights);
+    v("sun_search", s.sun_search);
+  }
   bool Check() const {
     return detection.Check() && direction.Check() && heights.Check() && sun_search.Check();
   }

@@ -212,23 +212,10 @@ bool SunSearchOptions::Check() const {
 
 SunSearchOptions SunSearchOptions::FromJson(const Json& j, const std::string& context,
                                             const SunSearchOptions& defaults) {
-  SunSearchOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("step_min", &o.step_min);
-  r.Get("min_elevation_deg", &o.min_elevation_deg);
-  r.Get("tolerance_deg", &o.tolerance_deg);
-  r.Get("preferred_local_solar_time_h", &o.preferred_local_solar_time_h);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(), "{}: invalid sun search options", context);
-  return o;
+  return ReadCheckedFields(j, context, defaults, "invalid sun search options");
 }
 
-Json SunSearchOptions::ToJson() const {
-  return Json{{"step_min", step_min},
-              {"min_elevation_deg", min_elevation_deg},
-              {"tolerance_deg", tolerance_deg},
-              {"preferred_local_solar_time_h", preferred_local_solar_time_h}};
-}
+Json SunSearchOptions::ToJson() const { return WriteFields(*this); }
 
 SunSearchResult SolveSunForShadowAzimuth(const UtcDateTime& date, double lat_deg, double lon_deg,
                                          double shadow_azimuth_deg,

@@ -71,6 +71,14 @@ struct SunSearchOptions {
   // imaging satellites). Both are reported.
   double preferred_local_solar_time_h = 10.5;
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("step_min", s.step_min);
+    v("min_elevation_deg", s.min_elevation_deg);
+    v("tolerance_deg", s.tolerance_deg);
+    v("preferred_local_solar_time_h", s.preferred_local_solar_time_h);
+  }
   bool Check() const;
   static SunSearchOptions FromJson(const Json& j, const std::string& context,
                                    const SunSearchOptions& defaults);
