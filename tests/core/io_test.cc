@@ -13,16 +13,12 @@
 #include "core/proxy.h"
 #include "core/random.h"
 #include "core/scene_config.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
-std::string TempDir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("offsite_core_" + name);
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d.string();
-}
+std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("core_" + name); }
 
 TEST(Camera, ConventionsAreCompassYawAndDownwardImageY) {
   // Level, facing north: right is east, image down is -z.

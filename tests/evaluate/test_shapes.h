@@ -12,16 +12,12 @@
 #include "core/random.h"
 #include "core/scene.h"
 #include "evaluate/reconstruction_io.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace test {
 
-inline std::string TempDir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("offsite_evaluate_" + name);
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d.string();
-}
+inline std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("evaluate_" + name); }
 
 // The square [x0, x1] x [y0, y1] at height z, subdivided n x n, normals up.
 inline TriangleMesh Plane(double x0, double y0, double x1, double y1, double z, int n = 1) {

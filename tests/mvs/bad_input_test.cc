@@ -11,18 +11,14 @@
 #include "core/colmap_io.h"
 #include "mvs/mvs_pipeline.h"
 #include "mvs/synthetic_render.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string TempDir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("offsite_mvs_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("mvs_" + name); }
 
 std::string MakeRender(const std::string& name) {
   const std::string dir = TempDir(name);
@@ -37,8 +33,7 @@ std::string MakeRender(const std::string& name) {
 // Runs the MVS expecting an Error whose message contains every `needles`; the output
 // folder must not exist afterwards.
 void ExpectRejected(const std::string& render, const std::vector<std::string>& needles) {
-  const std::string out = (fs::temp_directory_path() / "offsite_mvs_bad_out").string();
-  fs::remove_all(out);
+  const std::string out = testing_dirs::TestPath("mvs_bad_out");
   try {
     RunMvs(render, out, MvsOptions(), true);
     ADD_FAILURE() << "no error for " << render;

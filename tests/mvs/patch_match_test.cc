@@ -13,16 +13,12 @@
 #include "mvs/patch_match.h"
 #include "mvs/synthetic_render.h"
 #include "mvs/view_selection.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
-std::string TempDir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("offsite_mvs_" + name);
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d.string();
-}
+std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("mvs_" + name); }
 
 // A textured plane through the origin tilted `tilt_deg` about the x axis (normal up and
 // towards -y), rendered by a row of `cols` cameras 5 m apart into a fresh folder; its dataset.

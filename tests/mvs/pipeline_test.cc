@@ -21,18 +21,14 @@
 #include "mvs/mvs_dataset.h"
 #include "mvs/mvs_pipeline.h"
 #include "mvs/synthetic_render.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string TempDir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("offsite_mvs_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("mvs_" + name); }
 
 double Percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());

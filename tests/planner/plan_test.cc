@@ -11,6 +11,7 @@
 #include "core/flight_safety.h"
 #include "planner/plan_output.h"
 #include "test_scenes.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
@@ -28,11 +29,7 @@ PlannerOptions TownOptions() {
   return o;
 }
 
-std::string TempDir(const std::string& name) {
-  const std::string d = (std::filesystem::temp_directory_path() / ("offsite_plan_test_" + name)).string();
-  std::filesystem::remove_all(d);
-  return d;
-}
+std::string TempDir(const std::string& name) { return testing_dirs::TestPath("plan_" + name); }
 
 TEST(Plan, EveryPlannerGivesASafeTour) {
   const Proxy proxy = testing::SmallTown();

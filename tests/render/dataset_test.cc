@@ -15,18 +15,14 @@
 #include "core/ray_caster.h"
 #include "render/dataset.h"
 #include "render/png_writer.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string TempDir(const std::string& name) {
-  const std::string dir = std::string(OFFSITE_BINARY_DIR) + "/tests_tmp/render_" + name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("render_" + name); }
 
 TriangleMesh Town() {
   TriangleMesh m;

@@ -8,12 +8,13 @@
 
 #include "core/atomic_file.h"
 #include "scenes/geojson_footprints.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + "/offsite_geojson_" + name;
+  const std::string path = testing_dirs::TestPath("geojson_" + name);
   std::ofstream(path) << text;
   return path;
 }
@@ -198,7 +199,7 @@ TEST(GeoJsonFootprints, WriteReadRoundTripInLonLat) {
   auto fps = ReadFootprintsGeoJson(src, GeoJsonOptions{}, &frame);
   ASSERT_EQ(fps.size(), 1u);
   fps[0].confidence = 0.75;
-  const std::string out = testing::TempDir() + "/offsite_geojson_rt_out.geojson";
+  const std::string out = testing_dirs::TestPath("geojson_rt_out.geojson");
   WriteFootprintsGeoJson(out, fps, frame);
   const Json written = ReadJsonFile(out);
   EXPECT_EQ(written["features"][0]["properties"]["id"], "a");

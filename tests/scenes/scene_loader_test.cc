@@ -15,18 +15,14 @@
 #include "core/ply_io.h"
 #include "scenes/mesh_analysis.h"
 #include "scenes/scene_loader.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("offsite_scene_loader_test_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path TempDir(const std::string& name) { return testing_dirs::FreshTestDir("scene_loader_" + name); }
 
 // Two buildings on a ground quad: labels, building ids, colours.
 TriangleMesh SmallMesh() {

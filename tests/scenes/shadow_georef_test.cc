@@ -12,15 +12,12 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "scenes/georef_image.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
-std::string TempDir() {
-  const auto dir = std::filesystem::temp_directory_path() / "offsite_shadow_georef_test";
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
+std::string TempDir() { return testing_dirs::FreshTestDir("shadow_georef"); }
 
 std::string AtlantaDir() {
   const char* src = std::getenv("OFFSITE_SOURCE_DIR");
