@@ -199,10 +199,17 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
     for (size_t r = 0; r < rays[i].size(); ++r) {
       const auto [t0, t1] = spans[i][r];
       if (!(t1 > t0)) continue;
-      for (int k = 0; k < o.depth_samples; ++k) {  // evenly in inverse depth
+      // Evenly in inverse depth, except where the span comes from the ground plane alone
+      // (the optical axes do not meet: a nadir grid): evenly in depth there. Such a span
+      // runs from 5% of the ground's distance to the ground, and the scene stands on the
+      // ground, at its far end; in inverse depth all four probes of a nadir view 47 m up
+      // lay within 18 m of the camera, where its neighbours on a grid line of 70% overlap
+      // (11 m away) do not see, and no view found a source.
+      const bool even_in_depth = source == Source::kPoses && !(global_hi > 0);
+      for (int k = 0; k < o.depth_samples; ++k) {
         const double f = (k + 0.5) / o.depth_samples;
-        const double inv = (1 - f) / t0 + f / t1;
-        probes.push_back(rays[i][r].origin + rays[i][r].dir / inv);
+        const double t = even_in_depth ? (1 - f) * t0 + f * t1 : 1.0 / ((1 - f) / t0 + f / t1);
+        probes.push_back(rays[i][r].origin + rays[i][r].dir * t);
       }
     }
     if (probes.empty()) return;

@@ -10,16 +10,12 @@
 #include "mvs/mvs_options.h"
 #include "mvs/synthetic_render.h"
 #include "mvs/view_selection.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
-std::string TempDir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("offsite_mvs_" + name);
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d.string();
-}
+std::string TempDir(const std::string& name) { return testing_dirs::FreshTestDir("mvs_" + name); }
 
 TEST(ViewSelection, ParallaxWeightIsTheReconstructabilityWeighting) {
   // w1 * w3 with k1 = 32, a1 = pi/16, k3 = 8, a3 = pi/4.
@@ -30,6 +26,41 @@ TEST(ViewSelection, ParallaxWeightIsTheReconstructabilityWeighting) {
   EXPECT_LT(ParallaxWeight(DegToRad(2)), 0.01);
   EXPECT_LT(ParallaxWeight(DegToRad(80)), 0.05);
   EXPECT_GT(ParallaxWeight(DegToRad(20)), 0.8);
+}
+
+TEST(ViewSelection, NadirGridFromThePosesAloneFindsItsNeighbours) {
+  // A nadir lawnmower grid 47 m above the ground at 70% overlap (spacing 0.3 times the
+  // footprint), as `offsite plan --planner nadir` flies it, with neither bounds nor points:
+  // the axes are parallel, so the range comes from the ground plane alone. Every view must
+  // find its neighbours along and across the line (probe points spread over the depth span,
+  // not crowded near the camera, where no neighbour sees).
+  MvsDataset d;
+  d.camera = PinholeCamera::FromOptions(CameraOptions{30, 36, 600, 400});
+  d.native_camera = d.camera;
+  const double alt = 47, w = alt * 36 / 30, h = w * 400 / 600;  // footprint on the ground (m)
+  Eigen::Matrix3d down;                                         // camera x = east, z = down
+  down << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) {
+      MvsView v;
+      v.index = static_cast<int>(d.views.size());
+      v.image_id = v.index + 1;
+      v.name = v.stem = std::to_string(v.index);
+      const Eigen::Vector3d centre(c * 0.3 * w, r * 0.3 * h, alt);
+      v.cam_from_world.linear() = down.transpose();
+      v.cam_from_world.translation() = -(down.transpose() * centre);
+      d.views.push_back(v);
+    }
+  const ViewSelection sel = SelectViews(d, ViewSelectionOptions(), 0, 0, 0);
+  EXPECT_EQ(sel.depth_range_source, "poses");
+  EXPECT_EQ(sel.views_without_sources, 0);
+  for (size_t i = 0; i < d.views.size(); ++i) {
+    ASSERT_GE(sel.sources[i].size(), 2u) << "view " << i;
+    // The best source is a direct neighbour (one spacing away), not a far corner.
+    const double dist = (d.views[sel.sources[i][0].view].Center() - d.views[i].Center()).norm();
+    EXPECT_LT(dist, 0.3 * w + 1e-6) << "view " << i;
+    EXPECT_GE(sel.depth_max_m[i], alt) << "the range reaches the ground";
+  }
 }
 
 TEST(ViewSelection, SourcesAndDepthRangesOnTheSyntheticGrid) {
