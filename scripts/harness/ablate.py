@@ -44,20 +44,22 @@ def main(argv=None):
         specs = []
         seeds = cli.parse_list(args.seeds, int)
         for scene in args.scenes:
+            named = dict(scene=scene, scene_name=cli.scene_name_of(scene))
             if args.kind == "height-noise":
                 for e in cli.parse_list(args.noise_levels, float):
                     for s in seeds:
-                        specs.append(jobs.JobSpec(scene=scene, planner="offsite", height_noise=e, seed=s,
+                        specs.append(jobs.JobSpec(**named, planner="offsite", height_noise=e, seed=s,
                                                   preset=args.preset, mvs=args.mvs, stop_after=args.stop_after))
             elif args.kind == "footprint-detail":
                 for d in jobs.DETAILS:
-                    specs.append(jobs.JobSpec(scene=scene, planner="offsite", detail=d, seed=seeds[0],
+                    specs.append(jobs.JobSpec(**named, planner="offsite", detail=d, seed=seeds[0],
                                               preset=args.preset, mvs=args.mvs, stop_after=args.stop_after))
             else:
                 for p in ("min-only", "offsite"):
-                    specs.append(jobs.JobSpec(scene=scene, planner=p, seed=seeds[0], preset=args.preset,
+                    specs.append(jobs.JobSpec(**named, planner=p, seed=seeds[0], preset=args.preset,
                                               mvs=args.mvs, stop_after=args.stop_after))
-        run_id = args.run_id or "ablations/%s-%s-%s" % (args.kind, "+".join(args.scenes), args.preset)
+        run_id = args.run_id or "ablations/%s-%s-%s" % (args.kind, "+".join(jobs.scene_label(s) for s in args.scenes),
+                                                  args.preset)
         run_dir = os.path.join(util.RESULTS, run_id)
         rows, meta = cli.run_specs(specs, preset, run_dir, args.jobs, not args.no_history, run_id)
         write_ablation(args.kind, run_dir, rows, meta, args)
@@ -77,7 +79,8 @@ def write_ablation(kind, run_dir, rows, meta, args):
           "Scenes: %s; preset `%s`; revision %s." % (", ".join(args.scenes), meta["preset"]["name"], meta["revision"]), ""]
     out = {"format_version": 1, "kind": kind, "meta": meta, "groups": []}
     for scene in args.scenes:
-        srows = [r for r in rows if r["scene"] == os.path.basename(scene.rstrip("/")) or r["scene"] == scene]
+        title = jobs.scene_label(scene)
+        srows = [r for r in rows if r["scene"] == title]
         if kind == "height-noise":
             levels = sorted(set(r["height_noise"] for r in srows))
             md += ["## %s" % scene, "",
@@ -106,7 +109,7 @@ def write_ablation(kind, run_dir, rows, meta, args):
                 md.append("")
                 md.append("View count change at the highest E_r: %+.1f%% (the paper: +4%% at 15%%)." % (
                     100 * (v_ms[-1][0] - base_views) / base_views))
-            png = os.path.join(run_dir, "height_noise_%s.png" % os.path.basename(scene))
+            png = os.path.join(run_dir, "height_noise_%s.png" % title)
             series = [("views", [m for m, _ in v_ms], [s for _, s in v_ms])]
             if any(m is not None for m, _ in c_ms):
                 series.append(("completeness[0] (%)", [m or 0 for m, _ in c_ms], [s or 0 for _, s in c_ms]))
@@ -135,7 +138,7 @@ def write_ablation(kind, run_dir, rows, meta, args):
                 out["groups"].append({"scene": scene, key: r[key], "views": r["views"], "path_m": r["path_m"],
                                       "H": H, "R": R, "completeness": r["completeness"], "err90": r["err90"],
                                       "avgd": r["avgd"], "time_plan_s": r["time_s"].get("plan")})
-            png = os.path.join(run_dir, "%s_%s.png" % (kind.replace("-", "_"), os.path.basename(scene)))
+            png = os.path.join(run_dir, "%s_%s.png" % (kind.replace("-", "_"), title))
             if vals and vals[0]["completeness"]:
                 labels = ["<%g m" % t for t in vals[0]["thresholds"]]
                 plots.grouped_bars(png, groups, labels, [[100 * c for c in r["completeness"]] for r in vals],

@@ -28,6 +28,12 @@ def add_common_args(ap):
     ap.add_argument("--no-history", action="store_true", help="do not record in results/history.sqlite")
 
 
+def scene_name_of(scene):
+    """JobSpec.scene_name for a scene argument: its label when that differs from the argument."""
+    title = jobs.scene_label(scene)
+    return title if title != scene else ""
+
+
 def build_specs(args):
     heights = parse_list(args.heights)
     for h in heights:
@@ -36,12 +42,17 @@ def build_specs(args):
     if not (args.max_altitude >= 0 and math.isfinite(args.max_altitude)):
         raise HarnessError("--max-altitude %g: must be >= 0 metres (0: none)" % args.max_altitude)
     specs = []
+    titles = {}
     for scene in args.scenes:
+        title = jobs.scene_label(scene)
+        if titles.setdefault(title, scene) != scene:
+            raise HarnessError("scenes '%s' and '%s' are both called '%s': give them different names"
+                               % (titles[title], scene, title))
         for planner in parse_list(args.planners):
             if planner not in jobs.PLANNERS:
                 raise HarnessError("unknown planner '%s' (choose from %s)" % (planner, ", ".join(jobs.PLANNERS)))
-            common = dict(scene=scene, planner=planner, views=args.views, max_altitude=args.max_altitude,
-                          preset=args.preset, mvs=args.mvs,
+            common = dict(scene=scene, scene_name=title if title != scene else "", planner=planner,
+                          views=args.views, max_altitude=args.max_altitude, preset=args.preset, mvs=args.mvs,
                           stop_after=args.stop_after)
             if "truth" in heights:
                 for detail in parse_list(args.detail):
@@ -164,7 +175,7 @@ def main(argv=None):
         preset = presets.preset(args.preset)
         specs = build_specs(args)
         if not args.run_id:
-            args.run_id = "%s-%s" % ("+".join(os.path.basename(s.rstrip("/")) for s in args.scenes), args.preset)
+            args.run_id = "%s-%s" % ("+".join(jobs.scene_label(s) for s in args.scenes), args.preset)
         run_dir = os.path.join(util.RESULTS, args.run_id)
         if args.emit:
             util.ensure_built(args.no_setup)

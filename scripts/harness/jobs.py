@@ -10,6 +10,7 @@ an interrupted step resumes in its .partial folder (the renderer skips finished 
 import dataclasses
 import json
 import os
+import re
 import shutil
 import subprocess
 import threading
@@ -20,6 +21,25 @@ from .util import HarnessError, log
 
 PLANNERS = ["offsite", "min-only", "oblique", "nadir", "candidates"]
 DETAILS = ["bbox", "hull", "detailed"]
+
+
+def scene_label(scene):
+    """What a run's folders and tables call a scene. A benchmark name stays as given; a path
+    (as offsite reads it: a scene.json, its folder, or a mesh file) is called by the
+    scene.json's "name", a mesh by its file stem, in letters, digits and ._+- only."""
+    if not os.path.exists(scene):
+        return scene
+    name = os.path.splitext(os.path.basename(os.path.normpath(scene)))[0]  # folder or file stem
+    path = os.path.join(scene, "scene.json") if os.path.isdir(scene) else scene
+    if path.endswith(".json"):
+        try:
+            with open(path) as f:
+                n = json.load(f).get("name")
+            if isinstance(n, str) and n.strip():
+                name = n
+        except (OSError, ValueError, AttributeError):
+            pass  # offsite itself reports what is wrong with the file
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", name) or "scene"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,6 +55,11 @@ class JobSpec:
     mvs: str = "builtin"      # builtin | colmap-sparse | external:DIR
     stop_after: str = "evaluate"  # proxy | plan | render | mvs | evaluate
     heights: str = "truth"    # truth (proxy from the ground truth) | shadows (offsite: 2D map + satellite)
+    scene_name: str = ""      # what folders and tables call the scene (scene_label); "": `scene`
+
+    @property
+    def scene_title(self):
+        return self.scene_name or self.scene
 
     @property
     def config(self):
@@ -57,7 +82,7 @@ class JobSpec:
 
     @property
     def name(self):
-        return "%s/%s-%s" % (self.scene, self.planner, self.config)
+        return "%s/%s-%s" % (self.scene_title, self.planner, self.config)
 
     def to_json(self):
         return dataclasses.asdict(self)
@@ -195,7 +220,7 @@ class Runner:
                 lambda out: ["evaluate", cloud, spec.scene, "--thresholds",
                              ",".join("%g" % t for t in p["thresholds_m"]), "--out", out],
                 dict(scene_key, thresholds=p["thresholds_m"]), reads=[steps["mvs"]])
-        job_dir = os.path.join(run_dir, spec.scene, "%s-%s" % (spec.planner, spec.config))
+        job_dir = os.path.join(run_dir, spec.scene_title, "%s-%s" % (spec.planner, spec.config))
         os.makedirs(job_dir, exist_ok=True)
         for name, path in steps.items():
             link = os.path.join(job_dir, name)
@@ -258,7 +283,7 @@ class Runner:
                              reads=[render_dir], script="colmap_sparse")
         if spec.mvs.startswith("external:"):
             ext = spec.mvs.split(":", 1)[1]
-            cloud = os.path.join(ext, spec.scene, "%s-%s" % (spec.planner, spec.config), "fused.ply")
+            cloud = os.path.join(ext, spec.scene_title, "%s-%s" % (spec.planner, spec.config), "fused.ply")
             if not os.path.exists(cloud):
                 cloud = os.path.join(ext, "fused.ply")
             if not os.path.exists(cloud):

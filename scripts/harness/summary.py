@@ -46,7 +46,7 @@ def job_row(job_dir):
     metrics = _load(os.path.join(job_dir, "evaluate", "metrics.json")) or {}
     row = {
         "job": os.path.relpath(job_dir, os.path.dirname(os.path.dirname(job_dir))),
-        "scene": spec.get("scene"),
+        "scene": spec.get("scene_name") or spec.get("scene"),
         "planner": JobSpec(**spec).label if spec else None,
         "heights": spec.get("heights", "truth"),
         "config": JobSpec(**spec).config if spec else os.path.basename(job_dir),

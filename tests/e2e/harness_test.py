@@ -34,8 +34,24 @@ class HarnessTest(unittest.TestCase):
         return subprocess.run([os.path.join(SCRIPTS, args[0])] + args[1:], env=env_for(self.tmp),
                               capture_output=True, text=True, **kw)
 
+    def tiny_with_sparser_grids(self):
+        """`tiny` as a scene.json of its own whose grid baselines fly 70/60% (oblique) and
+        70/70% (nadir) overlap instead of 80/70 and 80/80: 272 and 108 images instead of 497
+        and 204, which keeps the whole loop's test near ten minutes on 2 cores. The offsite
+        planner's plan is the same as on `tiny` itself."""
+        with open(os.path.join(SRC, "scenes", "tiny", "scene.json")) as f:
+            scene = json.load(f)
+        scene["name"] = "tiny-ci"
+        scene["planner"]["oblique"] = {"forward_overlap": 0.7, "side_overlap": 0.6}
+        scene["planner"]["nadir"] = {"forward_overlap": 0.7, "side_overlap": 0.7}
+        path = os.path.join(self.tmp, "tiny-ci", "scene.json")
+        os.makedirs(os.path.dirname(path))
+        with open(path, "w") as f:
+            json.dump(scene, f)
+        return path
+
     def test_RunBenchmarkQuick(self):
-        r = self.run_script(["run_benchmark", "tiny", "--preset", "quick", "--no-setup",
+        r = self.run_script(["run_benchmark", self.tiny_with_sparser_grids(), "--preset", "quick", "--no-setup",
                              "--planners", "offsite,oblique,nadir", "--run-id", "e2e"])
         self.assertEqual(r.returncode, 0, r.stderr[-4000:])
         run = os.path.join(self.tmp, "e2e")
@@ -60,13 +76,13 @@ class HarnessTest(unittest.TestCase):
                         "mvs/fused.ply", "evaluate/metrics.json", "evaluate/error.png", "picture/plan.png"):
                 self.assertTrue(os.path.exists(os.path.join(job, rel)), "%s: %s" % (name, rel))
         # The paper's planner needs far fewer images than the oblique pattern, and its
-        # reconstruction still covers most of the surface (tiny, quick: 99 views against 497,
-        # completeness at 0.75 m 89% against 99.6%).
+        # reconstruction still covers most of the surface (tiny, quick: 99 views against 272
+        # at 70/60% overlap).
         self.assertLess(rows["offsite"]["views"], 0.5 * rows["oblique"]["views"])
         self.assertGreater(rows["offsite"]["completeness"][-1], 0.6)
         # More images from more directions: the oblique pattern is the more complete.
         self.assertGreater(rows["oblique"]["completeness"][-1], rows["nadir"]["completeness"][-1] - 0.02)
-        self.assertIn("| tiny | offsite |", open(os.path.join(run, "summary.md")).read())
+        self.assertIn("| tiny-ci | offsite |", open(os.path.join(run, "summary.md")).read())
         con = sqlite3.connect(os.path.join(self.tmp, "history.sqlite"))
         self.assertEqual(con.execute("SELECT COUNT(*) FROM jobs WHERE run_id='e2e'").fetchone()[0], 3)
 
@@ -207,6 +223,15 @@ class HarnessTest(unittest.TestCase):
         self.assertIn("unknown planner 'magic'", r.stderr)
         r = self.run_script(["run_benchmark", "tiny", "--preset", "huge", "--no-setup"])
         self.assertNotEqual(r.returncode, 0)
+        # Two scene.json paths whose scenes have one name would share their job folders.
+        paths = []
+        for d in ("a", "b"):
+            os.makedirs(os.path.join(self.tmp, d))
+            paths.append(os.path.join(self.tmp, d, "scene.json"))
+            shutil.copy(os.path.join(SRC, "scenes", "tiny", "scene.json"), paths[-1])
+        r = self.run_script(["run_benchmark"] + paths + ["--no-setup", "--stop-after", "proxy"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("both called 'tiny'", r.stderr)
 
 
 if __name__ == "__main__":
