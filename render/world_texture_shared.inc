@@ -21,24 +21,25 @@ uint WtHash(uint x) {
   return x;
 }
 
-// Finishes a lattice hash: a value in [0, 1) from mixed coordinate bits. One xor-shift-
-// multiply round (its high bits, which depend on every input bit) and a final xor-shift:
-// four of these per octave are most of the texture's cost, and a second round changed no
-// statistic of the texture (contrast, spectrum) measurably.
-float WtUnit(uint h) {
-  h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
-  h ^= h >> 12u;
-  return float(h >> 8u) * (1.0f / 16777216.0f);
-}
+// Finishes a lattice hash: a value in [0, 2^24) from mixed coordinate bits: one xor-shift-
+// multiply round and its high 24 bits, which depend on every input bit. Four of these per
+// octave are most of the texture's cost, so the caller scales (WtUnit) or folds the scale
+// into its amplitudes (WtFbm). A second round changed no statistic of the texture; a final
+// h ^= h >> 12 (dropped) changed only the lowest 12 of the 24 bits.
+float WtUnitRaw(uint h) { return float(((h ^ (h >> 15u)) * 0x2c1b3c6du) >> 8u); }
+
+// The same in [0, 1).
+float WtUnit(uint h) { return WtUnitRaw(h) * (1.0f / 16777216.0f); }
 
 // A value in [0, 1) for an integer lattice point and a seed.
 float WtLattice(int x, int y, int seed) {
   return WtUnit((uint(x) * 0x8da6b343u) ^ (uint(y) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu));
 }
 
-// Value noise in [0, 1] on the unit lattice, smooth (cubic fade) between lattice points.
+// Value noise in [0, 2^24] on the unit lattice, smooth (cubic fade) between lattice points
+// (WtUnitRaw's scale: WtFbm folds the 2^-24 into its normalisation).
 // `seed_hash` is uint(seed) * 0xcb1ab31fu (the caller steps it from octave to octave).
-float WtValueNoise(float px, float py, uint seed_hash) {
+float WtValueNoiseRaw(float px, float py, uint seed_hash) {
   float fx = floor(px);
   float fy = floor(py);
   uint hx = uint(int(fx)) * 0x8da6b343u;
@@ -49,10 +50,10 @@ float WtValueNoise(float px, float py, uint seed_hash) {
   float ty = py - fy;
   float ux = tx * tx * (3.0f - 2.0f * tx);
   float uy = ty * ty * (3.0f - 2.0f * ty);
-  float a = WtUnit(hx ^ hy);
-  float b = WtUnit((hx + 0x8da6b343u) ^ hy);
-  float c = WtUnit(hx ^ hy1);
-  float d = WtUnit((hx + 0x8da6b343u) ^ hy1);
+  float a = WtUnitRaw(hx ^ hy);
+  float b = WtUnitRaw((hx + 0x8da6b343u) ^ hy);
+  float c = WtUnitRaw(hx ^ hy1);
+  float d = WtUnitRaw((hx + 0x8da6b343u) ^ hy1);
   return mix(mix(a, b, ux), mix(c, d, ux), uy);
 }
 
@@ -91,13 +92,13 @@ float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, fl
   for (int i = 0; i < 16; ++i) {
     float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
     if (wl < finest_m || w <= 0.0f) break;
-    sum += amp * w * (WtValueNoise(px * freq, py * freq, seed_hash) - 0.5f);
+    sum += amp * w * (WtValueNoiseRaw(px * freq, py * freq, seed_hash) - 8388608.0f);
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;
     freq *= kWtLacunarity;
     seed_hash += 101u * 0xcb1ab31fu;
   }
-  return sum / norm;
+  return sum * (1.0f / 16777216.0f) / norm;
 }
 
 // Integral over [0, x] of the indicator of lines of width w (cell units) at [k, k + w).
