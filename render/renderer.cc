@@ -114,7 +114,7 @@ flat out ivec2 v_label_building;
 #if FACE_TEXTURE
 flat out WtFace v_face;
 #endif
-invariant gl_Position;  // the depth pre-pass and the colour pass must agree bit for bit
+invariant gl_Position;  // the depth-only pass (MSAA) and the colour pass must agree bit for bit
 void main() {
   vec3 pc = u_cam_from_world * (a_position - u_cam_position);
   v_world = a_position;
@@ -383,7 +383,7 @@ void ConvertTile(const uint8_t* rgba, int w, int h, const float* depth, size_t d
   });
 }
 
-const char* const kPrepassFs = R"GLSL(
+const char* const kDepthOnlyFs = R"GLSL(
 void main() {}
 )GLSL";
 
@@ -479,6 +479,26 @@ void main() {
 }
 )GLSL";
 
+// Each triangle's cell of a square grid over the mesh's horizontal extent (at most
+// kCellsPerSide a side), by its centroid: the draw batches, ordered nearest first for each
+// view so that the depth test rejects most hidden fragments before they are shaded.
+constexpr int kCellsPerSide = 20;
+std::vector<int> SpatialCells(const TriangleMesh& mesh, const Eigen::AlignedBox3d& bounds) {
+  std::vector<int> cell(mesh.num_triangles(), 0);
+  if (bounds.isEmpty()) return cell;
+  const double side = std::max({bounds.sizes().x(), bounds.sizes().y(), 1e-9}) / kCellsPerSide;
+  for (size_t t = 0; t < cell.size(); ++t) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) c += mesh.vertices[mesh.triangles[t][k]].cast<double>();
+    c /= 3.0;
+    const auto index = [&](double v, double lo) {
+      return std::clamp(static_cast<int>((v - lo) / side), 0, kCellsPerSide - 1);
+    };
+    cell[t] = index(c.y(), bounds.min().y()) * kCellsPerSide + index(c.x(), bounds.min().x());
+  }
+  return cell;
+}
+
 struct SoupVertex {
   float position[3];
   float normal[3];
@@ -500,14 +520,16 @@ struct Renderer::Impl {
   // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting.
   // Variants are compiled, not branched on uniforms: llvmpipe pays for untaken branches.
   std::map<int, GLuint> color_programs;
-  GLuint prepass_program = 0, point_program = 0, line_program = 0;
+  GLuint depth_program = 0, point_program = 0, line_program = 0;
   GLuint mesh_vao = 0, mesh_vbo = 0;
   struct Batch {
     GLint first = 0;
     GLsizei count = 0;
     GLuint texture = 0;  // 0: no image texture
+    Eigen::AlignedBox3d box;  // of the batch's triangles
   };
   std::vector<Batch> batches;
+  std::vector<int> draw_order;  // batch indices, nearest box first (per view)
   std::vector<GLuint> textures;
   Eigen::AlignedBox3d mesh_bounds, overlay_bounds;
   GLuint point_vao = 0, point_vbo = 0, line_vao = 0, line_vbo = 0;
@@ -531,7 +553,7 @@ struct Renderer::Impl {
     GLuint vbos[] = {mesh_vbo, point_vbo, line_vbo};
     for (GLuint b : vbos)
       if (b) gl.DeleteBuffers(1, &b);
-    GLuint progs[] = {prepass_program, point_program, line_program};
+    GLuint progs[] = {depth_program, point_program, line_program};
     for (GLuint p : progs)
       if (p) gl.DeleteProgram(p);
     for (const auto& kv : color_programs) gl.DeleteProgram(kv.second);
@@ -695,8 +717,8 @@ Renderer::Renderer(const RenderOptions& options) : options_(options) {
                   "msaa_samples {} exceeds the GL limit {}", options.msaa_samples,
                   m.context.max_samples());
   m.ColorProgram(false, options.world_texture, options.lighting);
-  m.prepass_program =
-      m.Link("depth pre-pass", kMeshVs, kPrepassFs, "", Impl::MeshDefines(false, false, false));
+  m.depth_program =
+      m.Link("depth only", kMeshVs, kDepthOnlyFs, "", Impl::MeshDefines(false, false, false));
   m.point_program = m.Link("overlay points", kOverlayVs, kOverlayFs, kPointGs);
   m.line_program = m.Link("overlay lines", kOverlayVs, kOverlayFs, kLineGs);
   gl.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -768,8 +790,9 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     }
   }
 
-  // Triangles grouped by texture (untextured first), as an unindexed soup so that normals,
-  // labels and building ids are per face.
+  // Triangles grouped by texture (untextured first) and, within a texture, by grid cell
+  // (SpatialCells), as an unindexed soup so that normals, labels and building ids are per
+  // face. Each group is one draw batch.
   const size_t nt = mesh.num_triangles();
   std::vector<int> tri_texture(nt, -1);
   for (size_t t = 0; t < nt; ++t) {
@@ -778,12 +801,14 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     if (mat >= 0 && mat < static_cast<int>(material_texture.size()))
       tri_texture[t] = material_texture[mat];
   }
+  m.mesh_bounds = mesh.Bounds();
+  const std::vector<int> cell = SpatialCells(mesh, m.mesh_bounds);
   std::vector<size_t> order(nt);
   for (size_t t = 0; t < nt; ++t) order[t] = t;
+  const auto key = [&](size_t t) { return std::make_pair(tri_texture[t], cell[t]); };
   std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return tri_texture[a] < tri_texture[b]; });
+                   [&](size_t a, size_t b) { return key(a) < key(b); });
   std::vector<SoupVertex> soup(nt * 3);
-  m.mesh_bounds = mesh.Bounds();
   for (size_t k = 0; k < nt; ++k) {
     const size_t t = order[k];
     Eigen::Vector3f n = mesh.TriangleNormal(t).cast<float>();
@@ -815,8 +840,12 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
   }
   for (size_t k = 0; k < nt;) {
     size_t e = k;
-    while (e < nt && tri_texture[order[e]] == tri_texture[order[k]]) ++e;
     Impl::Batch b;
+    while (e < nt && key(order[e]) == key(order[k])) {
+      for (int c = 0; c < 3; ++c)
+        b.box.extend(mesh.vertices[mesh.triangles[order[e]][c]].cast<double>());
+      ++e;
+    }
     b.first = static_cast<GLint>(k * 3);
     b.count = static_cast<GLsizei>((e - k) * 3);
     b.texture = tri_texture[order[k]] >= 0 ? m.textures[tri_texture[order[k]]] : 0;
@@ -959,6 +988,16 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
   m.rgba.resize(static_cast<size_t>(tile_w) * tile_h * 4);
   const Eigen::Matrix3d r_cw = cam_from_world.linear();
   const Eigen::Vector3f sun_dir = SunDirection(options_.sun_azimuth_deg, options_.sun_elevation_deg);
+  m.draw_order.resize(m.batches.size());
+  {
+    std::vector<double> dist(m.batches.size());
+    for (size_t i = 0; i < m.batches.size(); ++i) {
+      m.draw_order[i] = static_cast<int>(i);
+      dist[i] = m.batches[i].box.exteriorDistance(cam_position);
+    }
+    std::stable_sort(m.draw_order.begin(), m.draw_order.end(),
+                     [&](int a, int b) { return dist[a] < dist[b]; });
+  }
   const Overlays& style = m.overlay_style;
   const bool has_overlays = m.num_points > 0 || m.num_line_vertices > 0;
 
@@ -987,20 +1026,16 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       const auto draw_depth = [&](GLuint program) {
         m.SetCameraUniforms(program, tile, r_cw, cam_position, near_m, far_m);
         gl.BindVertexArray(m.mesh_vao);
-        for (const auto& b : m.batches) gl.DrawArrays(GL_TRIANGLES, b.first, b.count);
+        for (int i : m.draw_order)
+          gl.DrawArrays(GL_TRIANGLES, m.batches[i].first, m.batches[i].count);
       };
-      // Depth pre-pass: the costly colour shader then runs once per visible pixel instead
-      // of once per layer of a city's depth complexity.
-      // (With MSAA the shader already runs once per pixel and the pre-pass does not pay.)
-      if (samples == 1) {
-        gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-        draw_depth(m.prepass_program);
-        gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-        gl.DepthFunc(GL_EQUAL);
-        gl.DepthMask(GL_FALSE);
-      }
+      // No depth pre-pass: the batches go nearest first (draw_order), so the early depth test
+      // rejects most hidden fragments before the costly colour shader runs; a second
+      // rasterisation of every triangle for the pre-pass cost more than the few fragments
+      // still shaded twice.
       GLuint last_program = 0;
-      for (const auto& b : m.batches) {
+      for (int i : m.draw_order) {
+        const Impl::Batch& b = m.batches[i];
         const GLuint program =
             m.ColorProgram(b.texture != 0, options_.world_texture, options_.lighting);
         if (program != last_program) {
@@ -1062,7 +1097,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
           gl.BindFramebuffer(GL_FRAMEBUFFER, m.fbo_depth);
           gl.ClearBufferfv(GL_DEPTH, 0, zero);
           gl.DepthFunc(GL_GREATER);
-          draw_depth(m.prepass_program);
+          draw_depth(m.depth_program);
           depth_fbo = m.fbo_depth;
         }
       }
