@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <tuple>
 
 #include "core/error.h"
 #include "render/gl_functions.h"
@@ -94,7 +95,8 @@ vec4 ClipFromCam(vec3 pc) {
 }
 )GLSL";
 
-// Which variant a mesh program is: IMAGE_TEXTURE, WORLD_TEXTURE and LIGHTING are 0 or 1.
+// Which variant a mesh program is: IMAGE_TEXTURE, WORLD_TEXTURE and LIGHTING are 0 or 1;
+// FACE_KIND is the world texture's pattern of the batch's faces (WtFace::kind).
 // With the world texture, what it needs of a face (WtFace) is worked out per vertex and
 // passed flat; so is the normal, turned to the side the camera sees (the same at every
 // vertex of a plane, so the provoking vertex's is the face's).
@@ -161,7 +163,7 @@ void main() {
 #elif WORLD_TEXTURE
   float cos_incidence = abs(dot(n, to_cam)) / max(length(to_cam), 1e-9);
   float footprint_m = v_depth * u_inv_focal_px / max(cos_incidence, 0.25);
-  albedo = WtFaceAlbedo(v_world, v_face, v_label_building.x, albedo, footprint_m,
+  albedo = WtFaceAlbedo(v_world, v_face, FACE_KIND, v_label_building.x, albedo, footprint_m,
                         u_texture_scale, u_texture_contrast);
 #endif
 #if LIGHTING
@@ -517,8 +519,9 @@ struct OverlayVertex {
 struct Renderer::Impl {
   OsmesaContext context;
   const GlFunctions& gl;
-  // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting.
-  // Variants are compiled, not branched on uniforms: llvmpipe pays for untaken branches.
+  // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting,
+  // bits 3-4 the face kind. Variants are compiled, not branched on uniforms or flat inputs:
+  // llvmpipe pays for untaken branches.
   std::map<int, GLuint> color_programs;
   GLuint depth_program = 0, point_program = 0, line_program = 0;
   GLuint mesh_vao = 0, mesh_vbo = 0;
@@ -526,6 +529,7 @@ struct Renderer::Impl {
     GLint first = 0;
     GLsizei count = 0;
     GLuint texture = 0;  // 0: no image texture
+    int kind = 0;        // the world texture's pattern (WorldTextureKind) of its faces
     Eigen::AlignedBox3d box;  // of the batch's triangles
   };
   std::vector<Batch> batches;
@@ -601,17 +605,23 @@ struct Renderer::Impl {
     return p;
   }
 
-  static std::string MeshDefines(bool image_texture, bool world_texture, bool lighting) {
-    return fmt::format("#define IMAGE_TEXTURE {}\n#define WORLD_TEXTURE {}\n#define LIGHTING {}\n",
-                       image_texture ? 1 : 0, world_texture ? 1 : 0, lighting ? 1 : 0);
+  static std::string MeshDefines(bool image_texture, bool world_texture, bool lighting,
+                                 int kind = 0) {
+    return fmt::format(
+        "#define IMAGE_TEXTURE {}\n#define WORLD_TEXTURE {}\n#define LIGHTING {}\n"
+        "#define FACE_KIND {}\n",
+        image_texture ? 1 : 0, world_texture ? 1 : 0, lighting ? 1 : 0, kind);
   }
 
-  GLuint ColorProgram(bool image_texture, bool world_texture, bool lighting) {
-    const int key = (image_texture ? 1 : 0) | (world_texture ? 2 : 0) | (lighting ? 4 : 0);
+  // The face kind only matters to the world texture: other variants share kind 0.
+  GLuint ColorProgram(bool image_texture, bool world_texture, bool lighting, int kind) {
+    if (image_texture || !world_texture) kind = 0;
+    const int key =
+        (image_texture ? 1 : 0) | (world_texture ? 2 : 0) | (lighting ? 4 : 0) | (kind << 3);
     auto it = color_programs.find(key);
     if (it != color_programs.end()) return it->second;
     const GLuint p = Link("mesh colour", kMeshVs, kMeshColorFs, "",
-                          MeshDefines(image_texture, world_texture, lighting));
+                          MeshDefines(image_texture, world_texture, lighting, kind));
     gl.UseProgram(p);
     gl.Uniform1i(gl.GetUniformLocation(p, "u_texture"), 0);
     color_programs[key] = p;
@@ -716,7 +726,8 @@ Renderer::Renderer(const RenderOptions& options) : options_(options) {
   OFFSITE_REQUIRE(options.msaa_samples <= std::max(1, m.context.max_samples()),
                   "msaa_samples {} exceeds the GL limit {}", options.msaa_samples,
                   m.context.max_samples());
-  m.ColorProgram(false, options.world_texture, options.lighting);
+  for (int kind = 0; kind < 3; ++kind)
+    m.ColorProgram(false, options.world_texture, options.lighting, kind);
   m.depth_program =
       m.Link("depth only", kMeshVs, kDepthOnlyFs, "", Impl::MeshDefines(false, false, false));
   m.point_program = m.Link("overlay points", kOverlayVs, kOverlayFs, kPointGs);
@@ -790,8 +801,8 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     }
   }
 
-  // Triangles grouped by texture (untextured first) and, within a texture, by grid cell
-  // (SpatialCells), as an unindexed soup so that normals, labels and building ids are per
+  // Triangles grouped by texture (untextured first) and, within a texture, by the world
+  // texture's pattern (its own program) and grid cell (SpatialCells), as an unindexed soup so that normals, labels and building ids are per
   // face. Each group is one draw batch.
   const size_t nt = mesh.num_triangles();
   std::vector<int> tri_texture(nt, -1);
@@ -805,7 +816,18 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
   const std::vector<int> cell = SpatialCells(mesh, m.mesh_bounds);
   std::vector<size_t> order(nt);
   for (size_t t = 0; t < nt; ++t) order[t] = t;
-  const auto key = [&](size_t t) { return std::make_pair(tri_texture[t], cell[t]); };
+  std::vector<int> tri_kind(nt, 0);
+  for (size_t t = 0; t < nt; ++t) {
+    if (tri_texture[t] >= 0) continue;
+    const Eigen::Vector3f n = mesh.TriangleNormal(t).cast<float>();
+    tri_kind[t] = WorldTextureKind(
+        n.squaredNorm() < 0.5f ? Eigen::Vector3f::UnitZ() : n,
+        mesh.triangle_labels.empty() ? SurfaceLabel::kUnknown : mesh.triangle_labels[t],
+        mesh.triangle_building_ids.empty() ? -1 : mesh.triangle_building_ids[t]);
+  }
+  const auto key = [&](size_t t) {
+    return std::make_tuple(tri_texture[t], tri_kind[t], cell[t]);
+  };
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return key(a) < key(b); });
   std::vector<SoupVertex> soup(nt * 3);
@@ -849,6 +871,7 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     b.first = static_cast<GLint>(k * 3);
     b.count = static_cast<GLsizei>((e - k) * 3);
     b.texture = tri_texture[order[k]] >= 0 ? m.textures[tri_texture[order[k]]] : 0;
+    b.kind = tri_kind[order[k]];
     m.batches.push_back(b);
     k = e;
   }
@@ -1033,12 +1056,15 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       // rejects most hidden fragments before the costly colour shader runs; a second
       // rasterisation of every triangle for the pre-pass cost more than the few fragments
       // still shaded twice.
-      GLuint last_program = 0;
-      for (int i : m.draw_order) {
+      // Each program's uniforms once; the batches then only switch programs.
+      std::vector<GLuint> programs(m.batches.size()), set_up;
+      for (size_t i = 0; i < m.batches.size(); ++i) {
         const Impl::Batch& b = m.batches[i];
         const GLuint program =
-            m.ColorProgram(b.texture != 0, options_.world_texture, options_.lighting);
-        if (program != last_program) {
+            m.ColorProgram(b.texture != 0, options_.world_texture, options_.lighting, b.kind);
+        programs[i] = program;
+        if (std::find(set_up.begin(), set_up.end(), program) == set_up.end()) {
+          set_up.push_back(program);
           m.SetCameraUniforms(program, tile, r_cw, cam_position, near_m, far_m);
           gl.Uniform3f(gl.GetUniformLocation(program, "u_sun_dir"), sun_dir.x(), sun_dir.y(),
                        sun_dir.z());
@@ -1052,8 +1078,15 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
                        static_cast<float>(options_.texture_scale));
           gl.Uniform1f(gl.GetUniformLocation(program, "u_texture_contrast"),
                        static_cast<float>(options_.texture_contrast));
-          gl.BindVertexArray(m.mesh_vao);
-          last_program = program;
+        }
+      }
+      gl.BindVertexArray(m.mesh_vao);
+      GLuint last_program = 0;
+      for (int i : m.draw_order) {
+        const Impl::Batch& b = m.batches[i];
+        if (programs[i] != last_program) {
+          gl.UseProgram(programs[i]);
+          last_program = programs[i];
         }
         gl.ActiveTexture(GL_TEXTURE0);
         gl.BindTexture(GL_TEXTURE_2D, b.texture);

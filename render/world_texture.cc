@@ -33,6 +33,10 @@ Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector
                                  ToGlsl(base), footprint_m, params.scale, params.contrast));
 }
 
+int WorldTextureKind(const Eigen::Vector3f& n, SurfaceLabel label, int building_id) {
+  return glsl::WtFaceOf(ToGlsl(n), static_cast<int>(label), building_id).kind;
+}
+
 Eigen::Vector3f DefaultAlbedo(SurfaceLabel label) {
   return FromGlsl(glsl::WtDefaultAlbedo(static_cast<int>(label)));
 }

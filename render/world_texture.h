@@ -23,6 +23,10 @@ Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector
                                    const Eigen::Vector3f& base, float footprint_m,
                                    const TextureParams& params = {});
 
+// The world texture's pattern on a face with unit normal `n` (either side), label and
+// building id: 0 plain, 1 brick, 2 roof tiles (the renderer draws each with its own program).
+int WorldTextureKind(const Eigen::Vector3f& n, SurfaceLabel label, int building_id);
+
 // Base albedo by label for meshes that carry no colour (linear RGB).
 Eigen::Vector3f DefaultAlbedo(SurfaceLabel label);
 

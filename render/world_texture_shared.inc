@@ -188,20 +188,22 @@ WtFace WtFaceOf(vec3 n, int label, int building_id) {
   return f;
 }
 
-// The textured albedo at world point p of face f (WtFaceOf) with label `label`, base albedo
-// `base` (linear RGB), pixel footprint on the surface footprint_m (metres per pixel), a
-// scale multiplying every wavelength and a contrast multiplying every amplitude.
+// The textured albedo at world point p of face f (WtFaceOf) of kind `kind` (f.kind; the
+// fragment shader passes it as a constant of the program variant, so that a plain face's
+// program has no pattern code at all) with label `label`, base albedo `base` (linear RGB),
+// pixel footprint on the surface footprint_m (metres per pixel), a scale multiplying every
+// wavelength and a contrast multiplying every amplitude.
 //
 // Written without branches (parameters are selected instead): llvmpipe runs both sides of a
 // branch, so every pixel pays for one noise sum and one pattern only.
-vec3 WtFaceAlbedo(vec3 p, WtFace f, int label, vec3 base, float footprint_m, float scale,
-                  float contrast) {
+vec3 WtFaceAlbedo(vec3 p, WtFace f, int kind, int label, vec3 base, float footprint_m,
+                  float scale, float contrast) {
   vec3 q = p / scale;
   float fp = max(footprint_m / scale, 1e-5f);
   float u = dot(q, f.t);
   float v = dot(q, f.b);
-  bool brick = f.kind == 1;
-  bool tiles = f.kind == 2;
+  bool brick = kind == 1;
+  bool tiles = kind == 2;
   // Grass by label, or ground of a green base colour (which may vary over the face).
   bool grass = label == 7 || (label == 1 && base.y > 1.15f * base.x && base.y > 1.15f * base.z);
   float gain = grass ? 1.15f : f.noise.y;
@@ -232,8 +234,8 @@ vec3 WtFaceAlbedo(vec3 p, WtFace f, int label, vec3 base, float footprint_m, flo
 // multiplying every amplitude: WtFaceAlbedo of WtFaceOf.
 vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footprint_m,
               float scale, float contrast) {
-  return WtFaceAlbedo(p, WtFaceOf(n, label, building_id), label, base, footprint_m, scale,
-                      contrast);
+  WtFace f = WtFaceOf(n, label, building_id);
+  return WtFaceAlbedo(p, f, f.kind, label, base, footprint_m, scale, contrast);
 }
 
 // Diffuse sun plus sky ambient (brighter on faces looking up). n is the unit normal on the
