@@ -195,7 +195,7 @@ WtFace WtFaceOf(vec3 n, int label, int building_id) {
 // wavelength and a contrast multiplying every amplitude.
 //
 // Written without branches (parameters are selected instead): llvmpipe runs both sides of a
-// branch, so every pixel pays for one noise sum and one pattern only.
+// branch, so every pixel pays for one noise sum and at most one pattern (none with kind 0).
 vec3 WtFaceAlbedo(vec3 p, WtFace f, int kind, int label, vec3 base, float footprint_m,
                   float scale, float contrast) {
   vec3 q = p / scale;
