@@ -21,24 +21,25 @@ uint WtHash(uint x) {
   return x;
 }
 
-// Finishes a lattice hash: a value in [0, 1) from mixed coordinate bits. One xor-shift-
-// multiply round (its high bits, which depend on every input bit) and a final xor-shift:
-// four of these per octave are most of the texture's cost, and a second round changed no
-// statistic of the texture (contrast, spectrum) measurably.
-float WtUnit(uint h) {
-  h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
-  h ^= h >> 12u;
-  return float(h >> 8u) * (1.0f / 16777216.0f);
-}
+// Finishes a lattice hash: a value in [0, 2^24) from mixed coordinate bits: one xor-shift-
+// multiply round and its high 24 bits, which depend on every input bit. Four of these per
+// octave are most of the texture's cost, so the caller scales (WtUnit) or folds the scale
+// into its amplitudes (WtFbm). A second round changed no statistic of the texture; a final
+// h ^= h >> 12 (dropped) changed only the lowest 12 of the 24 bits.
+float WtUnitRaw(uint h) { return float(((h ^ (h >> 15u)) * 0x2c1b3c6du) >> 8u); }
+
+// The same in [0, 1).
+float WtUnit(uint h) { return WtUnitRaw(h) * (1.0f / 16777216.0f); }
 
 // A value in [0, 1) for an integer lattice point and a seed.
 float WtLattice(int x, int y, int seed) {
   return WtUnit((uint(x) * 0x8da6b343u) ^ (uint(y) * 0xd8163841u) ^ (uint(seed) * 0xcb1ab31fu));
 }
 
-// Value noise in [0, 1] on the unit lattice, smooth (cubic fade) between lattice points.
+// Value noise in [0, 2^24] on the unit lattice, smooth (cubic fade) between lattice points
+// (WtUnitRaw's scale: WtFbm folds the 2^-24 into its normalisation).
 // `seed_hash` is uint(seed) * 0xcb1ab31fu (the caller steps it from octave to octave).
-float WtValueNoise(float px, float py, uint seed_hash) {
+float WtValueNoiseRaw(float px, float py, uint seed_hash) {
   float fx = floor(px);
   float fy = floor(py);
   uint hx = uint(int(fx)) * 0x8da6b343u;
@@ -49,10 +50,10 @@ float WtValueNoise(float px, float py, uint seed_hash) {
   float ty = py - fy;
   float ux = tx * tx * (3.0f - 2.0f * tx);
   float uy = ty * ty * (3.0f - 2.0f * ty);
-  float a = WtUnit(hx ^ hy);
-  float b = WtUnit((hx + 0x8da6b343u) ^ hy);
-  float c = WtUnit(hx ^ hy1);
-  float d = WtUnit((hx + 0x8da6b343u) ^ hy1);
+  float a = WtUnitRaw(hx ^ hy);
+  float b = WtUnitRaw((hx + 0x8da6b343u) ^ hy);
+  float c = WtUnitRaw(hx ^ hy1);
+  float d = WtUnitRaw((hx + 0x8da6b343u) ^ hy1);
   return mix(mix(a, b, ux), mix(c, d, ux), uy);
 }
 
@@ -91,13 +92,13 @@ float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, fl
   for (int i = 0; i < 16; ++i) {
     float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
     if (wl < finest_m || w <= 0.0f) break;
-    sum += amp * w * (WtValueNoise(px * freq, py * freq, seed_hash) - 0.5f);
+    sum += amp * w * (WtValueNoiseRaw(px * freq, py * freq, seed_hash) - 8388608.0f);
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;
     freq *= kWtLacunarity;
     seed_hash += 101u * 0xcb1ab31fu;
   }
-  return sum / norm;
+  return sum * (1.0f / 16777216.0f) / norm;
 }
 
 // Integral over [0, x] of the indicator of lines of width w (cell units) at [k, k + w).
@@ -187,20 +188,22 @@ WtFace WtFaceOf(vec3 n, int label, int building_id) {
   return f;
 }
 
-// The textured albedo at world point p of face f (WtFaceOf) with label `label`, base albedo
-// `base` (linear RGB), pixel footprint on the surface footprint_m (metres per pixel), a
-// scale multiplying every wavelength and a contrast multiplying every amplitude.
+// The textured albedo at world point p of face f (WtFaceOf) of kind `kind` (f.kind; the
+// fragment shader passes it as a constant of the program variant, so that a plain face's
+// program has no pattern code at all) with label `label`, base albedo `base` (linear RGB),
+// pixel footprint on the surface footprint_m (metres per pixel), a scale multiplying every
+// wavelength and a contrast multiplying every amplitude.
 //
 // Written without branches (parameters are selected instead): llvmpipe runs both sides of a
-// branch, so every pixel pays for one noise sum and one pattern only.
-vec3 WtFaceAlbedo(vec3 p, WtFace f, int label, vec3 base, float footprint_m, float scale,
-                  float contrast) {
+// branch, so every pixel pays for one noise sum and at most one pattern (none with kind 0).
+vec3 WtFaceAlbedo(vec3 p, WtFace f, int kind, int label, vec3 base, float footprint_m,
+                  float scale, float contrast) {
   vec3 q = p / scale;
   float fp = max(footprint_m / scale, 1e-5f);
   float u = dot(q, f.t);
   float v = dot(q, f.b);
-  bool brick = f.kind == 1;
-  bool tiles = f.kind == 2;
+  bool brick = kind == 1;
+  bool tiles = kind == 2;
   // Grass by label, or ground of a green base colour (which may vary over the face).
   bool grass = label == 7 || (label == 1 && base.y > 1.15f * base.x && base.y > 1.15f * base.z);
   float gain = grass ? 1.15f : f.noise.y;
@@ -231,8 +234,8 @@ vec3 WtFaceAlbedo(vec3 p, WtFace f, int label, vec3 base, float footprint_m, flo
 // multiplying every amplitude: WtFaceAlbedo of WtFaceOf.
 vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footprint_m,
               float scale, float contrast) {
-  return WtFaceAlbedo(p, WtFaceOf(n, label, building_id), label, base, footprint_m, scale,
-                      contrast);
+  WtFace f = WtFaceOf(n, label, building_id);
+  return WtFaceAlbedo(p, f, f.kind, label, base, footprint_m, scale, contrast);
 }
 
 // Diffuse sun plus sky ambient (brighter on faces looking up). n is the unit normal on the
