@@ -18,14 +18,16 @@ bool ViewSelectionOptions::Check() const {
   return num_sources >= 1 && grid_cols >= 2 && grid_rows >= 2 && depth_samples >= 1 &&
          Finite(min_parallax_deg) && Finite(max_parallax_deg) && min_parallax_deg >= 0 &&
          max_parallax_deg > min_parallax_deg && max_parallax_deg <= 180 &&
-         min_shared_fraction >= 0 && min_shared_fraction <= 1 && Finite(ground_z_m);
+         min_shared_fraction >= 0 && min_shared_fraction <= 1 && Finite(ground_z_m) &&
+         Finite(axis_near_fraction) && axis_near_fraction > 0 && axis_near_fraction <= 1;
 }
 
 Json ViewSelectionOptions::ToJson() const {
   return Json{{"num_sources", num_sources},       {"grid_cols", grid_cols},
               {"grid_rows", grid_rows},           {"depth_samples", depth_samples},
               {"min_parallax_deg", min_parallax_deg}, {"max_parallax_deg", max_parallax_deg},
-              {"min_shared_fraction", min_shared_fraction}, {"ground_z_m", ground_z_m}};
+              {"min_shared_fraction", min_shared_fraction}, {"ground_z_m", ground_z_m},
+              {"axis_near_fraction", axis_near_fraction}};
 }
 
 ViewSelectionOptions ViewSelectionOptions::FromJson(const Json& j, const std::string& context,
@@ -40,10 +42,11 @@ ViewSelectionOptions ViewSelectionOptions::FromJson(const Json& j, const std::st
   r.Get("max_parallax_deg", &o.max_parallax_deg);
   r.Get("min_shared_fraction", &o.min_shared_fraction);
   r.Get("ground_z_m", &o.ground_z_m);
+  r.Get("axis_near_fraction", &o.axis_near_fraction);
   r.Finish();
   Require(o.Check(), context,
           "num_sources >= 1, grid >= 2x2, depth_samples >= 1, 0 <= min_parallax_deg < "
-          "max_parallax_deg <= 180, min_shared_fraction in [0, 1]");
+          "max_parallax_deg <= 180, min_shared_fraction in [0, 1], axis_near_fraction in (0, 1]");
   return o;
 }
 
@@ -69,7 +72,8 @@ Json SourceReselectionOptions::ToJson() const {
               {"wide_parallax_deg", wide_parallax_deg},
               {"depth_percentile", depth_percentile},
               {"depth_range_margin", depth_range_margin},
-              {"min_agreeing_points", min_agreeing_points}};
+              {"min_agreeing_points", min_agreeing_points},
+              {"cover_own_estimates", cover_own_estimates}};
 }
 
 SourceReselectionOptions SourceReselectionOptions::FromJson(
@@ -87,6 +91,7 @@ SourceReselectionOptions SourceReselectionOptions::FromJson(
   r.Get("depth_percentile", &o.depth_percentile);
   r.Get("depth_range_margin", &o.depth_range_margin);
   r.Get("min_agreeing_points", &o.min_agreeing_points);
+  r.Get("cover_own_estimates", &o.cover_own_estimates);
   r.Finish();
   Require(o.Check(), context,
           "first_pass_level in [0, 7], num_candidates >= 1, probe_step_px >= 1, "

@@ -21,6 +21,12 @@ struct ViewSelectionOptions {
   double min_shared_fraction = 0.05;  // share of probe points a source must also see
   double ground_z_m = 0.0;         // m, ground plane bounding the depth range from below
                                    // when neither bounds, points nor a range are given
+  // Range from the poses alone: its near end is this share of the 5th percentile of the
+  // depths where the optical axes meet. 0.5 (before 2026-12-17) put NY-1's near end at
+  // 18.4 m, nearer than 3.4% of the visible pixels of the 412-view plan (nearest 11.7 m);
+  // 0.25 (9.2 m), with cover_own_estimates: 54.1% / 93.8% of textured pixels kept / within
+  // 1% on a 43-view subset at 1500 x 1000 against 51.0% / 91.8% (README, MVS, Measured).
+  double axis_near_fraction = 0.25;
   bool Check() const;
   Json ToJson() const;
   static ViewSelectionOptions FromJson(const Json& j, const std::string& context,
@@ -51,6 +57,14 @@ struct SourceReselectionOptions {
   double depth_percentile = 0.01;  // range of the agreeing depths: [p, 1 - p] quantiles
   double depth_range_margin = 0.15;  // relative: [lo / (1 + m), hi * (1 + m)]
   int min_agreeing_points = 100;   // fewer: the view keeps its pose-based choice and range
+  // The range also spans the [p, 1 - p] quantiles of all the reference's first-pass
+  // estimates, not only of those a candidate confirms: surfaces that no candidate's coarse
+  // map confirms (the near foreground of oblique views) stay reachable for the full pass.
+  // On a 43-view NY-1 subset at 1500 x 1000 (bench_mvs, 2026-12-17) the confirmed depths
+  // alone left 11.6% of the visible pixels nearer than the range (00397: its foreground
+  // roof). Alone this measured neutral (50.6% / 91.6% kept / within 1% against 51.0% /
+  // 91.8%); the default is the measured pair with axis_near_fraction 0.25 (54.1% / 93.8%).
+  bool cover_own_estimates = true;
   bool Check() const;
   Json ToJson() const;
   static SourceReselectionOptions FromJson(const Json& j, const std::string& context,

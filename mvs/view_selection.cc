@@ -125,7 +125,7 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
     sel.depth_range_source = "poses";
     const std::vector<double> meet = AxisMeetingDepths(d);
     if (meet.size() >= 2) {
-      global_lo = 0.5 * Percentile(meet, 0.05);
+      global_lo = o.axis_near_fraction * Percentile(meet, 0.05);
       global_hi = 2.0 * Percentile(meet, 0.95);
     }
   }
@@ -313,13 +313,14 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       c.centre = d.views[j].Center();
       cands.push_back(std::move(c));
     }
-    std::vector<double> agreeing_depths;
+    std::vector<double> agreeing_depths, own_depths;
     const int step = o.probe_step_px;
     for (int y = step / 2; y < mi.height; y += step)
       for (int x = step / 2; x < mi.width; x += step) {
         const float z = mi.At(x, y);
         if (!(z > 0)) continue;
         ++st.probes;
+        if (o.cover_own_estimates) own_depths.push_back(z);
         const Eigen::Vector3d p =
             world_from_i * (ci.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
         const Eigen::Vector3d to_i = centre_i - p;
@@ -348,8 +349,12 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
     st.agreeing = agreeing_depths.size();
     if (static_cast<int>(agreeing_depths.size()) < o.min_agreeing_points) return keep_pose();
     ++st.views_reselected;
-    const double lo = Percentile(agreeing_depths, o.depth_percentile);
-    const double hi = Percentile(agreeing_depths, 1 - o.depth_percentile);
+    double lo = Percentile(agreeing_depths, o.depth_percentile);
+    double hi = Percentile(agreeing_depths, 1 - o.depth_percentile);
+    if (o.cover_own_estimates) {
+      lo = std::min(lo, Percentile(own_depths, o.depth_percentile));
+      hi = std::max(hi, Percentile(own_depths, 1 - o.depth_percentile));
+    }
     sel.depth_min_m[i] = lo / (1 + o.depth_range_margin);
     sel.depth_max_m[i] = std::max(hi * (1 + o.depth_range_margin), 1.01 * sel.depth_min_m[i]);
     std::vector<SourceView> chosen;

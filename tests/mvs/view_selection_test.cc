@@ -152,6 +152,7 @@ TEST(ViewSelection, ReselectionDropsAnOccludedSourceAndTightensTheRange) {
   SourceReselectionOptions ro;
   ro.depth_percentile = 0;
   ro.depth_range_margin = 0.05;
+  ro.cover_own_estimates = false;  // the range from the confirmed depths alone
   ReselectionStats st;
   const ViewSelection sel = ReselectViews(d, pose, maps, ro, 1, 2, &st);
   ASSERT_FALSE(sel.sources[0].empty());
@@ -183,6 +184,84 @@ TEST(ViewSelection, ReselectionDropsAnOccludedSourceAndTightensTheRange) {
   EXPECT_EQ(sel2.sources[b][0].view, pose.sources[b][0].view);
   EXPECT_EQ(st.views_kept, 3) << "R now has no agreeing candidate either";
   EXPECT_EQ(sel2.depth_min_m[0], pose.depth_min_m[0]);
+}
+
+// R's map holds, in its lower quarter, a nearer surface (0.6 times the ground's depth) that
+// no candidate confirms (they see the ground there): the range from the confirmed depths
+// alone leaves it out; cover_own_estimates keeps it reachable, still bounded by R's own
+// estimates.
+TEST(ViewSelection, ReselectionRangeCanCoverUnconfirmedEstimates) {
+  const MvsDataset d = ThreeViewDataset();
+  ViewSelectionOptions vo;
+  vo.num_sources = 1;
+  const ViewSelection pose = SelectViews(d, vo, 5, 500, 2);
+  std::vector<ImageF32> maps(3);
+  for (int i = 0; i < 3; ++i) maps[i] = GroundDepth(d, d.views[i], 1);
+  std::vector<float> near;
+  float own_lo = 1e30f, own_hi = 0;
+  for (int y = 0; y < maps[0].height; ++y)
+    for (int x = 0; x < maps[0].width; ++x) {
+      float& z = maps[0].At(x, y);
+      if (!(z > 0)) continue;
+      if (y >= maps[0].height * 3 / 4) {
+        z *= 0.6f;
+        near.push_back(z);
+      }
+      own_lo = std::min(own_lo, z);
+      own_hi = std::max(own_hi, z);
+    }
+  ASSERT_FALSE(near.empty());
+  auto share_inside = [&](const ViewSelection& s) {
+    size_t in = 0;
+    for (float z : near) in += z >= s.depth_min_m[0] && z <= s.depth_max_m[0];
+    return static_cast<double>(in) / near.size();
+  };
+  SourceReselectionOptions ro;
+  ro.depth_percentile = 0;
+  ro.depth_range_margin = 0.05;
+  ro.cover_own_estimates = false;
+  const ViewSelection confirmed = ReselectViews(d, pose, maps, ro, 1, 2);
+  EXPECT_LT(share_inside(confirmed), 0.1) << "the near surface is confirmed by no candidate";
+  ro.cover_own_estimates = true;
+  const ViewSelection covered = ReselectViews(d, pose, maps, ro, 1, 2);
+  EXPECT_EQ(share_inside(covered), 1.0);
+  EXPECT_LE(covered.depth_min_m[0], own_lo);
+  EXPECT_GT(covered.depth_min_m[0], 0.9 * own_lo);
+  EXPECT_LT(covered.depth_max_m[0], 1.1 * own_hi);
+  EXPECT_EQ(covered.sources[0][0].view, confirmed.sources[0][0].view) << "same sources";
+}
+
+// From the poses alone the range's near end is axis_near_fraction times the 5th percentile
+// of the depths where the optical axes meet.
+TEST(ViewSelection, PoseRangeNearEndScalesWithAxisNearFraction) {
+  const std::string dir = TempDir("viewsel_near");
+  SyntheticRenderOptions ro;
+  ro.width_px = 64;
+  ro.height_px = 48;
+  ro.supersampling = 1;
+  WriteSyntheticRender(dir, ro);
+  MvsDataset d = ReadMvsDataset(dir, 0);
+  d.scene_bounds.reset();
+  d.sparse_points.clear();
+  ViewSelectionOptions o;
+  o.axis_near_fraction = 0.5;
+  const ViewSelection half = SelectViews(d, o, 0, 0);
+  ASSERT_EQ(half.depth_range_source, "poses");
+  o.axis_near_fraction = 0.25;
+  const ViewSelection quarter = SelectViews(d, o, 0, 0);
+  int halved = 0;
+  for (size_t i = 0; i < d.views.size(); ++i) {
+    ASSERT_GT(half.depth_min_m[i], 0);
+    EXPECT_EQ(quarter.depth_max_m[i], half.depth_max_m[i]);
+    const double r = quarter.depth_min_m[i] / half.depth_min_m[i];
+    EXPECT_GE(r, 0.5 - 1e-9);
+    EXPECT_LE(r, 1.0 + 1e-9);
+    halved += std::abs(r - 0.5) < 1e-9;
+  }
+  EXPECT_GT(halved, 0);
+  EXPECT_THROW(ViewSelectionOptions::FromJson(Json::parse(R"({"axis_near_fraction": 0})"), "x",
+                                              ViewSelectionOptions()),
+               Error);
 }
 
 TEST(MvsOptions, StrictJsonAndRoundTrip) {
@@ -221,6 +300,8 @@ TEST(MvsOptions, StrictJsonAndRoundTrip) {
   r.reselection.first_pass_level = 1;
   r.reselection.num_candidates = 17;
   r.reselection.depth_percentile = 0.05;
+  r.reselection.cover_own_estimates = !r.reselection.cover_own_estimates;
+  r.view_selection.axis_near_fraction = 0.3;
   EXPECT_EQ(MvsOptions::FromJson(r.ToJson(), "x", MvsOptions()).ToJson(), r.ToJson());
   for (const char* bad : {R"({"reselection": {"first_pass_level": -1}})",
                           R"({"reselection": {"num_candidates": 0}})",
