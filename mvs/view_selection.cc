@@ -106,6 +106,14 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
   std::vector<std::vector<Ray>> rays(n);
   std::vector<std::vector<std::pair<double, double>>> spans(n);
   double global_lo = 0, global_hi = 0;
+  // Probe points start no nearer than this (0: at the span's start). From the poses, the
+  // range reaches nearer (axis_near_fraction) than the probes (half the 5th percentile of
+  // the axis meetings): near surfaces stay within PatchMatch's reach, while the probes,
+  // which choose the sources, stay where the views look. Probing from the nearer end
+  // crowded the inverse-depth probes towards the cameras: on tiny's oblique grid at 70/60%
+  // overlap 42 of 272 views found no source (24 probing from half), only 39% of the first
+  // pass agreed with a candidate (74%), and completeness at 0.75 m fell to 59%.
+  double probe_global_lo = 0;
   enum class Source { kOptions, kBounds, kPoints, kPoses } source;
   if (dmin_opt > 0 && dmax_opt > dmin_opt) {
     source = Source::kOptions;
@@ -126,6 +134,7 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
     const std::vector<double> meet = AxisMeetingDepths(d);
     if (meet.size() >= 2) {
       global_lo = o.axis_near_fraction * Percentile(meet, 0.05);
+      probe_global_lo = std::max(global_lo, 0.5 * Percentile(meet, 0.05));
       global_hi = 2.0 * Percentile(meet, 0.95);
     }
   }
@@ -147,6 +156,7 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
       }
       lo = std::min(lo, hi / 1.5);
     }
+    const double probe_lo = std::min(probe_global_lo, hi / 1.5);
     if (source == Source::kPoints) {
       std::vector<double> z;
       for (const auto& p : d.sparse_points) {
@@ -172,7 +182,7 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
         spans[i].push_back({0, 0});
         continue;
       }
-      spans[i].push_back({t0, t1});
+      spans[i].push_back({probe_lo > t0 && probe_lo < t1 ? probe_lo : t0, t1});
       vmin = std::min(vmin, t0);
       vmax = std::max(vmax, t1);
     }
