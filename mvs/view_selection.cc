@@ -133,8 +133,9 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
     sel.depth_range_source = "poses";
     const std::vector<double> meet = AxisMeetingDepths(d);
     if (meet.size() >= 2) {
-      global_lo = o.axis_near_fraction * Percentile(meet, 0.05);
-      probe_global_lo = std::max(global_lo, 0.5 * Percentile(meet, 0.05));
+      const double p5 = Percentile(meet, 0.05);
+      global_lo = o.axis_near_fraction * p5;
+      probe_global_lo = std::max(global_lo, 0.5 * p5);
       global_hi = 2.0 * Percentile(meet, 0.95);
     }
   }
@@ -202,6 +203,13 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
   }
 
   const double min_alpha = DegToRad(o.min_parallax_deg), max_alpha = DegToRad(o.max_parallax_deg);
+  // Evenly in inverse depth, except where the span comes from the ground plane alone
+  // (the optical axes do not meet: a nadir grid): evenly in depth there. Such a span
+  // runs from 5% of the ground's distance to the ground, and the scene stands on the
+  // ground, at its far end; in inverse depth all four probes of a nadir view 47 m up
+  // lay within 18 m of the camera, where its neighbours on a grid line of 70% overlap
+  // (11 m away) do not see, and no view found a source.
+  const bool even_in_depth = source == Source::kPoses && !(global_hi > 0);
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     if (sel.depth_max_m[i] <= 0) return;  // the scene is not in front of this view
     const Eigen::Vector3d ci = d.views[i].Center();
@@ -209,13 +217,6 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
     for (size_t r = 0; r < rays[i].size(); ++r) {
       const auto [t0, t1] = spans[i][r];
       if (!(t1 > t0)) continue;
-      // Evenly in inverse depth, except where the span comes from the ground plane alone
-      // (the optical axes do not meet: a nadir grid): evenly in depth there. Such a span
-      // runs from 5% of the ground's distance to the ground, and the scene stands on the
-      // ground, at its far end; in inverse depth all four probes of a nadir view 47 m up
-      // lay within 18 m of the camera, where its neighbours on a grid line of 70% overlap
-      // (11 m away) do not see, and no view found a source.
-      const bool even_in_depth = source == Source::kPoses && !(global_hi > 0);
       for (int k = 0; k < o.depth_samples; ++k) {
         const double f = (k + 0.5) / o.depth_samples;
         const double t = even_in_depth ? (1 - f) * t0 + f * t1 : 1.0 / ((1 - f) / t0 + f / t1);

@@ -802,8 +802,8 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
   }
 
   // Triangles grouped by texture (untextured first) and, within a texture, by the world
-  // texture's pattern (its own program) and grid cell (SpatialCells), as an unindexed soup so that normals, labels and building ids are per
-  // face. Each group is one draw batch.
+  // texture's pattern (its own program) and grid cell (SpatialCells), as an unindexed soup so
+  // that normals, labels and building ids are per face. Each group is one draw batch.
   const size_t nt = mesh.num_triangles();
   std::vector<int> tri_texture(nt, -1);
   for (size_t t = 0; t < nt; ++t) {
@@ -816,15 +816,21 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
   const std::vector<int> cell = SpatialCells(mesh, m.mesh_bounds);
   std::vector<size_t> order(nt);
   for (size_t t = 0; t < nt; ++t) order[t] = t;
-  std::vector<int> tri_kind(nt, 0);
-  for (size_t t = 0; t < nt; ++t) {
-    if (tri_texture[t] >= 0) continue;
+  // What the shaders see of each face: its normal, label and building id.
+  const auto face_normal = [&](size_t t) -> Eigen::Vector3f {
     const Eigen::Vector3f n = mesh.TriangleNormal(t).cast<float>();
-    tri_kind[t] = WorldTextureKind(
-        n.squaredNorm() < 0.5f ? Eigen::Vector3f::UnitZ() : n,
-        mesh.triangle_labels.empty() ? SurfaceLabel::kUnknown : mesh.triangle_labels[t],
-        mesh.triangle_building_ids.empty() ? -1 : mesh.triangle_building_ids[t]);
-  }
+    return n.squaredNorm() < 0.5f ? Eigen::Vector3f::UnitZ() : n;  // degenerate: covers no pixel
+  };
+  const auto face_label = [&](size_t t) {
+    return mesh.triangle_labels.empty() ? SurfaceLabel::kUnknown : mesh.triangle_labels[t];
+  };
+  const auto face_building = [&](size_t t) -> int32_t {
+    return mesh.triangle_building_ids.empty() ? -1 : mesh.triangle_building_ids[t];
+  };
+  std::vector<int> tri_kind(nt, 0);
+  for (size_t t = 0; t < nt; ++t)
+    if (tri_texture[t] < 0)
+      tri_kind[t] = WorldTextureKind(face_normal(t), face_label(t), face_building(t));
   const auto key = [&](size_t t) {
     return std::make_tuple(tri_texture[t], tri_kind[t], cell[t]);
   };
@@ -833,11 +839,9 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
   std::vector<SoupVertex> soup(nt * 3);
   for (size_t k = 0; k < nt; ++k) {
     const size_t t = order[k];
-    Eigen::Vector3f n = mesh.TriangleNormal(t).cast<float>();
-    if (n.squaredNorm() < 0.5f) n = Eigen::Vector3f::UnitZ();  // degenerate: covers no pixel
-    const SurfaceLabel label =
-        mesh.triangle_labels.empty() ? SurfaceLabel::kUnknown : mesh.triangle_labels[t];
-    const int32_t building = mesh.triangle_building_ids.empty() ? -1 : mesh.triangle_building_ids[t];
+    const Eigen::Vector3f n = face_normal(t);
+    const SurfaceLabel label = face_label(t);
+    const int32_t building = face_building(t);
     Eigen::Vector3f face_albedo = DefaultAlbedo(label);
     if (!mesh.triangle_materials.empty()) {
       const int mat = mesh.triangle_materials[t];

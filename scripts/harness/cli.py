@@ -44,14 +44,15 @@ def build_specs(args):
     specs = []
     titles = {}
     for scene in args.scenes:
-        title = jobs.scene_label(scene)
+        scene_name = scene_name_of(scene)
+        title = scene_name or scene
         if titles.setdefault(title, scene) != scene:
             raise HarnessError("scenes '%s' and '%s' are both called '%s': give them different names"
                                % (titles[title], scene, title))
         for planner in parse_list(args.planners):
             if planner not in jobs.PLANNERS:
                 raise HarnessError("unknown planner '%s' (choose from %s)" % (planner, ", ".join(jobs.PLANNERS)))
-            common = dict(scene=scene, scene_name=title if title != scene else "", planner=planner,
+            common = dict(scene=scene, scene_name=scene_name, planner=planner,
                           views=args.views, max_altitude=args.max_altitude, preset=args.preset, mvs=args.mvs,
                           stop_after=args.stop_after)
             if "truth" in heights:

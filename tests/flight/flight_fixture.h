@@ -3,15 +3,13 @@
 #pragma once
 
 #include <cmath>
-#include <unistd.h>
-
-#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "core/camera.h"
 #include "core/plan_io.h"
 #include "core/proxy.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace testing_flight {
@@ -90,12 +88,7 @@ inline Plan RingPlan(int ring = 12, bool closed = false) {
   return plan;
 }
 
-inline std::string TempDir(const std::string& name) {
-  const char* base = std::getenv("TMPDIR");
-  std::string dir = std::string(base ? base : "/tmp") + "/offsite_flight_test_" + name + "_" +
-                    std::to_string(::getpid());
-  return dir;
-}
+inline std::string TempDir(const std::string& name) { return testing_dirs::TestPath("flight_" + name); }
 
 }  // namespace testing_flight
 }  // namespace offsite

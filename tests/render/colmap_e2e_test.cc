@@ -18,6 +18,7 @@
 #include "core/statistics.h"
 #include "render/dataset.h"
 #include "scenes/scene_loader.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
@@ -84,9 +85,7 @@ std::vector<Point3D> ReadPoints3D(const std::string& path) {
 TEST(ColmapEndToEnd, TriangulatesOnTheGroundTruthWithKnownPoses) {
   if (!HaveColmap()) GTEST_SKIP() << "colmap is not installed (scripts/setup installs it)";
   setenv("QT_QPA_PLATFORM", "offscreen", 1);
-  const std::string dir = std::string(OFFSITE_BINARY_DIR) + "/tests_tmp/render_colmap";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const std::string dir = testing_dirs::FreshTestDir("render_colmap");
 
   const Scene scene = LoadScene("tiny");
   const Eigen::AlignedBox3d box = scene.mesh.Bounds();

@@ -13,6 +13,7 @@
 #include "core/mesh.h"
 #include "render/renderer.h"
 #include "render/world_texture.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
@@ -222,8 +223,7 @@ TEST(WorldTexture, NeverRepeats) {
 }
 
 TEST(WorldTexture, MeshColoursAndImageTexturesAreUsed) {
-  const std::string dir = std::string(OFFSITE_BINARY_DIR) + "/tests_tmp/render_texture";
-  std::filesystem::create_directories(dir);
+  const std::string dir = testing_dirs::FreshTestDir("render_texture");
   // A 64 x 64 texture: red top-left, green top-right, blue bottom-left, yellow bottom-right.
   ImageRgb8 tex(64, 64);
   for (int y = 0; y < 64; ++y) {
