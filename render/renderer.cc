@@ -31,47 +31,17 @@ bool RenderOptions::Check() const {
 
 RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context,
                                       const RenderOptions& defaults) {
-  RenderOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("msaa_samples", &o.msaa_samples);
-  r.Get("max_tile_px", &o.max_tile_px);
-  r.Get("sun_azimuth_deg", &o.sun_azimuth_deg);
-  r.Get("sun_elevation_deg", &o.sun_elevation_deg);
-  r.Get("sun_intensity", &o.sun_intensity);
-  r.Get("ambient_intensity", &o.ambient_intensity);
-  r.Get("lighting", &o.lighting);
-  r.Get("world_texture", &o.world_texture);
-  r.Get("texture_scale", &o.texture_scale);
-  r.Get("texture_contrast", &o.texture_contrast);
-  r.Get("edge_smoothing", &o.edge_smoothing);
-  r.Get("edge_threshold", &o.edge_threshold);
-  r.Finish();
-  OFFSITE_REQUIRE(o.Check(),
-                  "{}: invalid render options (msaa_samples in [1, 16], max_tile_px >= 16, "
-                  "sun_elevation_deg in [-90, 90], intensities >= 0, texture_scale > 0, "
-                  "texture_contrast >= 0)",
-                  context);
-  return o;
+  return ReadCheckedFields(j, context, defaults,
+                           "invalid render options (msaa_samples in [1, 16], max_tile_px >= 16, "
+                           "sun_elevation_deg in [-90, 90], intensities >= 0, texture_scale > 0, "
+                           "texture_contrast >= 0)");
 }
 
 RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context) {
   return FromJson(j, context, RenderOptions());
 }
 
-Json RenderOptions::ToJson() const {
-  return Json{{"msaa_samples", msaa_samples},
-              {"max_tile_px", max_tile_px},
-              {"sun_azimuth_deg", sun_azimuth_deg},
-              {"sun_elevation_deg", sun_elevation_deg},
-              {"sun_intensity", sun_intensity},
-              {"ambient_intensity", ambient_intensity},
-              {"lighting", lighting},
-              {"world_texture", world_texture},
-              {"texture_scale", texture_scale},
-              {"texture_contrast", texture_contrast},
-              {"edge_smoothing", edge_smoothing},
-              {"edge_threshold", edge_threshold}};
-}
+Json RenderOptions::ToJson() const { return WriteFields(*this); }
 
 namespace {
 

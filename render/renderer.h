@@ -37,6 +37,21 @@ struct RenderOptions {
   bool world_texture = true;         // procedural texture where a surface has no image texture
   double texture_scale = 1.0;        // multiplies every texture wavelength
   double texture_contrast = 1.0;     // multiplies every texture amplitude
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("msaa_samples", s.msaa_samples);
+    v("max_tile_px", s.max_tile_px);
+    v("sun_azimuth_deg", s.sun_azimuth_deg);
+    v("sun_elevation_deg", s.sun_elevation_deg);
+    v("sun_intensity", s.sun_intensity);
+    v("ambient_intensity", s.ambient_intensity);
+    v("lighting", s.lighting);
+    v("world_texture", s.world_texture);
+    v("texture_scale", s.texture_scale);
+    v("texture_contrast", s.texture_contrast);
+    v("edge_smoothing", s.edge_smoothing);
+    v("edge_threshold", s.edge_threshold);
+  }
   bool Check() const;
   // Keys absent from `j` keep the values of `defaults`; unknown keys are errors.
   static RenderOptions FromJson(const Json& j, const std::string& context,
