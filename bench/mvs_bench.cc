@@ -153,8 +153,8 @@ void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int thre
 
 int Main(int argc, char** argv) {
   std::string render_dir, out_dir, options_file, synthetic_dir;
-  int images = 0, threads = 0;
-  bool pm_only = false, covisibility_only = false;
+  int images = 0, threads = 0, every = 1;
+  bool pm_only = false, covisibility_only = false, reselect = false;
   SyntheticRenderOptions so;
   so.width_px = 1500;
   so.height_px = 1000;
@@ -171,6 +171,8 @@ int Main(int argc, char** argv) {
     else if (a == "--images") images = std::atoi(next().c_str());
     else if (a == "--threads") threads = std::atoi(next().c_str());
     else if (a == "--patch-match-only") pm_only = true;
+    else if (a == "--reselect") reselect = true;
+    else if (a == "--every") every = std::max(1, std::atoi(next().c_str()));
     else if (a == "--covisibility-only") covisibility_only = true;
     else if (a == "--synthetic") synthetic_dir = next();
     else if (a == "--width") so.width_px = std::atoi(next().c_str());
@@ -178,8 +180,8 @@ int Main(int argc, char** argv) {
     else if (a == "--texture-cell") so.texture_cell_m = std::atof(next().c_str());
     else if (a == "--help" || a == "-h") {
       std::printf("usage: bench_mvs <render-dir> | --synthetic DIR  [--out DIR] [--options F] "
-                  "[--images N] [--patch-match-only] [--threads N] [--width W --height H "
-                  "--texture-cell M]\n");
+                  "[--images N] [--patch-match-only [--reselect] [--every K]] [--threads N] "
+                  "[--width W --height H --texture-cell M]\n");
       return 0;
     } else if (!a.empty() && a[0] != '-' && render_dir.empty()) render_dir = a;
     else throw Error("unknown argument " + a);
@@ -245,31 +247,70 @@ int Main(int argc, char** argv) {
 
   // Depth maps only, for tuning.
   const MvsDataset d = ReadMvsDataset(render_dir, o.max_image_size_px);
-  const ViewSelection sel = SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m);
+  // As RunMvs does: with --reselect the pose ranking keeps the candidates it rescores.
+  ViewSelection sel = SelectViews(
+      d, o.view_selection, o.depth_min_m, o.depth_max_m,
+      reselect ? std::max(o.filter.num_check_views, o.reselection.num_candidates) : 0);
   const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
   const int n = images > 0 ? std::min<int>(images, d.views.size()) : static_cast<int>(d.views.size());
   std::vector<GreyPyramid> pyr(d.views.size());
   std::vector<ImageRgb8> rgb(d.views.size());
-  std::printf("%s: %zu views at %dx%d, %d levels; raw depth maps of the first %d\n",
-              render_dir.c_str(), d.views.size(), d.camera.width, d.camera.height, levels, n);
-  PrintHeader();
-  DepthAccuracy total;
-  std::vector<double> wall, cpu;
-  for (int i = 0; i < n; ++i) {
-    if (sel.sources[i].empty()) continue;
-    auto load = [&](int v) {
-      if (pyr[v].levels.empty()) {
-        rgb[v] = LoadViewImage(d, d.views[v]);
-        pyr[v] = MakeGreyPyramid(rgb[v], levels);
-      }
-    };
-    load(i);
+  auto load = [&](int v) {
+    if (pyr[v].levels.empty()) {
+      rgb[v] = LoadViewImage(d, d.views[v]);
+      pyr[v] = MakeGreyPyramid(rgb[v], levels);
+    }
+  };
+  auto sources_of = [&](int i) {
     std::vector<StereoView> src;
     for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < o.view_selection.num_sources; ++s) {
       const int v = sel.sources[i][s].view;
       load(v);
       src.push_back({&pyr[v], d.camera, d.views[v].cam_from_world});
     }
+    return src;
+  };
+  if (reselect) {
+    // The pipeline's first pass over every view (its maps kept in --out/first_pass and
+    // reused by the next run with the same dataset, options aside from reselection's
+    // scoring), then the sources chosen again, as RunMvs does.
+    OFFSITE_REQUIRE(!out_dir.empty(), "--reselect needs --out DIR (the first-pass maps)");
+    const std::filesystem::path fp_dir = std::filesystem::path(out_dir) / "first_pass";
+    std::filesystem::create_directories(fp_dir);
+    const int first_level = std::min(o.reselection.first_pass_level, levels - 1);
+    std::vector<ImageF32> first(d.views.size());
+    for (size_t i = 0; i < d.views.size(); ++i) {
+      const std::filesystem::path f = fp_dir / (d.views[i].name + ".pfm");
+      if (std::filesystem::exists(f)) {
+        first[i] = ReadPfm(f.string());
+        continue;
+      }
+      if (sel.sources[i].empty() || sel.depth_max_m[i] <= 0) continue;
+      load(static_cast<int>(i));
+      first[i] = RunPatchMatch({&pyr[i], d.camera, d.views[i].cam_from_world},
+                               sources_of(static_cast<int>(i)), sel.depth_min_m[i],
+                               sel.depth_max_m[i], o.patch_match, d.views[i].image_id, nullptr,
+                               first_level)
+                     .depth;
+      WritePfm(f.string() + ".tmp", first[i]);
+      std::filesystem::rename(f.string() + ".tmp", f);
+      if ((i + 1) % 50 == 0) std::fprintf(stderr, "first pass %zu/%zu\n", i + 1, d.views.size());
+    }
+    ReselectionStats rs;
+    sel = ReselectViews(d, sel, first, o.reselection, o.view_selection.num_sources,
+                        o.filter.num_check_views, &rs);
+    std::printf("reselected: %d views, %zu sources changed\n", rs.views_reselected,
+                rs.sources_changed);
+  }
+  std::printf("%s: %zu views at %dx%d, %d levels; raw depth maps of every %d-th of the first %d\n",
+              render_dir.c_str(), d.views.size(), d.camera.width, d.camera.height, levels, every, n);
+  PrintHeader();
+  DepthAccuracy total;
+  std::vector<double> wall, cpu;
+  for (int i = 0; i < n; i += every) {
+    if (sel.sources[i].empty()) continue;
+    load(i);
+    const std::vector<StereoView> src = sources_of(i);
     PatchMatchStats st;
     const DepthNormalMap m = RunPatchMatch({&pyr[i], d.camera, d.views[i].cam_from_world}, src,
                                            sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,

@@ -37,7 +37,9 @@ bool SourceReselectionOptions::Check() const {
          Finite(wide_parallax_deg) && wide_parallax_deg >= full_parallax_deg &&
          wide_parallax_deg < 90 && Finite(depth_percentile) && depth_percentile >= 0 &&
          depth_percentile < 0.5 && Finite(depth_range_margin) && depth_range_margin >= 0 &&
-         min_agreeing_points >= 1;
+         min_agreeing_points >= 1 && coverage_target >= 0 && coverage_target <= 32 &&
+         Finite(coverage_excess_weight) && coverage_excess_weight >= 0 &&
+         coverage_excess_weight <= 1;
 }
 
 Json SourceReselectionOptions::ToJson() const { return WriteFields(*this); }
@@ -50,7 +52,8 @@ SourceReselectionOptions SourceReselectionOptions::FromJson(
       "first_pass_level in [0, 7], num_candidates >= 1, probe_step_px >= 1, "
       "max_relative_depth_error in (0, 1), 0 <= min_parallax_deg < full_parallax_deg <= "
       "wide_parallax_deg < 90, depth_percentile "
-      "in [0, 0.5), depth_range_margin >= 0, min_agreeing_points >= 1");
+      "in [0, 0.5), depth_range_margin >= 0, min_agreeing_points >= 1, coverage_target in [0, 32], "
+      "coverage_excess_weight in [0, 1]");
 }
 
 bool PatchMatchOptions::Check() const {

@@ -77,6 +77,17 @@ struct SourceReselectionOptions {
   // roof). Alone this measured neutral (50.6% / 91.6% kept / within 1% against 51.0% /
   // 91.8%); the default is the measured pair with axis_near_fraction 0.25 (54.1% / 93.8%).
   bool cover_own_estimates = true;
+  // Sources by greedy cover instead of by total score: each pick adds the most agreement
+  // where the reference has fewer than coverage_target chosen sources (PatchMatch averages
+  // the best top_k source costs, so a point needs that many); points covered that often
+  // count coverage_excess_weight. 0: the num_sources best by total score (before
+  // 2026-12-17), which gives the main surfaces five sources and a street seen by few
+  // candidates none or one. Raw PatchMatch on every 8th of NY-1's 412 views at 1500 x 1000
+  // with all 412 as candidates (bench_mvs --patch-match-only --reselect --every 8): correct
+  // estimates 64.3% of textured pixels by score, 66.3% with target 2 (17 of 52 views gain
+  // over 0.5 points, up to 24; 3 lose up to 3), 66.0% with 3, 65.5% with 2 and weight 0.3.
+  int coverage_target = 2;
+  double coverage_excess_weight = 0.1;
   template <class S, class V>
   static void Fields(S& s, V&& v) {
     v("enabled", s.enabled);
@@ -91,6 +102,8 @@ struct SourceReselectionOptions {
     v("depth_range_margin", s.depth_range_margin);
     v("min_agreeing_points", s.min_agreeing_points);
     v("cover_own_estimates", s.cover_own_estimates);
+    v("coverage_target", s.coverage_target);
+    v("coverage_excess_weight", s.coverage_excess_weight);
   }
   bool Check() const;
   Json ToJson() const;

@@ -318,6 +318,7 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       double score = 0;
       size_t agreeing = 0;
       std::vector<double> parallax;
+      std::vector<std::pair<uint32_t, float>> contributions;  // (probe, weight), coverage only
     };
     std::vector<Candidate> cands;
     for (size_t k = 0; k < pose_src.size() && static_cast<int>(k) < o.num_candidates; ++k) {
@@ -333,11 +334,12 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
     }
     std::vector<double> agreeing_depths, own_depths;
     const int step = o.probe_step_px;
+    const bool coverage = o.coverage_target > 0;
     for (int y = step / 2; y < mi.height; y += step)
       for (int x = step / 2; x < mi.width; x += step) {
         const float z = mi.At(x, y);
         if (!(z > 0)) continue;
-        ++st.probes;
+        const uint32_t probe = static_cast<uint32_t>(st.probes++);
         if (o.cover_own_estimates) own_depths.push_back(z);
         const Eigen::Vector3d p =
             world_from_i * (ci.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
@@ -360,7 +362,10 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
           agreed = true;
           ++c.agreeing;
           c.parallax.push_back(alpha);
-          c.score += weight(alpha) * std::min(da, db) / std::max(da, db);
+          const double contribution = weight(alpha) * std::min(da, db) / std::max(da, db);
+          c.score += contribution;
+          if (coverage && contribution > 0)
+            c.contributions.emplace_back(probe, static_cast<float>(contribution));
         }
         if (agreed) agreeing_depths.push_back(z);
       }
@@ -385,9 +390,43 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       s.median_parallax_deg = RadToDeg(Percentile(c.parallax, 0.5));
       chosen.push_back(s);
     }
-    std::sort(chosen.begin(), chosen.end(), [](const SourceView& a, const SourceView& b) {
+    auto by_score = [](const SourceView& a, const SourceView& b) {
       return a.score != b.score ? a.score > b.score : a.view < b.view;
-    });
+    };
+    std::sort(chosen.begin(), chosen.end(), by_score);
+    if (coverage) {
+      // Greedy cover: each pick is the candidate adding most where the reference still has
+      // fewer than coverage_target chosen sources; points covered that often count only
+      // coverage_excess_weight. The picks come first, the rest stay ranked by score.
+      std::vector<uint16_t> covered(st.probes, 0);
+      std::vector<const Candidate*> by_view;
+      for (const SourceView& s : chosen)
+        for (const Candidate& c : cands)
+          if (c.view == s.view) by_view.push_back(&c);
+      std::vector<SourceView> picked;
+      std::vector<char> taken(chosen.size(), 0);
+      for (int pick = 0; pick < num_sources && pick < static_cast<int>(chosen.size()); ++pick) {
+        int best = -1;
+        double best_gain = 0;
+        for (size_t k = 0; k < chosen.size(); ++k) {
+          if (taken[k]) continue;
+          double gain = 0;
+          for (const auto& [p, w] : by_view[k]->contributions)
+            gain += covered[p] < o.coverage_target ? w : o.coverage_excess_weight * w;
+          if (gain > best_gain) {  // ties keep the better-scored (earlier) candidate
+            best_gain = gain;
+            best = static_cast<int>(k);
+          }
+        }
+        if (best < 0) break;
+        taken[best] = 1;
+        picked.push_back(chosen[best]);
+        for (const auto& pw : by_view[best]->contributions) ++covered[pw.first];
+      }
+      for (size_t k = 0; k < chosen.size(); ++k)
+        if (!taken[k]) picked.push_back(chosen[k]);
+      chosen = std::move(picked);
+    }
     if (static_cast<int>(chosen.size()) < num_sources) {
       // Too few candidates agree anywhere: the rest of the PatchMatch sources pose-ranked.
       ++st.views_filled;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "core/image.h"
 #include "mvs/mvs_dataset.h"
@@ -260,6 +261,73 @@ TEST(ViewSelection, ReselectionRangeCanCoverUnconfirmedEstimates) {
   EXPECT_GT(covered.depth_min_m[0], 0.9 * own_lo);
   EXPECT_LT(covered.depth_max_m[0], 1.1 * own_hi);
   EXPECT_EQ(covered.sources[0][0].view, confirmed.sources[0][0].view) << "same sources";
+}
+
+// Five oblique views in a row (R in the middle, four candidates 10 and 12 m east and west):
+// three candidates see R's ground only left of its right quarter, the fourth, B, only in
+// that quarter (elsewhere their maps show something nearer). Ranked by total score, the
+// three sources are the three that see most, and R's right quarter has none; the greedy
+// cover with coverage_target 2 takes the two best and then B, whose quarter adds more than
+// a third view of ground already seen twice.
+TEST(ViewSelection, CoverageTargetPicksTheSourceOfAnUncoveredPart) {
+  MvsDataset d = ThreeViewDataset();
+  for (double x : {12.0, -12.0}) {
+    MvsView v = d.views[1];
+    v.index = static_cast<int>(d.views.size());
+    v.image_id = v.index + 1;
+    v.name = "0000" + std::to_string(v.index) + ".png";
+    v.stem = "0000" + std::to_string(v.index);
+    v.cam_from_world = WorldFromCam(Eigen::Vector3d(x, -29, 50), 0, DegToRad(-60)).inverse();
+    d.views.push_back(v);
+  }
+  ViewSelectionOptions vo;
+  vo.num_sources = 3;
+  const ViewSelection pose = SelectViews(d, vo, 5, 500, 4);
+  ASSERT_EQ(pose.sources[0].size(), 4u);
+  const int b = 4;  // the view 12 m west
+  std::vector<ImageF32> maps(d.views.size());
+  for (size_t i = 0; i < d.views.size(); ++i) maps[i] = GroundDepth(d, d.views[i], 1);
+  const MvsView& r = d.views[0];
+  size_t b_kept = 0;
+  for (int j = 1; j < 5; ++j)
+    for (int y = 0; y < maps[j].height; ++y)
+      for (int x = 0; x < maps[j].width; ++x) {
+        float& z = maps[j].At(x, y);
+        if (!(z > 0)) continue;
+        const Eigen::Vector3d ray = d.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z;
+        const Eigen::Vector3d q = r.cam_from_world * (d.views[j].cam_from_world.inverse() * ray);
+        const Eigen::Vector2d uv = d.camera.Project(q);
+        const bool right_quarter = q.z() > 0 && d.camera.InImage(uv) && uv.x() >= 48;
+        if (right_quarter == (j == b))
+          b_kept += j == b;
+        else
+          z *= 0.5f;
+      }
+  ASSERT_GT(b_kept, 50u);
+  SourceReselectionOptions ro;
+  ro.probe_step_px = 1;
+  EXPECT_EQ(ro.coverage_target, 2) << "the default";
+  ro.coverage_target = 0;
+  const ViewSelection by_score = ReselectViews(d, pose, maps, ro, 3, 4);
+  ASSERT_GE(by_score.sources[0].size(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_NE(by_score.sources[0][k].view, b) << k;
+  ro.coverage_target = 2;
+  const ViewSelection covered = ReselectViews(d, pose, maps, ro, 3, 4);
+  ASSERT_GE(covered.sources[0].size(), 4u);
+  EXPECT_EQ(covered.sources[0][2].view, b) << "B is the third pick";
+  std::set<int> first_two = {covered.sources[0][0].view, covered.sources[0][1].view};
+  EXPECT_EQ(first_two.count(b), 0u);
+  EXPECT_EQ(covered.sources[0][0].view, by_score.sources[0][0].view);
+  EXPECT_EQ(covered.sources[0][1].view, by_score.sources[0][1].view);
+  EXPECT_EQ(covered.sources[0][3].view, by_score.sources[0][2].view)
+      << "the rest stay ranked by score";
+  // A target of 1: after the best pick the other two add only their excess weight, B's
+  // quarter more than that, so B is the second pick.
+  ro.coverage_target = 1;
+  const ViewSelection once = ReselectViews(d, pose, maps, ro, 3, 4);
+  ASSERT_GE(once.sources[0].size(), 2u);
+  EXPECT_EQ(once.sources[0][0].view, by_score.sources[0][0].view);
+  EXPECT_EQ(once.sources[0][1].view, b);
 }
 
 // From the poses alone the range's near end is axis_near_fraction times the 5th percentile
