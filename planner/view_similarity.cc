@@ -25,6 +25,8 @@ ViewSimilarityIndex::ViewSimilarityIndex(const std::vector<View>& views, double 
     dir_.push_back(views[v].Direction());
     const Eigen::Vector3i c = GridCell(views[v].position, 1.0 / cell_m_);
     cells_[Key(c.x(), c.y(), c.z())].push_back(v);
+    lo_ = v == 0 ? c : lo_.cwiseMin(c);
+    hi_ = v == 0 ? c : hi_.cwiseMax(c);
   }
 }
 
@@ -37,11 +39,17 @@ std::vector<uint32_t> ViewSimilarityIndex::MostSimilar(
   };
   std::vector<Cand> best;  // sorted, at most k
   const Eigen::Vector3i c = GridCell(pos_[i], 1.0 / cell_m_);
-  const int max_ring = static_cast<int>(std::ceil(max_radius_m_ / cell_m_)) + 1;
+  // Rings stop at the radius or at the farthest occupied cell, whichever is nearer, and each
+  // ring is clipped to the occupied cells' box: a radius far beyond the scene costs nothing.
+  const Eigen::Vector3i below = c - lo_, above = hi_ - c;
+  const int occupied_ring = std::max(below.maxCoeff(), above.maxCoeff());
+  const double rings = std::min(std::ceil(max_radius_m_ / cell_m_) + 1.0,
+                                static_cast<double>(occupied_ring));
+  const int max_ring = static_cast<int>(rings);
   for (int r = 0; r <= max_ring; ++r) {
-    for (int dx = -r; dx <= r; ++dx)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dz = -r; dz <= r; ++dz) {
+    for (int dx = std::max(-r, -below.x()); dx <= std::min(r, above.x()); ++dx)
+      for (int dy = std::max(-r, -below.y()); dy <= std::min(r, above.y()); ++dy)
+        for (int dz = std::max(-r, -below.z()); dz <= std::min(r, above.z()); ++dz) {
           if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;  // shell only
           auto it = cells_.find(Key(c.x() + dx, c.y() + dy, c.z() + dz));
           if (it == cells_.end()) continue;

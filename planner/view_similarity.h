@@ -31,6 +31,7 @@ class ViewSimilarityIndex {
   std::vector<Eigen::Vector3d> pos_, dir_;
   double cell_m_, max_radius_m_, eps_m_;
   std::unordered_map<uint64_t, std::vector<uint32_t>> cells_;
+  Eigen::Vector3i lo_ = Eigen::Vector3i::Zero(), hi_ = Eigen::Vector3i::Zero();  // occupied cells
 };
 
 }  // namespace offsite
