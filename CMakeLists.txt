@@ -28,13 +28,16 @@ find_package(Threads REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(GTest REQUIRED)
 
-# The git revision is recorded next to every run's outputs.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-  OUTPUT_VARIABLE OFFSITE_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT OFFSITE_GIT_REVISION)
-  set(OFFSITE_GIT_REVISION "unknown")
-endif()
+# The git revision is recorded next to every run's outputs: a header rewritten by every
+# build when HEAD has moved (cmake/git_revision.cmake), so it is never the configured one.
+set(OFFSITE_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
+set(OFFSITE_REVISION_HEADER ${OFFSITE_GENERATED_DIR}/offsite_git_revision.h)
+set(OFFSITE_REVISION_COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}
+    -DOUT=${OFFSITE_REVISION_HEADER} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/git_revision.cmake)
+execute_process(COMMAND ${OFFSITE_REVISION_COMMAND})
+add_custom_target(offsite_git_revision COMMAND ${OFFSITE_REVISION_COMMAND}
+                  BYPRODUCTS ${OFFSITE_REVISION_HEADER}
+                  COMMENT "git revision" VERBATIM)
 
 enable_testing()
 

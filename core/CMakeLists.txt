@@ -2,4 +2,6 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
 offsite_add_library(core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog Threads::Threads
   PRIVATE embree ${OpenCV_LIBS} polyclipping)
-target_compile_definitions(offsite_core PRIVATE OFFSITE_GIT_REVISION="${OFFSITE_GIT_REVISION}")
+# GitRevision() (core/git_revision.cc) reads the header the offsite_git_revision target keeps.
+target_include_directories(offsite_core PRIVATE ${OFFSITE_GENERATED_DIR})
+add_dependencies(offsite_core offsite_git_revision)

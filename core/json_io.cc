@@ -45,14 +45,6 @@ void StrictJson::Finish() const {
   if (!unknown.empty()) throw Error(fmt::format("{}: unknown key(s) {}", context_, unknown));
 }
 
-const char* GitRevision() {
-#ifdef OFFSITE_GIT_REVISION
-  return OFFSITE_GIT_REVISION;
-#else
-  return "unknown";
-#endif
-}
-
 Json Provenance(int format_version) {
   return Json{{"format_version", format_version}, {"offsite_revision", GitRevision()}};
 }
