@@ -8,6 +8,8 @@
 //                         [--texture-cell M] [...]   (writes the synthetic scene first)
 //   build/bench/bench_mvs <render-dir> --out DIR --covisibility-only
 //                         (the diagnostic below on the filtered maps already in DIR)
+//   build/bench/bench_mvs <render-dir> --geometric-from RUN [--every K] [--options F]
+//                         (the geometric pass alone, see GeometricFrom)
 //
 // After a full run (and with --covisibility-only) a diagnostic restricts the figures to
 // the surface points another view sees at all (from the other views' rendered depth, every
@@ -26,6 +28,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -33,6 +36,8 @@
 #include "core/error.h"
 #include "core/json_io.h"
 #include "core/statistics.h"
+#include "mvs/colmap_workspace.h"
+#include "mvs/consistency_filter.h"
 #include "mvs/depth_metrics.h"
 #include "mvs/mvs_dataset.h"
 #include "mvs/mvs_options.h"
@@ -151,8 +156,108 @@ void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int thre
               100 * cov.EstimatedShare(), 100 * cov.WithinShare());
 }
 
+// The geometric pass alone, for tuning it: RUN is a finished full run made with
+// "keep_photometric": true. For every k-th view, its sources and depth range as RUN chose
+// them (RUN/mvs.json), the pass under `o` from RUN's photometric maps; the result and RUN's
+// own refined map are both measured before filtering and after the filter against the
+// refined maps of its sources in RUN (its sources only, not the pipeline's 12 check views:
+// the same others for both, so a comparison, not the pipeline's kept share).
+void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions& o, int every) {
+  const Json j = ReadJsonFile(run + "/mvs.json");
+  std::map<std::string, int> index;
+  for (size_t i = 0; i < d.views.size(); ++i) index[d.views[i].name] = static_cast<int>(i);
+  const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
+  std::map<int, GreyPyramid> pyr;
+  auto pyramid = [&](int v) -> const GreyPyramid& {
+    auto it = pyr.find(v);
+    if (it == pyr.end()) it = pyr.emplace(v, MakeGreyPyramid(LoadViewImage(d, d.views[v]), levels)).first;
+    return it->second;
+  };
+  auto read = [&](int v, const char* kind, bool normal) {
+    return ReadColmapArray(normal ? WorkspaceNormalMapPath(run, d.views[v], kind)
+                                  : WorkspaceDepthMapPath(run, d.views[v], kind));
+  };
+  std::printf("%-12s %21s %21s %21s %21s %7s %7s %7s\n", "", "run: geometric pass", "run: filtered",
+              "new: geometric pass", "new: filtered", "wall_s", "settled", "views");
+  DepthAccuracy run_g, run_f, new_g, new_f;
+  std::vector<double> wall;
+  size_t settled = 0, from_views = 0, pixels = 0;
+  const Json& ims = j.at("images");
+  for (size_t k = 0; k < ims.size(); k += every) {
+    const Json& im = ims[k];
+    const int i = index.at(im.at("name").get<std::string>());
+    std::vector<int> srcs;
+    for (const auto& s : im.at("sources")) srcs.push_back(index.at(s.get<std::string>()));
+    if (srcs.empty()) continue;
+    pyr.clear();  // only this view's images held
+    std::vector<StereoView> sv;
+    std::vector<ImageF32> sdepth, snormal, rdepth, rnormal;
+    sdepth.reserve(srcs.size());
+    snormal.reserve(srcs.size());
+    rdepth.reserve(srcs.size());
+    rnormal.reserve(srcs.size());
+    std::vector<const ImageF32*> sd, sn;
+    for (int v : srcs) {
+      sv.push_back({&pyramid(v), d.camera, d.views[v].cam_from_world});
+      sdepth.push_back(read(v, "photometric", false));
+      snormal.push_back(read(v, "photometric", true));
+      sd.push_back(&sdepth.back());
+      sn.push_back(&snormal.back());
+      rdepth.push_back(read(v, "refined", false));
+      rnormal.push_back(read(v, "refined", true));
+    }
+    const ImageF32 depth0 = read(i, "photometric", false), normal0 = read(i, "photometric", true);
+    const auto range = im.at("depth_range_m");
+    PatchMatchStats st;
+    const DepthNormalMap m = RunPatchMatchGeometric(
+        {&pyramid(i), d.camera, d.views[i].cam_from_world}, sv, sd, sn, depth0, normal0,
+        range[0].get<double>(), range[1].get<double>(), o.patch_match,
+        static_cast<uint64_t>(d.views[i].image_id), &st);
+    std::vector<DepthView> others;
+    for (size_t s = 0; s < srcs.size(); ++s)
+      others.push_back({&rdepth[s], &rnormal[s], d.camera, d.views[srcs[s]].cam_from_world});
+    const ImageF32 run_depth = read(i, "refined", false), run_normal = read(i, "refined", true);
+    const auto gt = LoadGroundTruthDepth(d, d.views[i]);
+    OFFSITE_REQUIRE(gt.has_value(), "no ground-truth depth for {}", d.views[i].name);
+    const ImageRgb8 rgb = LoadViewImage(d, d.views[i]);
+    auto measure = [&](const ImageF32& depth, const ImageF32& normal, DepthAccuracy* g,
+                       DepthAccuracy* f) {
+      const DepthAccuracy ag = CompareDepth(depth, *gt, rgb, DepthAccuracyOptions());
+      ImageF32 fd, fn;
+      FilterStats fs;
+      FilterDepthMap({&depth, &normal, d.camera, d.views[i].cam_from_world}, others, o.filter,
+                     &fd, &fn, &fs);
+      const DepthAccuracy af = CompareDepth(fd, *gt, rgb, DepthAccuracyOptions());
+      g->Add(ag);
+      f->Add(af);
+      std::printf("  %9.1f%% %9.1f%%  %9.1f%% %9.1f%%", 100 * ag.EstimatedShare(),
+                  100 * ag.WithinShare(), 100 * af.EstimatedShare(), 100 * af.WithinShare());
+    };
+    std::printf("%-12s", d.views[i].name.c_str());
+    measure(run_depth, run_normal, &run_g, &run_f);
+    measure(m.depth, m.normal, &new_g, &new_f);
+    std::printf(" %7.2f %6.1f%% %6.1f%%\n", st.time_s, 100.0 * st.settled / st.pixels,
+                100.0 * st.from_views / st.pixels);
+    std::fflush(stdout);
+    wall.push_back(st.time_s);
+    settled += st.settled;
+    from_views += st.from_views;
+    pixels += st.pixels;
+  }
+  auto pct = [](const DepthAccuracy& a) { return 100 * a.EstimatedShare(); };
+  auto within = [](const DepthAccuracy& a) { return 100 * a.WithinShare(); };
+  auto correct = [](const DepthAccuracy& a) { return a.textured ? 100.0 * a.within / a.textured : 0.0; };
+  std::printf("%-12s  %9.1f%% %9.1f%%  %9.1f%% %9.1f%%  %9.1f%% %9.1f%%  %9.1f%% %9.1f%% %7.2f %6.1f%% %6.1f%%\n",
+              "all", pct(run_g), within(run_g), pct(run_f), within(run_f), pct(new_g),
+              within(new_g), pct(new_f), within(new_f), Median(wall),
+              pixels ? 100.0 * settled / pixels : 0.0, pixels ? 100.0 * from_views / pixels : 0.0);
+  std::printf("correct (within 1%% of textured): run %.1f%% / %.1f%% filtered, new %.1f%% / %.1f%% "
+              "filtered; %zu views, median %.2f s per geometric pass\n",
+              correct(run_g), correct(run_f), correct(new_g), correct(new_f), wall.size(), Median(wall));
+}
+
 int Main(int argc, char** argv) {
-  std::string render_dir, out_dir, options_file, synthetic_dir;
+  std::string render_dir, out_dir, options_file, synthetic_dir, geometric_from;
   int images = 0, threads = 0, every = 1;
   bool pm_only = false, covisibility_only = false, reselect = false;
   SyntheticRenderOptions so;
@@ -174,6 +279,7 @@ int Main(int argc, char** argv) {
     else if (a == "--reselect") reselect = true;
     else if (a == "--every") every = std::max(1, std::atoi(next().c_str()));
     else if (a == "--covisibility-only") covisibility_only = true;
+    else if (a == "--geometric-from") geometric_from = next();
     else if (a == "--synthetic") synthetic_dir = next();
     else if (a == "--width") so.width_px = std::atoi(next().c_str());
     else if (a == "--height") so.height_px = std::atoi(next().c_str());
@@ -181,7 +287,7 @@ int Main(int argc, char** argv) {
     else if (a == "--help" || a == "-h") {
       std::printf("usage: bench_mvs <render-dir> | --synthetic DIR  [--out DIR] [--options F] "
                   "[--images N] [--patch-match-only [--reselect] [--every K]] [--threads N] "
-                  "[--width W --height H --texture-cell M]\n");
+                  "[--geometric-from RUN [--every K]] [--width W --height H --texture-cell M]\n");
       return 0;
     } else if (!a.empty() && a[0] != '-' && render_dir.empty()) render_dir = a;
     else throw Error("unknown argument " + a);
@@ -199,6 +305,10 @@ int Main(int argc, char** argv) {
 
   const int diag_threads =
       o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  if (!geometric_from.empty()) {
+    GeometricFrom(ReadMvsDataset(render_dir, o.max_image_size_px), geometric_from, o, every);
+    return 0;
+  }
   if (covisibility_only) {
     OFFSITE_REQUIRE(!out_dir.empty(), "--covisibility-only needs --out DIR (a finished run)");
     PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads);
@@ -263,7 +373,8 @@ int Main(int argc, char** argv) {
   };
   auto sources_of = [&](int i) {
     std::vector<StereoView> src;
-    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < o.view_selection.num_sources; ++s) {
+    const int count = PatchMatchSourceCount(sel, i, o.view_selection.num_sources);
+    for (int s = 0; s < count; ++s) {
       const int v = sel.sources[i][s].view;
       load(v);
       src.push_back({&pyr[v], d.camera, d.views[v].cam_from_world});
@@ -314,7 +425,7 @@ int Main(int argc, char** argv) {
     PatchMatchStats st;
     const DepthNormalMap m = RunPatchMatch({&pyr[i], d.camera, d.views[i].cam_from_world}, src,
                                            sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
-                                           d.views[i].image_id, &st);
+                                           d.views[i].image_id, &st, 0, TilesOf(sel, i));
     const auto gt = LoadGroundTruthDepth(d, d.views[i]);
     OFFSITE_REQUIRE(gt.has_value(), "{}: no ground-truth depth for {}", render_dir, d.views[i].name);
     const DepthAccuracy a = CompareDepth(m.depth, *gt, rgb[i], DepthAccuracyOptions());

@@ -39,7 +39,7 @@ bool SourceReselectionOptions::Check() const {
          depth_percentile < 0.5 && Finite(depth_range_margin) && depth_range_margin >= 0 &&
          min_agreeing_points >= 1 && coverage_target >= 0 && coverage_target <= 32 &&
          Finite(coverage_excess_weight) && coverage_excess_weight >= 0 &&
-         coverage_excess_weight <= 1;
+         coverage_excess_weight <= 1 && source_pool >= 0 && source_pool <= 32 && tile_px >= 8;
 }
 
 Json SourceReselectionOptions::ToJson() const { return WriteFields(*this); }
@@ -53,7 +53,7 @@ SourceReselectionOptions SourceReselectionOptions::FromJson(
       "max_relative_depth_error in (0, 1), 0 <= min_parallax_deg < full_parallax_deg <= "
       "wide_parallax_deg < 90, depth_percentile "
       "in [0, 0.5), depth_range_margin >= 0, min_agreeing_points >= 1, coverage_target in [0, 32], "
-      "coverage_excess_weight in [0, 1]");
+      "coverage_excess_weight in [0, 1], source_pool in [0, 32], tile_px >= 8");
 }
 
 bool PatchMatchOptions::Check() const {
@@ -70,7 +70,9 @@ bool PatchMatchOptions::Check() const {
          normal_perturbation > 0 && Finite(min_texture_std) && min_texture_std >= 0 &&
          Finite(max_cost) && max_cost > 0 && max_cost <= 2 && depth_range_margin >= 0 &&
          Finite(depth_range_margin) && geometric_iterations >= 0 && Finite(geometric_weight) &&
-         geometric_weight >= 0 && Finite(geometric_max_error_px) && geometric_max_error_px > 0;
+         geometric_weight >= 0 && Finite(geometric_max_error_px) && geometric_max_error_px > 0 &&
+         Finite(geometric_agree_px) && geometric_agree_px > 0 && geometric_settled_views >= 0 &&
+         geometric_view_hypothesis_views >= 1;
 }
 
 Json PatchMatchOptions::ToJson() const { return WriteFields(*this); }
@@ -84,7 +86,8 @@ PatchMatchOptions PatchMatchOptions::FromJson(const Json& j, const std::string& 
       "an even window_step_px for even sample counts, positive "
       "sigmas, top_k >= 1, num_levels in [0, 8], min_level_px >= 16, coarse_iterations "
       ">= 1, depth_perturbation in (0, 1), max_cost in (0, 2], geometric_iterations >= 0, "
-      "geometric_weight >= 0, geometric_max_error_px > 0");
+      "geometric_weight >= 0, geometric_max_error_px > 0, geometric_agree_px > 0, geometric_settled_views >= 0, "
+      "geometric_view_hypothesis_views >= 1");
 }
 
 bool ConsistencyFilterOptions::Check() const {

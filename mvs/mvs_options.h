@@ -88,6 +88,15 @@ struct SourceReselectionOptions {
   // over 0.5 points, up to 24; 3 lose up to 3), 66.0% with 3, 65.5% with 2 and weight 0.3.
   int coverage_target = 2;
   double coverage_excess_weight = 0.1;
+  // Sources per tile: the view's PatchMatch sources become a pool of source_pool (the
+  // greedy cover's picks first), and each tile_px square of the image matches with the
+  // num_sources of them that cover its own first-pass points best (greedy cover again, over
+  // the points of the tile and half a tile around it). An oblique view sees more than five
+  // sources can cover: on NY-1's 412-view plan 91% of the textured pixels are seen by 7 or
+  // more views but 21% by at most one of the five sources chosen per view. 0: no tiles,
+  // the num_sources chosen for the whole view everywhere.
+  int source_pool = 12;
+  int tile_px = 64;  // px at the working resolution
   template <class S, class V>
   static void Fields(S& s, V&& v) {
     v("enabled", s.enabled);
@@ -104,6 +113,8 @@ struct SourceReselectionOptions {
     v("cover_own_estimates", s.cover_own_estimates);
     v("coverage_target", s.coverage_target);
     v("coverage_excess_weight", s.coverage_excess_weight);
+    v("source_pool", s.source_pool);
+    v("tile_px", s.tile_px);
   }
   bool Check() const;
   Json ToJson() const;
@@ -144,6 +155,24 @@ struct PatchMatchOptions {
   int geometric_iterations = 1;         // red-black iterations of the geometric pass
   double geometric_weight = 0.3;        // cost units per px of reprojection error
   double geometric_max_error_px = 3.0;  // px, reprojection error is clamped to this
+  // A source's photometric map agrees with a hypothesis when their forward-backward
+  // reprojection error is under geometric_agree_px. Pixels whose photometric estimate
+  // already agrees with geometric_settled_views sources are left out of the geometric
+  // sweeps (0: every pixel swept). Every 8th of NY-1's 412 views at 1500 x 1000 (bench_mvs
+  // --geometric-from, 2026-12-17): with 1 view, 45% of the pixels settled, the pass 1.44 s
+  // median against 2.02 s sweeping all, correct estimates after the filter 65.4% against
+  // 65.5%; with 2 views 33% settled.
+  double geometric_agree_px = 1.0;
+  int geometric_settled_views = 1;
+  // Before the sweeps, each source's photometric map is splatted into the reference and its
+  // planes tried at the pixels not settled; one is taken when it costs less and agrees with
+  // at least geometric_view_hypothesis_views sources' maps (its own source's, trivially,
+  // and others: a plane only one source holds may be that source's error). Off by default:
+  // on the same 52 views it added 0.3 points of correct estimates (65.7%) for 0.15 s per
+  // image; taking planes on their own source's word (1 view) added 0.9 points of correct
+  // estimates but also wrong ones (within 1% of the kept 95.4% -> 92.7%).
+  bool geometric_view_hypotheses = false;
+  int geometric_view_hypothesis_views = 2;
   uint64_t seed = 1;                    // random initialisation and perturbations
   template <class S, class V>
   static void Fields(S& s, V&& v) {
@@ -169,6 +198,10 @@ struct PatchMatchOptions {
     v("geometric_iterations", s.geometric_iterations);
     v("geometric_weight", s.geometric_weight);
     v("geometric_max_error_px", s.geometric_max_error_px);
+    v("geometric_agree_px", s.geometric_agree_px);
+    v("geometric_settled_views", s.geometric_settled_views);
+    v("geometric_view_hypotheses", s.geometric_view_hypotheses);
+    v("geometric_view_hypothesis_views", s.geometric_view_hypothesis_views);
     v("seed", s.seed);
   }
   bool Check() const;

@@ -119,6 +119,8 @@ Json MvsResult::ToJson() const {
               {"patch_match_s", im.patch_match.time_s},
               {"estimated_geometric_pass", im.geometric.estimated},
               {"geometric_pass_s", im.geometric.time_s},
+              {"geometric_pass_settled", im.geometric.settled},
+              {"geometric_pass_from_views", im.geometric.from_views},
               {"filter_s", im.filter_time_s},
               {"working_set_mb", im.working_set_bytes / 1048576.0}};
     if (im.raw_accuracy) e["ground_truth_raw"] = im.raw_accuracy->ToJson();
@@ -216,13 +218,15 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
     }
   };
 
-  // The PatchMatch sources of view i under `selection` (the first k_src), their images held.
+  // The PatchMatch sources of view i under `selection` (the first k_src, or its tiles'
+  // pool), their images held.
   const int k_src = o.view_selection.num_sources;
   auto source_views = [&](const ViewSelection& selection, int i,
                           std::vector<std::shared_ptr<const ViewData>>* held) {
     std::vector<StereoView> sv;
     const auto& srcs = selection.sources[i];
-    for (size_t s = 0; s < srcs.size() && static_cast<int>(s) < k_src; ++s) {
+    const int count = PatchMatchSourceCount(selection, i, k_src);
+    for (int s = 0; s < count; ++s) {
       held->push_back(images.Get(srcs[s].view));
       sv.push_back({&held->back()->pyramid, d.camera, d.views[srcs[s].view].cam_from_world});
     }
@@ -298,7 +302,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
       const DepthNormalMap m = RunPatchMatch(rv, sv, sel.depth_min_m[i], sel.depth_max_m[i],
                                              o.patch_match, static_cast<uint64_t>(d.views[i].image_id),
-                                             &rep.patch_match);
+                                             &rep.patch_match, 0, TilesOf(sel, i));
       // State of the finest and next level plus the output maps.
       rep.working_set_bytes = ws + m.Bytes() + m.Bytes() / 4 * 2;
       store("photometric", i, m, &raw);
@@ -341,20 +345,23 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       std::vector<std::shared_ptr<const ViewData>> held;
       std::vector<std::shared_ptr<const Maps>> held_maps;
       const std::vector<StereoView> sv = source_views(sel, i, &held);
-      std::vector<const ImageF32*> sd;
+      std::vector<const ImageF32*> sd, sn;
       for (size_t s = 0; s < sv.size(); ++s) {
         const int v = srcs[s].view;
         if (has_depth[v]) {
           held_maps.push_back(raw.Get(v));
           sd.push_back(&held_maps.back()->depth);
+          sn.push_back(&held_maps.back()->normal);
         } else {
           sd.push_back(nullptr);
+          sn.push_back(nullptr);
         }
       }
       const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
       const DepthNormalMap m = RunPatchMatchGeometric(
-          rv, sv, sd, mine->depth, mine->normal, sel.depth_min_m[i], sel.depth_max_m[i],
-          o.patch_match, static_cast<uint64_t>(d.views[i].image_id), &rep.geometric);
+          rv, sv, sd, sn, mine->depth, mine->normal, sel.depth_min_m[i], sel.depth_max_m[i],
+          o.patch_match, static_cast<uint64_t>(d.views[i].image_id), &rep.geometric,
+          TilesOf(sel, i));
       store("refined", i, m, &refined);
       measure(i, m.depth, ref->rgb, &rep.geometric_accuracy, &res.geometric_accuracy);
       progress.Add();

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <limits>
 
 #include "core/error.h"
 #include "core/random.h"
@@ -104,7 +105,8 @@ struct SourceLevel {
 // A source's photometric depth map for the geometric pass, with the transform from the
 // reference camera to the source's and back (both cameras in index coordinates at level 0).
 struct GeomSource {
-  const float* depth = nullptr;  // nullptr: the source has no map (maximal error)
+  const float* depth = nullptr;   // nullptr: the source has no map (maximal error)
+  const float* normal = nullptr;  // its normals (3 channels), nullptr: none (no view hypotheses)
   int width = 0, height = 0;
   float fx = 0, fy = 0, cx = 0, cy = 0;
   float r[9], t[3];          // source_from_ref
@@ -115,12 +117,17 @@ struct Hypothesis {
   float d = 0;
   float n[3] = {0, 0, 0};
   float cost = kInvalidCost;
+  float photo = kInvalidCost;  // its photometric part (the geometric pass)
 };
 
 struct LevelState {
   int width = 0, height = 0;
   std::vector<float> d, nx, ny, nz, cost;
-  void Resize(int w, int h) {
+  // The geometric pass only: the photometric part of each cost (the output's cost), and the
+  // pixels left out of the sweeps (settled: already consistent with enough sources).
+  std::vector<float> photo;
+  std::vector<uint8_t> skip;
+  void Resize(int w, int h, bool geometric = false) {
     width = w;
     height = h;
     const size_t n = static_cast<size_t>(w) * h;
@@ -129,16 +136,37 @@ struct LevelState {
     ny.assign(n, 0);
     nz.assign(n, 0);
     cost.assign(n, kInvalidCost);
+    photo.assign(geometric ? n : 0, kInvalidCost);
+    skip.assign(geometric ? n : 0, 0);
   }
   size_t Index(int x, int y) const { return static_cast<size_t>(y) * width + x; }
-  void Set(size_t i, float depth, const float n[3], float c) {
+  void Set(size_t i, float depth, const float n[3], float c, float ph) {
     d[i] = depth;
     nx[i] = n[0];
     ny[i] = n[1];
     nz[i] = n[2];
     cost[i] = c;
+    if (!photo.empty()) photo[i] = ph;
   }
 };
+
+// Mean of the k smallest of c[0..n) (k <= n <= 32), by insertion into a short sorted list.
+inline float MeanOfSmallest(const float* c, int n, int k) {
+  float best[32];
+  int nb = 0;
+  for (int j = 0; j < n; ++j) {
+    if (nb == k && c[j] >= best[nb - 1]) continue;
+    int pos = nb < k ? nb++ : nb - 1;
+    while (pos > 0 && best[pos - 1] > c[j]) {
+      best[pos] = best[pos - 1];
+      --pos;
+    }
+    best[pos] = c[j];
+  }
+  float sum = 0;
+  for (int j = 0; j < k; ++j) sum += best[j];
+  return sum / k;
+}
 
 inline void Normalize(float n[3]) {
   const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -153,7 +181,8 @@ class LevelSolver {
  public:
   LevelSolver(const LevelCamera& cam, GreyView ref, std::vector<SourceLevel> src,
               const WindowPattern& pattern, const float* lut, int lut_size,
-              const PatchMatchOptions& o, float dmin, float dmax)
+              const PatchMatchOptions& o, float dmin, float dmax,
+              const SourceTiles* tiles = nullptr, float tile_scale = 1)
       : cam_(cam),
         ref_(ref),
         src_(std::move(src)),
@@ -163,8 +192,16 @@ class LevelSolver {
         o_(o),
         dmin_(dmin),
         dmax_(dmax),
-        top_k_(std::min<int>(o.top_k, static_cast<int>(src_.size()))) {
-    for (const auto& sl : src_) views_.push_back(sl.view);
+        top_k_(std::min<int>(o.top_k, static_cast<int>(src_.size()))),
+        tiles_(tiles),
+        tile_scale_(tile_scale) {
+  }
+
+  // The sources matched at pixel (x, y) of this level: its tile's, or all.
+  uint32_t SourceMask(int x, int y) const {
+    if (!tiles_) return src_.size() >= 32 ? ~0u : (1u << src_.size()) - 1;
+    return tiles_->At(static_cast<int>((x + 0.5f) * tile_scale_),
+                      static_cast<int>((y + 0.5f) * tile_scale_));
   }
 
   // Turns on the geometric term (one entry per source, in the order of the sources).
@@ -205,24 +242,32 @@ class LevelSolver {
                             static_cast<float>(o_.min_texture_std), rw);
   }
 
-  // Aggregated cost of plane (d, n) at pixel (x, y); with the geometric term when it is on
-  // and `with_geometric`.
+  // Aggregated cost of plane (d, n) at pixel (x, y), with the geometric term when it is on;
+  // *photo (when given) receives the photometric aggregate alone.
   float Evaluate(int x, int y, const RefWindow& rw, float d, const float n[3],
-                 bool with_geometric = true) const {
+                 float* photo = nullptr) const {
     float r[3];
     cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
     const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
+    if (photo) *photo = kInvalidCost;
     if (!(ndr < -1e-3f) || !(d > 0)) return kInvalidCost;
     const float q = d * ndr;
     const float m0 = n[0] / cam_.fx / q, m1 = n[1] / cam_.fy / q;
     const float m2 = (n[2] - n[0] * cam_.cx / cam_.fx - n[1] * cam_.cy / cam_.fy) / q;
-    const int ns = static_cast<int>(src_.size());
-    if (ns < 1 || ns > 32) return kInvalidCost;  // (checked by the callers)
+    // The sources of this pixel's tile (all without tiles), compacted.
+    const uint32_t mask = SourceMask(x, y);
+    int idx[32];
+    int ns = 0;
+    for (int j = 0; j < static_cast<int>(src_.size()); ++j)
+      if (mask & (1u << j)) idx[ns++] = j;
+    if (ns < 1) return kInvalidCost;
     float hs[32 * 9];
+    GreyView views[32];
     hs[0] = 0;  // written below; tells GCC's -Wmaybe-uninitialized the array is not unread
-    for (int j = 0; j < ns; ++j) {
-      const SourceLevel& s = src_[j];
-      float* h = hs + 9 * j;
+    for (int k = 0; k < ns; ++k) {
+      const SourceLevel& s = src_[idx[k]];
+      views[k] = s.view;
+      float* h = hs + 9 * k;
       for (int row = 0; row < 3; ++row) {
         h[row * 3 + 0] = s.a[row * 3 + 0] + s.b[row] * m0;
         h[row * 3 + 1] = s.a[row * 3 + 1] + s.b[row] * m1;
@@ -230,30 +275,16 @@ class LevelSolver {
       }
     }
     float costs[32];
-    WindowCosts(views_.data(), hs, ns, static_cast<float>(x), static_cast<float>(y), pattern_, rw,
-                costs);
-    if (with_geometric && !geom_.empty()) {
-      const float p[3] = {d * r[0], d * r[1], d};
-      for (int j = 0; j < ns; ++j)
-        costs[j] += geom_weight_ * GeometricError(geom_[j], p, static_cast<float>(x),
-                                                  static_cast<float>(y));
-    }
-    // Mean of the top_k smallest (insertion into a short sorted list).
-    float best[32];
-    int nb = 0;
-    for (int j = 0; j < ns; ++j) {
-      const float c = costs[j];
-      if (nb == top_k_ && c >= best[nb - 1]) continue;
-      int pos = nb < top_k_ ? nb++ : nb - 1;
-      while (pos > 0 && best[pos - 1] > c) {
-        best[pos] = best[pos - 1];
-        --pos;
-      }
-      best[pos] = c;
-    }
-    float sum = 0;
-    for (int k = 0; k < top_k_; ++k) sum += best[k];
-    return sum / top_k_;
+    WindowCosts(views, hs, ns, static_cast<float>(x), static_cast<float>(y), pattern_, rw, costs);
+    const int top_k = std::min(top_k_, ns);
+    const float photometric = MeanOfSmallest(costs, ns, top_k);
+    if (photo) *photo = photometric;
+    if (geom_.empty()) return photometric;
+    const float p[3] = {d * r[0], d * r[1], d};
+    for (int k = 0; k < ns; ++k)
+      costs[k] += geom_weight_ * GeometricError(geom_[idx[k]], p, static_cast<float>(x),
+                                                static_cast<float>(y));
+    return MeanOfSmallest(costs, ns, top_k);
   }
 
   // Depth at (x, y) of the plane through neighbour (px, py) at depth pd with normal n.
@@ -325,6 +356,7 @@ class LevelSolver {
       for (int y = rows.begin(); y < rows.end(); ++y) {
         for (int x = (y + colour) & 1; x < w; x += 2) {
           const size_t i = st->Index(x, y);
+          if (!st->skip.empty() && st->skip[i]) continue;  // settled (geometric pass)
           if (!Prepare(x, y, &rw)) continue;  // textureless: left without estimate
           Hypothesis best;
           best.d = st->d[i];
@@ -332,6 +364,7 @@ class LevelSolver {
           best.n[1] = st->ny[i];
           best.n[2] = st->nz[i];
           best.cost = st->cost[i];
+          if (!st->photo.empty()) best.photo = st->photo[i];
           Hypothesis tried[12];
           int num_tried = 0;
           auto consider = [&](float d, const float n[3]) {
@@ -345,11 +378,13 @@ class LevelSolver {
               ++num_tried;
             }
             ++evals;
-            const float c = Evaluate(x, y, rw, d, n);
+            float ph;
+            const float c = Evaluate(x, y, rw, d, n, &ph);
             if (c < best.cost) {
               best.d = d;
               std::copy(n, n + 3, best.n);
               best.cost = c;
+              best.photo = ph;
             }
           };
           if (best.d > 0) {
@@ -405,7 +440,7 @@ class LevelSolver {
               consider(d, n);
             }
           }
-          st->Set(i, best.d, best.n, best.cost);
+          st->Set(i, best.d, best.n, best.cost, best.photo);
         }
       }
       counter->fetch_add(evals, std::memory_order_relaxed);
@@ -432,7 +467,9 @@ class LevelSolver {
   void Start(int x, int y, float d, const float n[3], RefWindow* rw, LevelState* st,
              size_t* evals) const {
     const bool textured = Prepare(x, y, rw);
-    st->Set(st->Index(x, y), d, n, textured ? Evaluate(x, y, *rw, d, n) : kInvalidCost);
+    float ph = kInvalidCost;
+    const float c = textured ? Evaluate(x, y, *rw, d, n, &ph) : kInvalidCost;
+    st->Set(st->Index(x, y), d, n, c, ph);
     *evals += textured;
   }
 
@@ -455,15 +492,99 @@ class LevelSolver {
     });
   }
 
-  // Replaces each cost in `st` by its photometric part (geometric pass, before output).
-  void PhotometricCosts(LevelState* st, std::atomic<size_t>* counter) const {
-    ForEachPixel(*st, counter, nullptr, [&](int x, int y, RefWindow& rw, size_t& evals) {
-      const size_t i = st->Index(x, y);
-      if (!(st->cost[i] < kInvalidCost) || !Prepare(x, y, &rw)) return;
-      const float n[3] = {st->nx[i], st->ny[i], st->nz[i]};
-      st->cost[i] = Evaluate(x, y, rw, st->d[i], n, false);
-      ++evals;
+  // Sources whose maps agree with plane depth d at (x, y): forward-backward error under
+  // geometric_agree_px.
+  int AgreeingSources(int x, int y, float d) const {
+    float r[3];
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    const float p[3] = {d * r[0], d * r[1], d};
+    const float max_px = static_cast<float>(o_.geometric_agree_px);
+    int agree = 0;
+    for (const GeomSource& g : geom_)
+      agree += GeometricError(g, p, static_cast<float>(x), static_cast<float>(y)) < max_px;
+    return agree;
+  }
+
+  // Marks the pixels whose hypothesis is settled: photometrically valid (photo <= max_cost)
+  // and agreeing with at least geometric_settled_views sources' maps. The sweeps leave them
+  // as they are (they still propagate to their neighbours).
+  size_t MarkSettled(LevelState* st) const {
+    std::atomic<size_t> settled{0};
+    const float max_cost = static_cast<float>(o_.max_cost);
+    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
+      size_t count = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st->width; ++x) {
+          const size_t i = st->Index(x, y);
+          if (st->photo[i] <= max_cost &&
+              AgreeingSources(x, y, st->d[i]) >= o_.geometric_settled_views) {
+            st->skip[i] = 1;
+            ++count;
+          }
+        }
+      settled.fetch_add(count, std::memory_order_relaxed);
     });
+    return settled;
+  }
+
+  // View hypotheses: each source's map splatted into the reference (the nearest point per
+  // pixel), and at every pixel not settled the plane of the splatted point tried as a
+  // hypothesis. A surface the reference's own search missed but a source found comes in
+  // this way; propagation then spreads it. Returns the pixels that took one.
+  size_t ViewHypotheses(LevelState* st, std::atomic<size_t>* counter) const {
+    const int w = st->width, h = st->height;
+    const size_t n = static_cast<size_t>(w) * h;
+    // Per reference pixel: the splatted point's depth (z-buffer), its plane offset
+    // n . P and normal, all in the reference camera frame.
+    std::vector<float> zbuf(n), offset(n), normal(3 * n);
+    std::atomic<size_t> taken{0};
+    for (const GeomSource& g : geom_) {
+      if (!g.depth || !g.normal) continue;
+      std::fill(zbuf.begin(), zbuf.end(), std::numeric_limits<float>::infinity());
+      for (int v = 0; v < g.height; ++v)
+        for (int u = 0; u < g.width; ++u) {
+          const size_t k = static_cast<size_t>(v) * g.width + u;
+          const float ds = g.depth[k];
+          if (!(ds > 0)) continue;
+          // The source point and normal in the reference frame: R^T (p - t), R^T n.
+          const float ps[3] = {ds * (u - g.cx) / g.fx - g.t[0], ds * (v - g.cy) / g.fy - g.t[1],
+                               ds - g.t[2]};
+          const float* ns = g.normal + 3 * k;
+          float p[3], nr[3];
+          for (int r = 0; r < 3; ++r) {
+            p[r] = g.rt[r * 3] * ps[0] + g.rt[r * 3 + 1] * ps[1] + g.rt[r * 3 + 2] * ps[2];
+            nr[r] = g.rt[r * 3] * ns[0] + g.rt[r * 3 + 1] * ns[1] + g.rt[r * 3 + 2] * ns[2];
+          }
+          if (!(p[2] > 0)) continue;
+          const int x = static_cast<int>(std::floor(cam_.fx * p[0] / p[2] + cam_.cx + 0.5f));
+          const int y = static_cast<int>(std::floor(cam_.fy * p[1] / p[2] + cam_.cy + 0.5f));
+          if (x < 0 || y < 0 || x >= w || y >= h) continue;
+          const size_t i = st->Index(x, y);
+          if (p[2] >= zbuf[i]) continue;
+          zbuf[i] = p[2];
+          offset[i] = nr[0] * p[0] + nr[1] * p[1] + nr[2] * p[2];
+          std::copy(nr, nr + 3, &normal[3 * i]);
+        }
+      ForEachPixel(*st, counter, nullptr, [&](int x, int y, RefWindow& rw, size_t& evals) {
+        const size_t i = st->Index(x, y);
+        if (st->skip[i] || !(zbuf[i] < std::numeric_limits<float>::infinity())) return;
+        const float* nr = &normal[3 * i];
+        float r[3];
+        cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+        const float ndr = nr[0] * r[0] + nr[1] * r[1] + nr[2];
+        if (!(ndr < -1e-3f)) return;  // seen edge-on or from behind here
+        const float d = offset[i] / ndr;
+        if (!(d >= dmin_ && d <= dmax_) || !Prepare(x, y, &rw)) return;
+        ++evals;
+        float ph;
+        const float c = Evaluate(x, y, rw, d, nr, &ph);
+        if (c < st->cost[i] && AgreeingSources(x, y, d) >= o_.geometric_view_hypothesis_views) {
+          st->Set(i, d, nr, c, ph);
+          taken.fetch_add(1, std::memory_order_relaxed);
+        }
+      });
+    }
+    return taken;
   }
 
   // Random hypotheses everywhere (coarsest level).
@@ -514,13 +635,14 @@ class LevelSolver {
   LevelCamera cam_;
   GreyView ref_;
   std::vector<SourceLevel> src_;
-  std::vector<GreyView> views_;
   const WindowPattern& pattern_;
   const float* lut_;
   int lut_size_;
   const PatchMatchOptions& o_;
   float dmin_, dmax_;
   int top_k_;
+  const SourceTiles* tiles_;  // nullptr: every source at every pixel
+  float tile_scale_;          // working-resolution px per px of this level
   std::vector<GeomSource> geom_;  // empty: photometric cost only
   float geom_weight_ = 0, geom_max_px_ = 0;
 };
@@ -603,6 +725,17 @@ struct PassSetup {
   }
 };
 
+// Tiles, when given, for these sources: the pool is the source list, every mask non-empty.
+void CheckTiles(const SourceTiles* t, size_t num_sources) {
+  if (!t) return;
+  OFFSITE_CHECK(t->pool == static_cast<int>(num_sources) && t->tile_px > 0 && t->cols > 0 &&
+                    t->rows > 0 && t->masks.size() == static_cast<size_t>(t->cols) * t->rows,
+                "source tiles for {} sources do not fit {} sources", t->pool, num_sources);
+  const uint32_t all = num_sources >= 32 ? ~0u : (1u << num_sources) - 1;
+  for (uint32_t m : t->masks)
+    OFFSITE_CHECK(m != 0 && (m & ~all) == 0, "a source tile with no source or an unknown one");
+}
+
 // `iterations` red-black sweeps whose perturbations shrink from 2^(scale_level + iterations
 // - 1) times the finest-level ones; `rng_level` keys the random draws.
 void Sweeps(const LevelSolver& solver, LevelState* state, int rng_level, int scale_level,
@@ -621,10 +754,12 @@ void Sweeps(const LevelSolver& solver, LevelState* state, int rng_level, int sca
 
 DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView>& sources,
                              double depth_min_m, double depth_max_m, const PatchMatchOptions& o,
-                             uint64_t image_key, PatchMatchStats* stats, int output_level) {
+                             uint64_t image_key, PatchMatchStats* stats, int output_level,
+                             const SourceTiles* tiles) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
   const PassSetup setup(sources, depth_min_m, depth_max_m, o);
+  CheckTiles(tiles, sources.size());
   const int levels = static_cast<int>(ref.image->levels.size());
   OFFSITE_CHECK(output_level >= 0 && output_level < levels, "output level {} of {} levels",
                 output_level, levels);
@@ -648,7 +783,8 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
     LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
                        MakeSourceLevels(ref, sources, cam, level),
                        level == 0 ? finest_pattern : pattern, setup.lut.data(),
-                       PassSetup::kLut, opt, setup.dmin, setup.dmax);
+                       PassSetup::kLut, opt, setup.dmin, setup.dmax, tiles,
+                       static_cast<float>(ref.image->levels[0].width) / img.width);
     state.Resize(img.width, img.height);
     const bool coarsest = level == levels - 1;
     std::atomic<size_t> textured{0};
@@ -671,15 +807,19 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
 
 DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<StereoView>& sources,
                                       const std::vector<const ImageF32*>& source_depths,
+                                      const std::vector<const ImageF32*>& source_normals,
                                       const ImageF32& initial_depth, const ImageF32& initial_normal,
                                       double depth_min_m, double depth_max_m,
                                       const PatchMatchOptions& o, uint64_t image_key,
-                                      PatchMatchStats* stats) {
+                                      PatchMatchStats* stats, const SourceTiles* tiles) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
   const PassSetup setup(sources, depth_min_m, depth_max_m, o);
+  CheckTiles(tiles, sources.size());
   OFFSITE_CHECK(source_depths.size() == sources.size(), "{} source depth maps for {} sources",
                 source_depths.size(), sources.size());
+  OFFSITE_CHECK(source_normals.empty() || source_normals.size() == sources.size(),
+                "{} source normal maps for {} sources", source_normals.size(), sources.size());
   const ImageF32& img = ref.image->levels.at(0);
   OFFSITE_CHECK(initial_depth.width == img.width && initial_depth.height == img.height &&
                     initial_normal.width == img.width && initial_normal.height == img.height &&
@@ -694,7 +834,7 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
   const LevelCamera cam = MakeLevelCamera(ref.camera, img.width, img.height);
   LevelSolver solver(cam, GreyView{img.data.data(), img.width, img.height},
                      MakeSourceLevels(ref, sources, cam, 0), pattern, setup.lut.data(),
-                     PassSetup::kLut, opt, setup.dmin, setup.dmax);
+                     PassSetup::kLut, opt, setup.dmin, setup.dmax, tiles);
   std::vector<GeomSource> geom;
   for (size_t j = 0; j < sources.size(); ++j) {
     GeomSource g;
@@ -702,6 +842,11 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
     if (sd) {
       OFFSITE_CHECK(sd->channels == 1 && sd->width > 0 && sd->height > 0, "bad source depth map");
       g.depth = sd->data.data();
+      if (const ImageF32* sn = source_normals.empty() ? nullptr : source_normals[j]) {
+        OFFSITE_CHECK(sn->channels == 3 && sn->width == sd->width && sn->height == sd->height,
+                      "source normal map differs from its depth map");
+        g.normal = sn->data.data();
+      }
       g.width = sd->width;
       g.height = sd->height;
       const LevelCamera sc = MakeLevelCamera(sources[j].camera, sd->width, sd->height);
@@ -725,15 +870,25 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
   solver.SetGeometric(std::move(geom));
   std::atomic<size_t> evals{0}, textured{0};
   LevelState state;
-  state.Resize(img.width, img.height);
+  state.Resize(img.width, img.height, true);
   solver.InitFrom(initial_depth, initial_normal, &state, &evals, &textured);
+  size_t settled = 0, from_views = 0;
+  if (o.geometric_iterations > 0) {
+    if (o.geometric_settled_views > 0) settled = solver.MarkSettled(&state);
+    if (o.geometric_view_hypotheses) from_views = solver.ViewHypotheses(&state, &evals);
+  }
   // Random draws keyed apart from the first pass's levels (16), perturbations as at level 0.
   Sweeps(solver, &state, 16, 0, o.geometric_iterations, false, o.finest_far_propagation, o,
          &evals);
   // The output's cost (and max_cost) is the photometric one, as in the first pass; geometric
   // disagreement is left to the consistency filter.
-  solver.PhotometricCosts(&state, &evals);
-  return MakeOutput(state, textured, o.max_cost, 1, evals, t0, cpu0, stats);
+  state.cost.swap(state.photo);
+  DepthNormalMap out = MakeOutput(state, textured, o.max_cost, 1, evals, t0, cpu0, stats);
+  if (stats) {
+    stats->settled = settled;
+    stats->from_views = from_views;
+  }
+  return out;
 }
 
 }  // namespace offsite

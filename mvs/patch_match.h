@@ -19,6 +19,7 @@
 #include "core/camera.h"
 #include "core/image.h"
 #include "mvs/mvs_options.h"
+#include "mvs/view_selection.h"
 
 namespace offsite {
 
@@ -54,6 +55,8 @@ struct PatchMatchStats {
   double time_s = 0;           // wall
   double cpu_s = 0;            // process CPU time over the call (all threads)
   size_t hypotheses = 0;      // hypothesis evaluations (each against every source)
+  size_t settled = 0;         // geometric pass: pixels consistent from the start, not swept
+  size_t from_views = 0;      // geometric pass: pixels that took a source's splatted plane
 };
 
 // CPU time of this process (all threads), seconds.
@@ -62,23 +65,33 @@ double ProcessCpuSeconds();
 // Depth and normal map of `ref` from `sources` (at least one), with depths searched in
 // [depth_min_m, depth_max_m] (grown by options.depth_range_margin). The levels below
 // `output_level` are skipped: the map has that pyramid level's size (a quick first pass).
+// With `tiles` (its pool = sources), each pixel matches with its tile's sources only.
 DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView>& sources,
                              double depth_min_m, double depth_max_m,
                              const PatchMatchOptions& options, uint64_t image_key,
-                             PatchMatchStats* stats = nullptr, int output_level = 0);
+                             PatchMatchStats* stats = nullptr, int output_level = 0,
+                             const SourceTiles* tiles = nullptr);
 
 // The geometric pass (COLMAP's geom_consistency): `ref`'s photometric map
 // (initial_depth, initial_normal; depth 0 = none, a random start there) refined at the
 // finest level for options.geometric_iterations, each source's cost adding
 // geometric_weight * min(forward-backward reprojection error, geometric_max_error_px)
 // against source_depths[j], the photometric depth map of sources[j] (nullptr = none:
-// maximal error). Same output as RunPatchMatch: cost and max_cost are photometric (the
-// geometric term steers the search only).
+// maximal error). With iterations:
+//  - pixels whose start already agrees with geometric_settled_views sources' maps (within
+//    geometric_agree_px) are not swept;
+//  - with geometric_view_hypotheses, each source's map (source_normals[j] with its depths;
+//    empty or nullptr = none) is splatted into the reference and its planes tried first,
+//    taken where cheaper and agreeing with geometric_view_hypothesis_views sources.
+// Same output as RunPatchMatch: cost and max_cost are photometric (the geometric term
+// steers the search only).
 DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<StereoView>& sources,
                                       const std::vector<const ImageF32*>& source_depths,
+                                      const std::vector<const ImageF32*>& source_normals,
                                       const ImageF32& initial_depth, const ImageF32& initial_normal,
                                       double depth_min_m, double depth_max_m,
                                       const PatchMatchOptions& options, uint64_t image_key,
-                                      PatchMatchStats* stats = nullptr);
+                                      PatchMatchStats* stats = nullptr,
+                                      const SourceTiles* tiles = nullptr);
 
 }  // namespace offsite

@@ -272,6 +272,104 @@ Json ReselectionStats::ToJson() const {
               {"sources_changed", sources_changed}};
 }
 
+namespace {
+
+using Contributions = std::vector<std::pair<uint32_t, float>>;
+
+// Greedy cover: up to `picks` of the candidates (their agreement lists; nullptr = none),
+// each the one adding most where fewer than coverage_target picks agree (points covered
+// that often count coverage_excess_weight); `covered` counts per probe (updated). Ties keep
+// the earlier candidate. Returns the picks in order.
+std::vector<int> GreedyCover(const std::vector<const Contributions*>& lists, int picks,
+                             const SourceReselectionOptions& o, std::vector<uint16_t>* covered) {
+  std::vector<int> order;
+  std::vector<char> taken(lists.size(), 0);
+  for (int pick = 0; pick < picks && pick < static_cast<int>(lists.size()); ++pick) {
+    int best = -1;
+    double best_gain = 0;
+    for (size_t k = 0; k < lists.size(); ++k) {
+      if (taken[k] || !lists[k]) continue;
+      double gain = 0;
+      for (const auto& [p, w] : *lists[k])
+        gain += (*covered)[p] < o.coverage_target ? w : o.coverage_excess_weight * w;
+      if (gain > best_gain) {
+        best_gain = gain;
+        best = static_cast<int>(k);
+      }
+    }
+    if (best < 0) break;
+    taken[best] = 1;
+    order.push_back(best);
+    for (const auto& pw : *lists[best]) ++(*covered)[pw.first];
+  }
+  return order;
+}
+
+// The tiles of one view: for each tile, the num_sources pool members (lists[k]: member k's
+// agreement, nullptr = none) of the greedy cover over the probes in the tile and half a
+// tile around it, then the pool's first members up to num_sources.
+SourceTiles MakeSourceTiles(const std::vector<const Contributions*>& lists,
+                            const std::vector<std::pair<float, float>>& probe_xy, double scale,
+                            int width, int height, int num_sources, const SourceReselectionOptions& o) {
+  SourceTiles t;
+  t.pool = static_cast<int>(lists.size());
+  t.tile_px = o.tile_px;
+  t.cols = (width + o.tile_px - 1) / o.tile_px;
+  t.rows = (height + o.tile_px - 1) / o.tile_px;
+  const size_t num_tiles = static_cast<size_t>(t.cols) * t.rows;
+  // Each member's agreement split by tile (a probe counts for every tile within half a
+  // tile of it).
+  std::vector<std::vector<Contributions>> by_tile(num_tiles, std::vector<Contributions>(lists.size()));
+  const double half = 0.5 * o.tile_px;
+  for (size_t k = 0; k < lists.size(); ++k) {
+    if (!lists[k]) continue;
+    for (const auto& pw : *lists[k]) {
+      const double x = probe_xy[pw.first].first * scale, y = probe_xy[pw.first].second * scale;
+      const int x0 = std::max(0, static_cast<int>(std::floor((x - half) / o.tile_px)));
+      const int x1 = std::min(t.cols - 1, static_cast<int>(std::floor((x + half) / o.tile_px)));
+      const int y0 = std::max(0, static_cast<int>(std::floor((y - half) / o.tile_px)));
+      const int y1 = std::min(t.rows - 1, static_cast<int>(std::floor((y + half) / o.tile_px)));
+      for (int ty = y0; ty <= y1; ++ty)
+        for (int tx = x0; tx <= x1; ++tx)
+          by_tile[static_cast<size_t>(ty) * t.cols + tx][k].push_back(pw);
+    }
+  }
+  t.masks.assign(num_tiles, 0);
+  std::vector<uint16_t> covered(probe_xy.size(), 0);
+  for (size_t tile = 0; tile < num_tiles; ++tile) {
+    std::vector<const Contributions*> tl;
+    for (const Contributions& c : by_tile[tile]) tl.push_back(c.empty() ? nullptr : &c);
+    uint32_t mask = 0;
+    int count = 0;
+    for (int k : GreedyCover(tl, num_sources, o, &covered)) {
+      mask |= 1u << k;
+      ++count;
+    }
+    for (int k = 0; k < t.pool && count < num_sources; ++k)
+      if (!(mask & (1u << k))) {
+        mask |= 1u << k;
+        ++count;
+      }
+    t.masks[tile] = mask;
+    for (const Contributions& c : by_tile[tile])  // reset what this tile counted
+      for (const auto& pw : c) covered[pw.first] = 0;
+  }
+  return t;
+}
+
+}  // namespace
+
+int PatchMatchSourceCount(const ViewSelection& sel, int i, int num_sources) {
+  const SourceTiles* t = TilesOf(sel, i);
+  const int n = static_cast<int>(sel.sources[i].size());
+  return std::min(n, t ? t->pool : num_sources);
+}
+
+const SourceTiles* TilesOf(const ViewSelection& sel, int i) {
+  if (static_cast<size_t>(i) >= sel.tiles.size() || sel.tiles[i].pool == 0) return nullptr;
+  return &sel.tiles[i];
+}
+
 ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
                             const std::vector<ImageF32>& depths,
                             const SourceReselectionOptions& o, int num_sources,
@@ -285,6 +383,7 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
   // The camera of each map: the dataset camera scaled to the map's size.
   auto map_camera = [&](const ImageF32& m) { return CameraAtSize(d.camera, m.width, m.height); };
   ViewSelection sel = pose;
+  sel.tiles.assign(n, SourceTiles());
   std::vector<ReselectionStats> per(n);
   const double min_alpha = DegToRad(o.min_parallax_deg);
   const double full_alpha = DegToRad(o.full_parallax_deg), wide_alpha = DegToRad(o.wide_parallax_deg);
@@ -334,12 +433,15 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
     }
     std::vector<double> agreeing_depths, own_depths;
     const int step = o.probe_step_px;
+    const bool tiled = o.source_pool > 0;
     const bool coverage = o.coverage_target > 0;
+    std::vector<std::pair<float, float>> probe_xy;  // tiled: each probe's pixel in the map
     for (int y = step / 2; y < mi.height; y += step)
       for (int x = step / 2; x < mi.width; x += step) {
         const float z = mi.At(x, y);
         if (!(z > 0)) continue;
         const uint32_t probe = static_cast<uint32_t>(st.probes++);
+        if (tiled) probe_xy.emplace_back(x + 0.5f, y + 0.5f);
         if (o.cover_own_estimates) own_depths.push_back(z);
         const Eigen::Vector3d p =
             world_from_i * (ci.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
@@ -364,7 +466,7 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
           c.parallax.push_back(alpha);
           const double contribution = weight(alpha) * std::min(da, db) / std::max(da, db);
           c.score += contribution;
-          if (coverage && contribution > 0)
+          if ((coverage || tiled) && contribution > 0)
             c.contributions.emplace_back(probe, static_cast<float>(contribution));
         }
         if (agreed) agreeing_depths.push_back(z);
@@ -380,7 +482,8 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
     }
     sel.depth_min_m[i] = lo / (1 + o.depth_range_margin);
     sel.depth_max_m[i] = std::max(hi * (1 + o.depth_range_margin), 1.01 * sel.depth_min_m[i]);
-    std::vector<SourceView> chosen;
+    // The scored candidates, best first, each with its candidate (its contributions).
+    std::vector<std::pair<SourceView, const Candidate*>> ranked;
     for (const Candidate& c : cands) {
       if (!(c.score > 0)) continue;
       SourceView s;
@@ -388,47 +491,39 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       s.score = c.score / st.probes;
       s.shared_fraction = static_cast<double>(c.agreeing) / st.probes;
       s.median_parallax_deg = RadToDeg(Percentile(c.parallax, 0.5));
-      chosen.push_back(s);
+      ranked.emplace_back(s, &c);
     }
-    auto by_score = [](const SourceView& a, const SourceView& b) {
-      return a.score != b.score ? a.score > b.score : a.view < b.view;
-    };
-    std::sort(chosen.begin(), chosen.end(), by_score);
+    std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+      return a.first.score != b.first.score ? a.first.score > b.first.score
+                                            : a.first.view < b.first.view;
+    });
+    std::vector<SourceView> chosen;
+    for (const auto& r : ranked) chosen.push_back(r.first);
+    const int pool = tiled ? std::max(num_sources, o.source_pool) : num_sources;
     if (coverage) {
       // Greedy cover: each pick is the candidate adding most where the reference still has
       // fewer than coverage_target chosen sources; points covered that often count only
       // coverage_excess_weight. The picks come first, the rest stay ranked by score.
+      std::vector<const std::vector<std::pair<uint32_t, float>>*> lists;
+      for (const auto& r : ranked) lists.push_back(&r.second->contributions);
       std::vector<uint16_t> covered(st.probes, 0);
-      std::vector<const Candidate*> by_view;
-      for (const SourceView& s : chosen)
-        for (const Candidate& c : cands)
-          if (c.view == s.view) by_view.push_back(&c);
+      const std::vector<int> order = GreedyCover(lists, pool, o, &covered);
       std::vector<SourceView> picked;
       std::vector<char> taken(chosen.size(), 0);
-      for (int pick = 0; pick < num_sources && pick < static_cast<int>(chosen.size()); ++pick) {
-        int best = -1;
-        double best_gain = 0;
-        for (size_t k = 0; k < chosen.size(); ++k) {
-          if (taken[k]) continue;
-          double gain = 0;
-          for (const auto& [p, w] : by_view[k]->contributions)
-            gain += covered[p] < o.coverage_target ? w : o.coverage_excess_weight * w;
-          if (gain > best_gain) {  // ties keep the better-scored (earlier) candidate
-            best_gain = gain;
-            best = static_cast<int>(k);
-          }
-        }
-        if (best < 0) break;
-        taken[best] = 1;
-        picked.push_back(chosen[best]);
-        for (const auto& pw : by_view[best]->contributions) ++covered[pw.first];
+      std::vector<std::pair<SourceView, const Candidate*>> reranked;
+      for (int k : order) {
+        taken[k] = 1;
+        reranked.push_back(ranked[k]);
       }
       for (size_t k = 0; k < chosen.size(); ++k)
-        if (!taken[k]) picked.push_back(chosen[k]);
-      chosen = std::move(picked);
+        if (!taken[k]) reranked.push_back(ranked[k]);
+      ranked = std::move(reranked);
+      chosen.clear();
+      for (const auto& r : ranked) chosen.push_back(r.first);
     }
     if (static_cast<int>(chosen.size()) < num_sources) {
-      // Too few candidates agree anywhere: the rest of the PatchMatch sources pose-ranked.
+      // Too few candidates agree anywhere: the rest of the PatchMatch sources pose-ranked
+      // (a pool takes only candidates that agree somewhere, and at least num_sources).
       ++st.views_filled;
       for (const SourceView& s : pose_src) {
         if (static_cast<int>(chosen.size()) >= num_sources) break;
@@ -436,7 +531,22 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
           chosen.push_back(s);
       }
     }
-    if (chosen.size() > keep) chosen.resize(keep);
+    if (chosen.size() > std::max(keep, static_cast<size_t>(pool))) chosen.resize(std::max(keep, static_cast<size_t>(pool)));
+    if (tiled) {
+      // The pool's members with their agreement (none for a pose-ranked fill): the first
+      // `pool` that agree somewhere, or num_sources.
+      const size_t in_pool = std::min(chosen.size(), static_cast<size_t>(std::max(
+          num_sources, std::min(pool, static_cast<int>(ranked.size())))));
+      std::vector<const std::vector<std::pair<uint32_t, float>>*> lists;
+      for (size_t k = 0; k < in_pool; ++k) {
+        const std::vector<std::pair<uint32_t, float>>* l = nullptr;
+        for (const auto& r : ranked)
+          if (r.first.view == chosen[k].view) l = &r.second->contributions;
+        lists.push_back(l);
+      }
+      sel.tiles[i] = MakeSourceTiles(lists, probe_xy, static_cast<double>(d.camera.width) / mi.width,
+                                     d.camera.width, d.camera.height, num_sources, o);
+    }
     for (size_t k = 0; k < chosen.size() && static_cast<int>(k) < num_sources; ++k) {
       bool was = false;
       for (size_t m = 0; m < pose_src.size() && static_cast<int>(m) < num_sources; ++m)

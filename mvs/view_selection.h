@@ -9,6 +9,8 @@
 // viewing distances, so that views with good parallax at a similar scale come first.
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -26,8 +28,24 @@ struct SourceView {
   double median_parallax_deg = 0; // over the shared probe points
 };
 
+// Which of a reference view's PatchMatch sources each tile of its image matches with: the
+// view matches with the first `pool` of its sources, each tile (tile_px square at the
+// working resolution, row-major) with those of its mask (bit k = sources[k]).
+struct SourceTiles {
+  int pool = 0;     // sources in the pool (<= 32); 0: no tiles, the first num_sources everywhere
+  int tile_px = 0;  // px at the working resolution
+  int cols = 0, rows = 0;
+  std::vector<uint32_t> masks;
+  // Mask at working-resolution pixel (x, y) (clamped into the image).
+  uint32_t At(int x, int y) const {
+    const int tx = std::clamp(x / tile_px, 0, cols - 1), ty = std::clamp(y / tile_px, 0, rows - 1);
+    return masks[static_cast<size_t>(ty) * cols + tx];
+  }
+};
+
 struct ViewSelection {
   std::vector<std::vector<SourceView>> sources;  // per reference view, best first (see keep)
+  std::vector<SourceTiles> tiles;  // per view after reselection with a source pool; else empty
   std::vector<double> depth_min_m, depth_max_m;   // per view, along the optical axis
   std::string depth_range_source;  // "options", "render.json bounds", "sparse points", "poses"
   int views_without_sources = 0;   // reference views no source qualified for
@@ -59,6 +77,11 @@ ViewSelection ReselectViews(const MvsDataset& dataset, const ViewSelection& pose
                             const std::vector<ImageF32>& depths,
                             const SourceReselectionOptions& options, int num_sources,
                             int keep_at_least, ReselectionStats* stats = nullptr);
+
+// How many of view i's sources PatchMatch matches with: its tiles' pool, or num_sources.
+int PatchMatchSourceCount(const ViewSelection& selection, int i, int num_sources);
+// Its tiles, or nullptr when it has none.
+const SourceTiles* TilesOf(const ViewSelection& selection, int i);
 
 // The reconstructability parallax weight w1(alpha) * w3(alpha) (k1 = 32, a1 = pi/16,
 // k3 = 8, a3 = pi/4), in [0, 1].

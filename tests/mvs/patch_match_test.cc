@@ -95,33 +95,60 @@ TEST(PatchMatch, SlantedPlaneDepthAndNormal) {
   EXPECT_EQ(one.normal.data, m.normal.data);
 }
 
+// The 160 x 120 tilted plane of the geometric-pass tests, seen by 3 cameras: per view its
+// image, single-level pyramid, exact depth and exact normal map (camera frame, facing it);
+// view 1 is the reference, its selected sources around it.
+struct PlaneViews {
+  static constexpr int kWidth = 160, kHeight = 120, kRef = 1;
+  MvsDataset d;
+  ViewSelection sel;
+  std::vector<GreyPyramid> pyr;
+  std::vector<ImageRgb8> rgb;
+  std::vector<ImageF32> depth, normal;
+  explicit PlaneViews(const std::string& name) {
+    Eigen::Vector3d n_world;
+    d = TiltedPlaneDataset(15, kWidth, kHeight, 3, name, &n_world);
+    sel = SelectViews(d, ViewSelectionOptions());
+    pyr.reserve(d.views.size());
+    for (const auto& view : d.views) {
+      rgb.push_back(LoadViewImage(d, view));
+      pyr.push_back(MakeGreyPyramid(rgb.back(), 1));
+      depth.push_back(*LoadGroundTruthDepth(d, view));
+      Eigen::Vector3d n_cam = view.cam_from_world.linear() * n_world;
+      if (n_cam.z() > 0) n_cam = -n_cam;
+      ImageF32 nm(kWidth, kHeight, 3, 0.f);
+      for (int y = 0; y < kHeight; ++y)
+        for (int x = 0; x < kWidth; ++x)
+          for (int c = 0; c < 3; ++c) nm.At(x, y, c) = static_cast<float>(n_cam[c]);
+      normal.push_back(std::move(nm));
+    }
+  }
+  StereoView Ref() const { return {&pyr[kRef], d.camera, d.views[kRef].cam_from_world}; }
+  std::vector<StereoView> Sources() const {
+    std::vector<StereoView> src;
+    for (const auto& s : sel.sources[kRef])
+      src.push_back({&pyr[s.view], d.camera, d.views[s.view].cam_from_world});
+    return src;
+  }
+  double DepthMin() const { return sel.depth_min_m[kRef]; }
+  double DepthMax() const { return sel.depth_max_m[kRef]; }
+};
+
 // The geometric pass from no start at all (every pixel random, a single level): against the
 // sources' exact depth maps its reprojection term must steer the search to the plane better
 // than the same sweeps with nothing to agree with (every source's error maximal, the term a
 // constant); with the source maps moved 5% away along their rays it must follow them off the
 // exact depth (a wrong transform or a term without effect would not).
 TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
-  Eigen::Vector3d normal;
-  constexpr int kWidth = 160, kHeight = 120;
-  const MvsDataset d = TiltedPlaneDataset(15, kWidth, kHeight, 3, "pm_geometric", &normal);
-  const ViewSelection sel = SelectViews(d, ViewSelectionOptions());
-  std::vector<GreyPyramid> pyr;
-  std::vector<ImageRgb8> rgb;
-  std::vector<ImageF32> gt;
-  for (const auto& view : d.views) {
-    rgb.push_back(LoadViewImage(d, view));
-    pyr.push_back(MakeGreyPyramid(rgb.back(), 1));
-    gt.push_back(*LoadGroundTruthDepth(d, view));
-    ASSERT_EQ(gt.back().width, kWidth);
-  }
-  const int i = 1;
-  StereoView ref{&pyr[i], d.camera, d.views[i].cam_from_world};
-  std::vector<StereoView> src;
+  const PlaneViews pv("pm_geometric");
+  constexpr int kWidth = PlaneViews::kWidth, kHeight = PlaneViews::kHeight, i = PlaneViews::kRef;
+  const auto& gt = pv.depth;
+  const auto& rgb = pv.rgb;
+  const StereoView ref = pv.Ref();
+  const std::vector<StereoView> src = pv.Sources();
   std::vector<const ImageF32*> exact, none;
   std::vector<ImageF32> moved;
-  moved.reserve(sel.sources[i].size());
-  for (const auto& s : sel.sources[i]) {
-    src.push_back({&pyr[s.view], d.camera, d.views[s.view].cam_from_world});
+  for (const auto& s : pv.sel.sources[i]) {
     exact.push_back(&gt[s.view]);
     none.push_back(nullptr);
     moved.push_back(gt[s.view]);
@@ -133,11 +160,13 @@ TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
   PatchMatchOptions po;
   po.geometric_iterations = 2;
   po.geometric_weight = 0.5;
+  po.geometric_settled_views = 0;  // every pixel swept: the term alone is under test
+  po.geometric_view_hypotheses = false;
   const ImageF32 no_depth(kWidth, kHeight, 1, 0.f), no_normal(kWidth, kHeight, 3, 0.f);
   auto within = [&](const std::vector<const ImageF32*>& depths, double* est) {
     PatchMatchStats st;
-    const DepthNormalMap m = RunPatchMatchGeometric(ref, src, depths, no_depth, no_normal,
-                                                    sel.depth_min_m[i], sel.depth_max_m[i], po, 3, &st);
+    const DepthNormalMap m = RunPatchMatchGeometric(ref, src, depths, {}, no_depth, no_normal,
+                                                    pv.DepthMin(), pv.DepthMax(), po, 3, &st);
     EXPECT_EQ(st.levels, 1);
     EXPECT_EQ(st.pixels, static_cast<size_t>(kWidth) * kHeight);
     const DepthAccuracy a = CompareDepth(m.depth, gt[i], rgb[i], DepthAccuracyOptions());
@@ -158,14 +187,8 @@ TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
   // Zero iterations: the start itself (here the exact map) comes back where it is photo-
   // consistent, untouched.
   po.geometric_iterations = 0;
-  ImageF32 start_normal(kWidth, kHeight, 3, 0.f);
-  Eigen::Vector3d n_cam = d.views[i].cam_from_world.linear() * normal;
-  if (n_cam.z() > 0) n_cam = -n_cam;
-  for (int y = 0; y < kHeight; ++y)
-    for (int x = 0; x < kWidth; ++x)
-      for (int c = 0; c < 3; ++c) start_normal.At(x, y, c) = static_cast<float>(n_cam[c]);
-  const DepthNormalMap same = RunPatchMatchGeometric(ref, src, exact, gt[i], start_normal,
-                                                     sel.depth_min_m[i], sel.depth_max_m[i], po, 3);
+  const DepthNormalMap same = RunPatchMatchGeometric(ref, src, exact, {}, gt[i], pv.normal[i],
+                                                     pv.DepthMin(), pv.DepthMax(), po, 3);
   size_t kept = 0, changed = 0;
   for (size_t p = 0; p < same.depth.data.size(); ++p) {
     if (same.depth.data[p] <= 0) continue;
@@ -174,6 +197,114 @@ TEST(PatchMatch, GeometricPassPullsTowardsTheSourcesDepth) {
   }
   EXPECT_GT(kept, same.depth.data.size() / 2);
   EXPECT_EQ(changed, 0u);
+}
+
+// View hypotheses: from a random start, one geometric iteration with the sources' exact
+// depth and normal maps splatted in must land within 1% nearly every pixel that the exact
+// map itself keeps; with the normals turned the wrong way round (as a rotation applied in
+// the wrong direction would leave them) no plane can be taken and one sweep from random
+// gets far less. Settled pixels are left as they are: from the exact map, nothing changes.
+TEST(PatchMatch, GeometricPassTakesTheSourcesPlanes) {
+  const PlaneViews pv("pm_view_hypotheses");
+  constexpr int i = PlaneViews::kRef;
+  const auto& gt = pv.depth;
+  const auto& rgb = pv.rgb;
+  const StereoView ref = pv.Ref();
+  const std::vector<StereoView> src = pv.Sources();
+  std::vector<ImageF32> flipped;
+  for (const auto& s : pv.sel.sources[i]) {
+    flipped.push_back(pv.normal[s.view]);
+    for (float& c : flipped.back().data) c = -c;
+  }
+  std::vector<const ImageF32*> depths, normals, wrong;
+  for (size_t k = 0; k < src.size(); ++k) {
+    const int v = pv.sel.sources[i][k].view;
+    depths.push_back(&gt[v]);
+    normals.push_back(&pv.normal[v]);
+    wrong.push_back(&flipped[k]);
+  }
+  PatchMatchOptions po;
+  po.geometric_iterations = 1;
+  po.geometric_view_hypotheses = true;  // (off by default)
+  const ImageF32 no_depth(PlaneViews::kWidth, PlaneViews::kHeight, 1, 0.f),
+      no_normal(PlaneViews::kWidth, PlaneViews::kHeight, 3, 0.f);
+  auto within = [&](const std::vector<const ImageF32*>& n, PatchMatchStats* st) {
+    const DepthNormalMap m = RunPatchMatchGeometric(ref, src, depths, n, no_depth, no_normal,
+                                                    pv.DepthMin(), pv.DepthMax(), po, 3, st);
+    const DepthAccuracy a = CompareDepth(m.depth, gt[i], rgb[i], DepthAccuracyOptions());
+    return a.textured ? double(a.within) / a.textured : 0.0;
+  };
+  PatchMatchStats with, flip;
+  const double w_with = within(normals, &with), w_flip = within(wrong, &flip);
+  // The ceiling: from the exact map itself, where (nearly) every pixel the sources see is
+  // settled and kept as it is (the rest have no photo-consistent source pair).
+  PatchMatchStats st;
+  const DepthNormalMap same = RunPatchMatchGeometric(ref, src, depths, normals, gt[i], pv.normal[i],
+                                                     pv.DepthMin(), pv.DepthMax(), po, 3, &st);
+  const DepthAccuracy a = CompareDepth(same.depth, gt[i], rgb[i], DepthAccuracyOptions());
+  const double ceiling = double(a.within) / a.textured;
+  size_t changed = 0, kept = 0;
+  for (size_t p = 0; p < same.depth.data.size(); ++p)
+    if (same.depth.data[p] > 0) {
+      ++kept;
+      changed += std::abs(same.depth.data[p] - gt[i].data[p]) > 1e-3f * gt[i].data[p];
+    }
+  std::printf("view hypotheses: within 1%% of textured %.1f%% (%zu px took one), flipped normals "
+              "%.1f%% (%zu); from the exact map %.1f%%, %zu of %zu px settled, %zu changed\n",
+              100 * w_with, with.from_views, 100 * w_flip, flip.from_views, 100 * ceiling,
+              st.settled, st.textured, changed);
+  // (measured: 67.4% (19887), 13.5% (0); 72.2%, 13849 of 19200, 32)
+  EXPECT_GT(ceiling, 0.6);
+  EXPECT_GT(w_with, 0.9 * ceiling);
+  EXPECT_GT(with.from_views, with.pixels / 2);
+  EXPECT_EQ(flip.from_views, 0u);
+  EXPECT_LT(w_flip, 0.5 * ceiling);
+  EXPECT_GT(st.settled, a.within * 95 / 100);
+  EXPECT_GT(kept, same.depth.data.size() / 2);
+  EXPECT_LT(changed, kept / 100);
+}
+
+// Sources per tile: with every tile's mask naming one source, PatchMatch (two levels) gives
+// exactly the map it gives with that source alone (every random draw is keyed by pixel, so
+// only the sources can differ); a mask naming no source, or one the pool does not have, is
+// refused.
+TEST(PatchMatch, TilesMatchWithTheirSourcesOnly) {
+  const PlaneViews pv("pm_tiles");
+  std::vector<GreyPyramid> pyr;
+  for (const auto& rgb : pv.rgb) pyr.push_back(MakeGreyPyramid(rgb, 2));
+  const int i = PlaneViews::kRef;
+  const StereoView ref{&pyr[i], pv.d.camera, pv.d.views[i].cam_from_world};
+  std::vector<StereoView> src;
+  for (const auto& s : pv.sel.sources[i])
+    src.push_back({&pyr[s.view], pv.d.camera, pv.d.views[s.view].cam_from_world});
+  ASSERT_EQ(src.size(), 2u);
+  PatchMatchOptions po;
+  po.num_levels = 2;
+  SourceTiles tiles;
+  tiles.pool = 2;
+  tiles.tile_px = 16;
+  tiles.cols = 10;
+  tiles.rows = 8;
+  for (int k = 0; k < 2; ++k) {
+    tiles.masks.assign(80, 1u << k);
+    const DepthNormalMap tiled =
+        RunPatchMatch(ref, src, pv.DepthMin(), pv.DepthMax(), po, 7, nullptr, 0, &tiles);
+    const DepthNormalMap alone =
+        RunPatchMatch(ref, {src[k]}, pv.DepthMin(), pv.DepthMax(), po, 7);
+    size_t estimated = 0;
+    for (float z : alone.depth.data) estimated += z > 0;
+    EXPECT_GT(estimated, alone.depth.data.size() / 3) << k;
+    EXPECT_EQ(tiled.depth.data, alone.depth.data) << "source " << k;
+    EXPECT_EQ(tiled.normal.data, alone.normal.data) << "source " << k;
+  }
+  // Both sources everywhere: as without tiles.
+  tiles.masks.assign(80, 3u);
+  EXPECT_EQ(RunPatchMatch(ref, src, pv.DepthMin(), pv.DepthMax(), po, 7, nullptr, 0, &tiles).depth.data,
+            RunPatchMatch(ref, src, pv.DepthMin(), pv.DepthMax(), po, 7).depth.data);
+  tiles.masks[5] = 0;
+  EXPECT_THROW(RunPatchMatch(ref, src, pv.DepthMin(), pv.DepthMax(), po, 7, nullptr, 0, &tiles), Error);
+  tiles.masks[5] = 4u;
+  EXPECT_THROW(RunPatchMatch(ref, src, pv.DepthMin(), pv.DepthMax(), po, 7, nullptr, 0, &tiles), Error);
 }
 
 TEST(PatchMatch, LevelsAndPyramid) {

@@ -263,47 +263,61 @@ TEST(ViewSelection, ReselectionRangeCanCoverUnconfirmedEstimates) {
   EXPECT_EQ(covered.sources[0][0].view, confirmed.sources[0][0].view) << "same sources";
 }
 
-// Five oblique views in a row (R in the middle, four candidates 10 and 12 m east and west):
-// three candidates see R's ground only left of its right quarter, the fourth, B, only in
-// that quarter (elsewhere their maps show something nearer). Ranked by total score, the
-// three sources are the three that see most, and R's right quarter has none; the greedy
-// cover with coverage_target 2 takes the two best and then B, whose quarter adds more than
-// a third view of ground already seen twice.
-TEST(ViewSelection, CoverageTargetPicksTheSourceOfAnUncoveredPart) {
-  MvsDataset d = ThreeViewDataset();
-  for (double x : {12.0, -12.0}) {
-    MvsView v = d.views[1];
-    v.index = static_cast<int>(d.views.size());
-    v.image_id = v.index + 1;
-    v.name = "0000" + std::to_string(v.index) + ".png";
-    v.stem = "0000" + std::to_string(v.index);
-    v.cam_from_world = WorldFromCam(Eigen::Vector3d(x, -29, 50), 0, DegToRad(-60)).inverse();
-    d.views.push_back(v);
+// The set-up of the two tests below: five oblique views in a row (R in the middle, four
+// candidates 10 and 12 m east and west); three candidates see R's ground only left of its
+// right quarter (x < 48 of 64 px), the fourth, B (returned), only in that quarter
+// (elsewhere their maps show something nearer).
+struct QuarterViews {
+  MvsDataset d;
+  ViewSelection pose;
+  std::vector<ImageF32> maps;
+  int b = 4;  // the view 12 m west
+  QuarterViews() {
+    d = ThreeViewDataset();
+    for (double x : {12.0, -12.0}) {
+      MvsView v = d.views[1];
+      v.index = static_cast<int>(d.views.size());
+      v.image_id = v.index + 1;
+      v.name = "0000" + std::to_string(v.index) + ".png";
+      v.stem = "0000" + std::to_string(v.index);
+      v.cam_from_world = WorldFromCam(Eigen::Vector3d(x, -29, 50), 0, DegToRad(-60)).inverse();
+      d.views.push_back(v);
+    }
+    ViewSelectionOptions vo;
+    vo.num_sources = 3;
+    pose = SelectViews(d, vo, 5, 500, 4);
+    maps.resize(d.views.size());
+    for (size_t i = 0; i < d.views.size(); ++i) maps[i] = GroundDepth(d, d.views[i], 1);
+    const MvsView& r = d.views[0];
+    for (int j = 1; j < 5; ++j)
+      for (int y = 0; y < maps[j].height; ++y)
+        for (int x = 0; x < maps[j].width; ++x) {
+          float& z = maps[j].At(x, y);
+          if (!(z > 0)) continue;
+          const Eigen::Vector3d ray = d.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z;
+          const Eigen::Vector3d q = r.cam_from_world * (d.views[j].cam_from_world.inverse() * ray);
+          const Eigen::Vector2d uv = d.camera.Project(q);
+          const bool right_quarter = q.z() > 0 && d.camera.InImage(uv) && uv.x() >= 48;
+          if (right_quarter == (j == b))
+            b_kept += j == b;
+          else
+            z *= 0.5f;
+        }
   }
-  ViewSelectionOptions vo;
-  vo.num_sources = 3;
-  const ViewSelection pose = SelectViews(d, vo, 5, 500, 4);
+  size_t b_kept = 0;  // pixels of B's map left showing R's right quarter
+};
+
+// QuarterViews: ranked by total score, the three sources are the three that see most, and
+// R's right quarter has none; the greedy cover with coverage_target 2 takes the two best
+// and then B, whose quarter adds more than a third view of ground already seen twice.
+TEST(ViewSelection, CoverageTargetPicksTheSourceOfAnUncoveredPart) {
+  const QuarterViews qv;
+  const MvsDataset& d = qv.d;
+  const ViewSelection& pose = qv.pose;
+  const std::vector<ImageF32>& maps = qv.maps;
+  const int b = qv.b;
   ASSERT_EQ(pose.sources[0].size(), 4u);
-  const int b = 4;  // the view 12 m west
-  std::vector<ImageF32> maps(d.views.size());
-  for (size_t i = 0; i < d.views.size(); ++i) maps[i] = GroundDepth(d, d.views[i], 1);
-  const MvsView& r = d.views[0];
-  size_t b_kept = 0;
-  for (int j = 1; j < 5; ++j)
-    for (int y = 0; y < maps[j].height; ++y)
-      for (int x = 0; x < maps[j].width; ++x) {
-        float& z = maps[j].At(x, y);
-        if (!(z > 0)) continue;
-        const Eigen::Vector3d ray = d.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z;
-        const Eigen::Vector3d q = r.cam_from_world * (d.views[j].cam_from_world.inverse() * ray);
-        const Eigen::Vector2d uv = d.camera.Project(q);
-        const bool right_quarter = q.z() > 0 && d.camera.InImage(uv) && uv.x() >= 48;
-        if (right_quarter == (j == b))
-          b_kept += j == b;
-        else
-          z *= 0.5f;
-      }
-  ASSERT_GT(b_kept, 50u);
+  ASSERT_GT(qv.b_kept, 50u);
   SourceReselectionOptions ro;
   ro.probe_step_px = 1;
   EXPECT_EQ(ro.coverage_target, 2) << "the default";
@@ -328,6 +342,47 @@ TEST(ViewSelection, CoverageTargetPicksTheSourceOfAnUncoveredPart) {
   ASSERT_GE(once.sources[0].size(), 2u);
   EXPECT_EQ(once.sources[0][0].view, by_score.sources[0][0].view);
   EXPECT_EQ(once.sources[0][1].view, b);
+}
+
+// Sources per tile (QuarterViews, 8 px tiles, two sources per tile from a pool of all
+// four): the tiles of R's last 8 columns, seen (with their half-tile margin) by B alone,
+// match with B; tiles more than half a tile left of the quarter do not (their ground is
+// seen by the three others, B adds nothing there). Without a pool there are no tiles.
+TEST(ViewSelection, TilesTakeTheSourcesThatSeeThem) {
+  const QuarterViews qv;
+  SourceReselectionOptions ro;
+  ro.probe_step_px = 1;
+  ro.source_pool = 4;
+  ro.tile_px = 8;
+  const ViewSelection sel = ReselectViews(qv.d, qv.pose, qv.maps, ro, 2, 4);
+  const SourceTiles* t = TilesOf(sel, 0);
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->pool, 4);
+  EXPECT_EQ(PatchMatchSourceCount(sel, 0, 2), 4);
+  EXPECT_EQ(t->cols, 8);
+  EXPECT_EQ(t->rows, 6);
+  int b_slot = -1;
+  for (int k = 0; k < 4; ++k)
+    if (sel.sources[0][k].view == qv.b) b_slot = k;
+  ASSERT_GE(b_slot, 0);
+  const uint32_t b_bit = 1u << b_slot;
+  for (int ty = 0; ty < t->rows; ++ty)
+    for (int tx = 0; tx < t->cols; ++tx) {
+      const uint32_t m = t->masks[ty * t->cols + tx];
+      EXPECT_EQ(__builtin_popcount(m), 2) << tx << "," << ty;
+      if (tx == 7 && ty < 5) {  // (B does not see the bottom corner)
+        EXPECT_TRUE(m & b_bit) << "right quarter, row " << ty;
+      } else if (tx <= 4) {
+        EXPECT_FALSE(m & b_bit) << "left half, tile " << tx << "," << ty;
+      }
+    }
+
+  EXPECT_EQ(t->At(63, 47), t->masks.back());
+  EXPECT_EQ(t->At(-5, 100), t->masks[(t->rows - 1) * t->cols]);  // clamped into the image
+  ro.source_pool = 0;
+  const ViewSelection plain = ReselectViews(qv.d, qv.pose, qv.maps, ro, 2, 4);
+  EXPECT_EQ(TilesOf(plain, 0), nullptr);
+  EXPECT_EQ(PatchMatchSourceCount(plain, 0, 2), 2);
 }
 
 // From the poses alone the range's near end is axis_near_fraction times the 5th percentile
