@@ -161,7 +161,9 @@ void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int thre
 // them (RUN/mvs.json), the pass under `o` from RUN's photometric maps; the result and RUN's
 // own refined map are both measured before filtering and after the filter against the
 // refined maps of its sources in RUN (its sources only, not the pipeline's 12 check views:
-// the same others for both, so a comparison, not the pipeline's kept share).
+// the same others for both, so a comparison, not the pipeline's kept share). mvs.json does
+// not hold a run's source tiles: every pixel matches with all of a view's listed sources,
+// so compare runs made with "reselection": {"source_pool": 0}.
 void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions& o, int every) {
   const Json j = ReadJsonFile(run + "/mvs.json");
   std::map<std::string, int> index;
@@ -189,6 +191,10 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
     std::vector<int> srcs;
     for (const auto& s : im.at("sources")) srcs.push_back(index.at(s.get<std::string>()));
     if (srcs.empty()) continue;
+    if (static_cast<int>(srcs.size()) > o.view_selection.num_sources && k == 0)
+      std::fprintf(stderr, "warning: %s lists %zu sources per view (a source pool): its tiles are "
+                   "not in mvs.json, every pixel here matches with all of them\n",
+                   run.c_str(), srcs.size());
     pyr.clear();  // only this view's images held
     std::vector<StereoView> sv;
     std::vector<ImageF32> sdepth, snormal, rdepth, rnormal;

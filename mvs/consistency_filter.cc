@@ -67,7 +67,7 @@ void FilterDepthMap(const DepthView& ref, const std::vector<DepthView>& others,
           const Eigen::Vector3d nq(v.normal->At(qx, qy, 0), v.normal->At(qx, qy, 1),
                                    v.normal->At(qx, qy, 2));
           if ((other.rot * n).dot(nq) < cos_max) continue;
-          ++agree;
+          if (++agree >= o.min_consistent_views) break;  // enough: the rest cannot change it
         }
         if (agree < o.min_consistent_views) continue;
         ++kp;
