@@ -417,7 +417,7 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       double score = 0;
       size_t agreeing = 0;
       std::vector<double> parallax;
-      std::vector<std::pair<uint32_t, float>> contributions;  // (probe, weight), coverage only
+      Contributions contributions;  // (probe, weight), for the greedy cover and the tiles
     };
     std::vector<Candidate> cands;
     for (size_t k = 0; k < pose_src.size() && static_cast<int>(k) < o.num_candidates; ++k) {
@@ -504,11 +504,10 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       // Greedy cover: each pick is the candidate adding most where the reference still has
       // fewer than coverage_target chosen sources; points covered that often count only
       // coverage_excess_weight. The picks come first, the rest stay ranked by score.
-      std::vector<const std::vector<std::pair<uint32_t, float>>*> lists;
+      std::vector<const Contributions*> lists;
       for (const auto& r : ranked) lists.push_back(&r.second->contributions);
       std::vector<uint16_t> covered(st.probes, 0);
       const std::vector<int> order = GreedyCover(lists, pool, o, &covered);
-      std::vector<SourceView> picked;
       std::vector<char> taken(chosen.size(), 0);
       std::vector<std::pair<SourceView, const Candidate*>> reranked;
       for (int k : order) {
@@ -537,13 +536,10 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
       // `pool` that agree somewhere, or num_sources.
       const size_t in_pool = std::min(chosen.size(), static_cast<size_t>(std::max(
           num_sources, std::min(pool, static_cast<int>(ranked.size())))));
-      std::vector<const std::vector<std::pair<uint32_t, float>>*> lists;
-      for (size_t k = 0; k < in_pool; ++k) {
-        const std::vector<std::pair<uint32_t, float>>* l = nullptr;
-        for (const auto& r : ranked)
-          if (r.first.view == chosen[k].view) l = &r.second->contributions;
-        lists.push_back(l);
-      }
+      // (chosen begins with ranked, in its order; pose-ranked fills follow.)
+      std::vector<const Contributions*> lists;
+      for (size_t k = 0; k < in_pool; ++k)
+        lists.push_back(k < ranked.size() ? &ranked[k].second->contributions : nullptr);
       sel.tiles[i] = MakeSourceTiles(lists, probe_xy, static_cast<double>(d.camera.width) / mi.width,
                                      d.camera.width, d.camera.height, num_sources, o);
     }
