@@ -19,6 +19,10 @@ std::string WorkspaceNormalMapPath(const std::string& dir, const MvsView& v, con
   return dir + "/stereo/normal_maps/" + v.name + "." + type + ".bin";
 }
 
+std::string WorkspaceCostMapPath(const std::string& dir, const MvsView& v, const char* type) {
+  return dir + "/stereo/cost_maps/" + v.name + "." + type + ".bin";
+}
+
 void WriteColmapWorkspace(const std::string& dir, const MvsDataset& d, const ViewSelection& sel,
                           int num_sources, const std::vector<char>& has_depth,
                           const PointCloud& cloud, const std::vector<FusedTrack>& tracks) {

@@ -23,6 +23,9 @@ namespace offsite {
 
 std::string WorkspaceDepthMapPath(const std::string& dir, const MvsView& v, const char* type);
 std::string WorkspaceNormalMapPath(const std::string& dir, const MvsView& v, const char* type);
+// stereo/cost_maps/NAME.TYPE.bin: a stage's per-pixel photometric cost (1 - NCC), same
+// array format (not part of COLMAP's layout; the photometric ones are removed with them).
+std::string WorkspaceCostMapPath(const std::string& dir, const MvsView& v, const char* type);
 
 // Writes images/ (copies, or `load_image` at the working resolution when scaled), sparse/
 // and the two .cfg files. `has_depth[i]` says which views got a depth map.

@@ -38,7 +38,8 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
   const double reproj_sq = o.max_reproj_error_px * o.max_reproj_error_px;
   size_t track_stride = 1;
   const size_t max_tracks = static_cast<size_t>(o.max_sparse_points);
-  res.cloud.scalars["num_views"];
+  std::vector<float>& num_views_scalar = res.cloud.scalars["num_views"];
+  std::vector<const Claim*> accepted;
 
   for (int i = 0; i < num_views; ++i) {
     const FusionView ref = provider(i);
@@ -79,21 +80,26 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
     const Eigen::Matrix3d ref_rot = ref_world_from_cam.linear();
     const int step = o.pixel_step;
     const int band_rows = 32 * step;
-    std::vector<std::vector<Claim>> claims;  // per pixel of the band (in order)
+    // The claims of a band's sampled row r, pixel after pixel: those of its pixel x / step
+    // are row_claims[r][row_start[r][x / step] .. row_start[r][x / step + 1]). Kept across
+    // bands and views (no allocation per pixel).
+    const int row_pixels = (w + step - 1) / step;
+    std::vector<std::vector<Claim>> row_claims(32);
+    std::vector<std::vector<int>> row_start(32, std::vector<int>(row_pixels + 1));
     for (int y0 = 0; y0 < h; y0 += band_rows) {
       const int y1 = std::min(h, y0 + band_rows);
-      const int row_pixels = (w + step - 1) / step;
-      const int band_pixels = ((y1 - y0 + step - 1) / step) * row_pixels;
-      claims.assign(band_pixels, {});
       // Phase 1 (parallel, read-only): the claims each reference pixel would make.
       tbb::parallel_for(tbb::blocked_range<int>(y0, y1, step), [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y) {
           if ((y - y0) % step) continue;
+          std::vector<Claim>& out = row_claims[(y - y0) / step];
+          std::vector<int>& start = row_start[(y - y0) / step];
+          out.clear();
           for (int x = 0; x < w; x += step) {
+            start[x / step] = static_cast<int>(out.size());
             const size_t pi = static_cast<size_t>(y) * w + x;
             const float d = ref.depth->At(x, y);
             if (!(d > 0) || used[i][pi]) continue;
-            auto& out = claims[((y - y0) / step) * row_pixels + x / step];
             const Eigen::Vector3d p = ref.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * d;
             const Eigen::Vector3d n(ref.normal->At(x, y, 0), ref.normal->At(x, y, 1), ref.normal->At(x, y, 2));
             for (size_t k = 0; k < nbs.size(); ++k) {
@@ -128,6 +134,7 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
               out.push_back(c);
             }
           }
+          start[row_pixels] = static_cast<int>(out.size());
         }
       });
       // Phase 2 (in pixel order): accept claims on pixels nobody took yet.
@@ -138,6 +145,21 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
           if (!(d > 0) || used[i][pi]) continue;
           used[i][pi] = 1;
           ++res.clusters;
+          // The claims on pixels nobody took yet are taken (whether or not the point stays).
+          const int r = (y - y0) / step;
+          const Claim* cl = row_claims[r].data();
+          accepted.clear();
+          for (int k = row_start[r][x / step], end = row_start[r][x / step + 1]; k < end; ++k) {
+            uint8_t& u = (*nbs[cl[k].neighbour].used)[cl[k].pixel];
+            if (u) continue;
+            u = 1;
+            accepted.push_back(&cl[k]);
+          }
+          const int count = 1 + static_cast<int>(accepted.size());
+          if (count < o.min_views) {
+            ++res.dropped_few_views;
+            continue;
+          }
           const Eigen::Vector3d p_cam = ref.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * d;
           Eigen::Vector3d sum_p = ref_world_from_cam * p_cam;
           Eigen::Vector3f sum_n = (ref_rot * Eigen::Vector3d(ref.normal->At(x, y, 0), ref.normal->At(x, y, 1),
@@ -145,22 +167,10 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
                                       .cast<float>();
           const uint8_t* col = ref.color->At(x, y);
           Eigen::Vector3f sum_c(col[0], col[1], col[2]);
-          int count = 1;
-          const auto& cl = claims[((y - y0) / step) * row_pixels + x / step];
-          std::vector<const Claim*> accepted;
-          for (const Claim& c : cl) {
-            uint8_t& u = (*nbs[c.neighbour].used)[c.pixel];
-            if (u) continue;
-            u = 1;
-            sum_p += c.point;
-            sum_n += c.normal;
-            sum_c += c.color;
-            ++count;
-            accepted.push_back(&c);
-          }
-          if (count < o.min_views) {
-            ++res.dropped_few_views;
-            continue;
+          for (const Claim* c : accepted) {
+            sum_p += c->point;
+            sum_n += c->normal;
+            sum_c += c->color;
           }
           res.pixels_fused += count;
           const int index = static_cast<int>(res.cloud.points.size());
@@ -171,7 +181,7 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
           res.cloud.colors.push_back(Eigen::Matrix<uint8_t, 3, 1>(
               static_cast<uint8_t>(std::lround(c.x())), static_cast<uint8_t>(std::lround(c.y())),
               static_cast<uint8_t>(std::lround(c.z()))));
-          res.cloud.scalars["num_views"].push_back(static_cast<float>(count));
+          num_views_scalar.push_back(static_cast<float>(count));
           if (max_tracks > 0 && index % track_stride == 0) {
             FusedTrack t;
             t.point = index;

@@ -128,7 +128,7 @@ bool MvsOptions::Check() const {
   const bool range_ok =
       (depth_min_m == 0 && depth_max_m == 0) ||
       (Finite(depth_min_m) && Finite(depth_max_m) && depth_min_m > 0 && depth_max_m > depth_min_m);
-  return max_image_size_px >= 0 && threads >= 0 && range_ok && cache_mb >= 16 &&
+  return max_image_size_px >= 0 && threads >= 0 && range_ok && cache_mb >= 16 && views_in_flight >= 0 &&
          view_selection.Check() && reselection.Check() && patch_match.Check() && filter.Check() &&
          fusion.Check();
 }
@@ -140,7 +140,7 @@ MvsOptions MvsOptions::FromJson(const Json& j, const std::string& context,
   return ReadCheckedFields(
       j, context, defaults,
       "invalid options: "
-      "max_image_size_px >= 0, threads >= 0, cache_mb >= 16, depth_min_m and depth_max_m "
+      "max_image_size_px >= 0, threads >= 0, cache_mb >= 16, views_in_flight >= 0, depth_min_m and depth_max_m "
       "both 0 or 0 < depth_min_m < depth_max_m");
 }
 

@@ -161,8 +161,10 @@ struct PatchMatchOptions {
   // sweeps (0: every pixel swept). Every 8th of NY-1's 412 views at 1500 x 1000 (bench_mvs
   // --geometric-from, 2026-12-17): with 1 view, 45% of the pixels settled, the pass 1.44 s
   // median against 2.02 s sweeping all, correct estimates after the filter 65.4% against
-  // 65.5%; with 2 views 33% settled.
-  double geometric_agree_px = 1.0;
+  // 65.5%; with 2 views 33% settled. 2 px (2026-12-17, all 69 views of a NY-1 quadrant at
+  // 1500 x 1000, bench_mvs): the pass 64.0 s against 77.1 s at 1 px, 70.3% / 95.1% of
+  // textured pixels kept / within 1% after the filter against 70.1% / 95.5%.
+  double geometric_agree_px = 2.0;
   int geometric_settled_views = 1;
   // Before the sweeps, each source's photometric map is splatted into the reference and its
   // planes tried at the pixels not settled; one is taken when it costs less and agrees with
@@ -265,6 +267,10 @@ struct MvsOptions {
   double depth_min_m = 0;         // m, depth range override (both or neither); 0 = automatic
   double depth_max_m = 0;         // m
   int cache_mb = 2048;            // MB, images and depth maps held in memory at once
+  // Views estimated (and filtered) side by side, each with its own parallel loops; 0 = one
+  // per thread. One view at a time leaves a core idle while an image is decoded or a map
+  // read or written.
+  int views_in_flight = 0;
   bool keep_photometric = false;  // keep the unfiltered *.photometric.bin (and, after the
                                   // geometric pass, *.refined.bin) maps
   bool write_workspace = true;    // write the COLMAP dense workspace layout
@@ -280,6 +286,7 @@ struct MvsOptions {
     v("depth_min_m", s.depth_min_m);
     v("depth_max_m", s.depth_max_m);
     v("cache_mb", s.cache_mb);
+    v("views_in_flight", s.views_in_flight);
     v("keep_photometric", s.keep_photometric);
     v("write_workspace", s.write_workspace);
     v("view_selection", s.view_selection);

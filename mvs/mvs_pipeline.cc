@@ -2,10 +2,13 @@
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -51,6 +54,41 @@ struct Maps {
 
 Json AccuracyJson(const std::optional<DepthAccuracy>& a) { return a ? a->ToJson() : Json(nullptr); }
 
+// Runs body(i) for every i in [0, n), `in_flight` views side by side: each worker takes the
+// next view in index order, and a view's own parallel loops are isolated, so that a thread
+// waiting inside one view never starts a further one (at most `in_flight` views in memory).
+// The first exception stops the hand-out and is rethrown.
+template <typename Body>
+void ForEachView(int n, int in_flight, const Body& body) {
+  std::atomic<int> next{0};
+  auto worker = [&] {
+    for (int i; (i = next.fetch_add(1)) < n;) {
+      try {
+        tbb::this_task_arena::isolate([&] { body(i); });
+      } catch (...) {
+        next.store(n);
+        throw;
+      }
+    }
+  };
+  if (in_flight <= 1) return worker();
+  tbb::task_group group;
+  for (int k = 0; k < in_flight; ++k) group.run(worker);
+  group.wait();
+}
+
+// The sum over the images of one of their accuracies, in image order (absent when none).
+std::optional<DepthAccuracy> SumAccuracy(const std::vector<MvsImageReport>& images,
+                                         std::optional<DepthAccuracy> MvsImageReport::*field) {
+  std::optional<DepthAccuracy> total;
+  for (const MvsImageReport& im : images)
+    if (im.*field) {
+      if (!total) total = DepthAccuracy();
+      total->Add(*(im.*field));
+    }
+  return total;
+}
+
 }  // namespace
 
 Json MvsResult::ToJson() const {
@@ -63,6 +101,7 @@ Json MvsResult::ToJson() const {
   j["depth_range_source"] = depth_range_source;
   j["uses_avx2"] = uses_avx2;
   j["threads"] = threads;
+  j["views_in_flight"] = views_in_flight;
   size_t textured = 0;
   for (const auto& im : images) textured += im.patch_match.textured;
   j["counts"] = {{"pixels", pixels},
@@ -152,6 +191,8 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   res.out_dir = out_dir;
   res.options = o;
   res.threads = threads;
+  const int in_flight = o.views_in_flight > 0 ? o.views_in_flight : threads;
+  res.views_in_flight = in_flight;
   res.uses_avx2 = WindowCostUsesAvx2();
 
   // Inputs first: nothing is written before they pass.
@@ -174,7 +215,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   spdlog::info("mvs: {} views at {}x{}, depth range from {}, {} without sources", n,
                d.camera.width, d.camera.height, sel.depth_range_source, sel.views_without_sources);
 
-  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps"})
+  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps", "stereo/cost_maps"})
     MakeDirectories(out_dir + "/" + sub);
   const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
   const size_t cache_bytes = static_cast<size_t>(o.cache_mb) << 20;
@@ -187,35 +228,40 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
         return std::shared_ptr<const ViewData>(std::move(v));
       },
       [](const ViewData& v) { return v.Bytes(); });
-  auto map_loader = [&](const char* type) {
-    return [&d, &out_dir, type](int i) {
+  // The geometric pass reads its sources' photometric depths, and their normals only to
+  // splat view hypotheses: without those the cache holds depths alone (a quarter of the
+  // bytes, so four times the views).
+  const bool raw_normals = o.patch_match.geometric_view_hypotheses;
+  auto map_loader = [&](const char* type, bool normals) {
+    return [&d, &out_dir, type, normals](int i) {
       auto m = std::make_shared<Maps>();
       m->depth = ReadColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], type));
-      m->normal = ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], type));
+      if (normals) m->normal = ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], type));
       return std::shared_ptr<const Maps>(std::move(m));
     };
   };
-  LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric"), [](const Maps& m) { return m.Bytes(); });
-  LruCache<Maps> filtered(cache_bytes / 4, map_loader("geometric"), [](const Maps& m) { return m.Bytes(); });
-  LruCache<Maps> refined(cache_bytes / 4, map_loader("refined"), [](const Maps& m) { return m.Bytes(); });
-  // A stage's maps of view i: written into the workspace under `kind` and cached.
-  auto store = [&](const char* kind, int i, const DepthNormalMap& m, LruCache<Maps>* cache) {
+  auto map_bytes = [](const Maps& m) { return m.Bytes(); };
+  LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric", raw_normals), map_bytes);
+  LruCache<Maps> filtered(cache_bytes / 4, map_loader("geometric", true), map_bytes);
+  LruCache<Maps> refined(cache_bytes / 4, map_loader("refined", true), map_bytes);
+  // A stage's maps of view i: written into the workspace under `kind` and cached (the
+  // normals only when `with_normals`).
+  auto store = [&](const char* kind, int i, const DepthNormalMap& m, LruCache<Maps>* cache,
+                   bool with_normals) {
     WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], kind), m.depth);
     WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], kind), m.normal);
     auto maps = std::make_shared<Maps>();
     maps->depth = m.depth;
-    maps->normal = m.normal;
+    if (with_normals) maps->normal = m.normal;
     cache->Put(i, maps);
   };
-  // Against the rendered depth, when there is one (measurement only): per image and summed.
+  // Against the rendered depth, when there is one (measurement only); summed over the
+  // images in order once a stage is done (SumAccuracy).
   auto measure = [&](int i, const ImageF32& depth, const ImageRgb8& rgb,
-                     std::optional<DepthAccuracy>* image, std::optional<DepthAccuracy>* total) {
+                     std::optional<DepthAccuracy>* image) {
     if (!check_ground_truth) return;
-    if (auto gt = LoadGroundTruthDepth(d, d.views[i])) {
+    if (auto gt = LoadGroundTruthDepth(d, d.views[i]))
       *image = CompareDepth(depth, *gt, rgb, DepthAccuracyOptions());
-      if (!*total) *total = DepthAccuracy();
-      (*total)->Add(**image);
-    }
   };
 
   // The PatchMatch sources of view i under `selection` (the first k_src, or its tiles'
@@ -249,10 +295,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
     const int first_level = std::min(ro.first_pass_level, levels - 1);
     std::vector<ImageF32> first(n);
     Progress progress("mvs first pass", n);
-    for (int i = 0; i < n; ++i) {
+    ForEachView(n, in_flight, [&](int i) {
       if (sel.sources[i].empty() || sel.depth_max_m[i] <= 0) {
         progress.Add();
-        continue;
+        return;
       }
       const auto ref = images.Get(i);
       std::vector<std::shared_ptr<const ViewData>> held;
@@ -263,7 +309,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
                                &res.images[i].first_pass, first_level)
                      .depth;
       progress.Add();
-    }
+    });
     res.first_pass_s = Since(t);
     t = Clock::now();
     sel = ReselectViews(d, sel, first, ro, k_src, o.filter.num_check_views, &res.reselection);
@@ -281,7 +327,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   t = Clock::now();
   {
     Progress progress("mvs depth maps", n);
-    for (int i = 0; i < n; ++i) {
+    ForEachView(n, in_flight, [&](int i) {
       MvsImageReport& rep = res.images[i];
       rep.depth_min_m = sel.depth_min_m[i];
       rep.depth_max_m = sel.depth_max_m[i];
@@ -289,7 +335,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       if (srcs.empty() || sel.depth_max_m[i] <= 0) {
         spdlog::warn("mvs: {} has no source view; no depth map", rep.name);
         progress.Add();
-        continue;
+        return;
       }
       const auto ref = images.Get(i);
       std::vector<std::shared_ptr<const ViewData>> held;
@@ -305,16 +351,22 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
                                              &rep.patch_match, 0, TilesOf(sel, i));
       // State of the finest and next level plus the output maps.
       rep.working_set_bytes = ws + m.Bytes() + m.Bytes() / 4 * 2;
-      store("photometric", i, m, &raw);
+      store("photometric", i, m, &raw, raw_normals);
+      // Its costs let the geometric pass keep settled pixels without evaluating them again.
+      if (o.patch_match.geometric_iterations > 0)
+        WriteColmapArray(WorkspaceCostMapPath(out_dir, d.views[i], "photometric"), m.cost);
       has_depth[i] = 1;
-      res.pixels += rep.patch_match.pixels;
-      res.pixels_estimated += rep.patch_match.estimated;
-      measure(i, m.depth, ref->rgb, &rep.raw_accuracy, &res.raw_accuracy);
+      measure(i, m.depth, ref->rgb, &rep.raw_accuracy);
       spdlog::debug("mvs: {} {:.2f}s, {} of {} px estimated", rep.name, rep.patch_match.time_s,
                     rep.patch_match.estimated, rep.patch_match.pixels);
       progress.Add();
-    }
+    });
   }
+  for (const MvsImageReport& rep : res.images) {
+    res.pixels += rep.patch_match.pixels;
+    res.pixels_estimated += rep.patch_match.estimated;
+  }
+  res.raw_accuracy = SumAccuracy(res.images, &MvsImageReport::raw_accuracy);
   res.patch_match_s = Since(t);
 
   // Intermediate maps go as soon as the next stage is done with them (unless asked to stay):
@@ -325,7 +377,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       std::error_code ec;
       fs::remove(WorkspaceDepthMapPath(out_dir, v, kind), ec);
       fs::remove(WorkspaceNormalMapPath(out_dir, v, kind), ec);
+      fs::remove(WorkspaceCostMapPath(out_dir, v, kind), ec);
     }
+    std::error_code ec;
+    fs::remove(out_dir + "/stereo/cost_maps", ec);  // only when empty
   };
 
   // 1b. The geometric pass: each map refined against its sources' photometric maps.
@@ -333,39 +388,39 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   t = Clock::now();
   if (geometric) {
     Progress progress("mvs geometric pass", n);
-    for (int i = 0; i < n; ++i) {
+    ForEachView(n, in_flight, [&](int i) {
       if (!has_depth[i]) {
         progress.Add();
-        continue;
+        return;
       }
       MvsImageReport& rep = res.images[i];
       const auto& srcs = sel.sources[i];
       const auto ref = images.Get(i);
       const auto mine = raw.Get(i);
+      const ImageF32 own_normal =
+          raw_normals ? ImageF32()
+                      : ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], "photometric"));
+      const ImageF32 own_cost = ReadColmapArray(WorkspaceCostMapPath(out_dir, d.views[i], "photometric"));
       std::vector<std::shared_ptr<const ViewData>> held;
       std::vector<std::shared_ptr<const Maps>> held_maps;
       const std::vector<StereoView> sv = source_views(sel, i, &held);
       std::vector<const ImageF32*> sd, sn;
       for (size_t s = 0; s < sv.size(); ++s) {
         const int v = srcs[s].view;
-        if (has_depth[v]) {
-          held_maps.push_back(raw.Get(v));
-          sd.push_back(&held_maps.back()->depth);
-          sn.push_back(&held_maps.back()->normal);
-        } else {
-          sd.push_back(nullptr);
-          sn.push_back(nullptr);
-        }
+        held_maps.push_back(has_depth[v] ? raw.Get(v) : nullptr);
+        sd.push_back(has_depth[v] ? &held_maps.back()->depth : nullptr);
+        if (raw_normals) sn.push_back(has_depth[v] ? &held_maps.back()->normal : nullptr);
       }
       const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
       const DepthNormalMap m = RunPatchMatchGeometric(
-          rv, sv, sd, sn, mine->depth, mine->normal, sel.depth_min_m[i], sel.depth_max_m[i],
-          o.patch_match, static_cast<uint64_t>(d.views[i].image_id), &rep.geometric,
-          TilesOf(sel, i));
-      store("refined", i, m, &refined);
-      measure(i, m.depth, ref->rgb, &rep.geometric_accuracy, &res.geometric_accuracy);
+          rv, sv, sd, sn, mine->depth, raw_normals ? mine->normal : own_normal,
+          sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
+          static_cast<uint64_t>(d.views[i].image_id), &rep.geometric, TilesOf(sel, i), &own_cost);
+      store("refined", i, m, &refined, true);
+      measure(i, m.depth, ref->rgb, &rep.geometric_accuracy);
       progress.Add();
-    }
+    });
+    res.geometric_accuracy = SumAccuracy(res.images, &MvsImageReport::geometric_accuracy);
     raw.Clear();
     remove_maps("photometric");
   }
@@ -380,10 +435,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       if (has_depth[sel.sources[i][s].view]) check[i].push_back(sel.sources[i][s].view);
   {
     Progress progress("mvs filter", n);
-    for (int i = 0; i < n; ++i) {
+    ForEachView(n, in_flight, [&](int i) {
       if (!has_depth[i]) {
         progress.Add();
-        continue;
+        return;
       }
       const auto t_img = Clock::now();
       const auto mine = stage.Get(i);
@@ -397,18 +452,19 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       auto out = std::make_shared<Maps>();
       MvsImageReport& rep = res.images[i];
       FilterDepthMap(me, others, o.filter, &out->depth, &out->normal, &rep.filter);
-      res.pixels_kept += rep.filter.kept;
       const MvsView& v = d.views[i];
       WritePfm(out_dir + "/depth/" + v.stem + ".pfm", out->depth);
       WritePfm(out_dir + "/normal/" + v.stem + ".pfm", out->normal);
       WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
       WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);
-      measure(i, out->depth, images.Get(i)->rgb, &rep.filtered_accuracy, &res.filtered_accuracy);
+      measure(i, out->depth, images.Get(i)->rgb, &rep.filtered_accuracy);
       filtered.Put(i, out);
       rep.filter_time_s = Since(t_img);
       progress.Add();
-    }
+    });
   }
+  for (const MvsImageReport& rep : res.images) res.pixels_kept += rep.filter.kept;
+  res.filtered_accuracy = SumAccuracy(res.images, &MvsImageReport::filtered_accuracy);
   raw.Clear();
   refined.Clear();
   remove_maps(geometric ? "refined" : "photometric");

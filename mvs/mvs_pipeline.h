@@ -47,6 +47,7 @@ struct MvsResult {
   size_t sparse_points_written = 0;
   bool uses_avx2 = false;
   int threads = 0;
+  int views_in_flight = 1;  // views estimated side by side (per-image times overlap then)
   // Timings (wall seconds) and process CPU seconds.
   double view_selection_s = 0, first_pass_s = 0, reselection_s = 0, patch_match_s = 0, geometric_s = 0, filter_s = 0, fusion_s = 0, write_s = 0,
          total_s = 0, cpu_s = 0;

@@ -242,31 +242,52 @@ class LevelSolver {
                             static_cast<float>(o_.min_texture_std), rw);
   }
 
+  // What every plane evaluated at pixel (x, y) shares: its ray and its tile's sources
+  // (all without tiles), compacted. Made once per pixel, not once per plane.
+  struct Pixel {
+    int x = 0, y = 0;
+    float r[3];
+    int ns = 0;
+    int idx[32];
+    GreyView views[32];
+  };
+  void MakePixel(int x, int y, Pixel* p) const {
+    p->x = x;
+    p->y = y;
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), p->r);
+    const uint32_t mask = SourceMask(x, y);
+    p->ns = 0;
+    for (int j = 0; j < static_cast<int>(src_.size()); ++j)
+      if (mask & (1u << j)) {
+        p->views[p->ns] = src_[j].view;
+        p->idx[p->ns++] = j;
+      }
+  }
+
   // Aggregated cost of plane (d, n) at pixel (x, y), with the geometric term when it is on;
   // *photo (when given) receives the photometric aggregate alone.
   float Evaluate(int x, int y, const RefWindow& rw, float d, const float n[3],
                  float* photo = nullptr) const {
-    float r[3];
-    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    Pixel px;
+    MakePixel(x, y, &px);
+    return Evaluate(px, rw, d, n, photo);
+  }
+  float Evaluate(const Pixel& px, const RefWindow& rw, float d, const float n[3],
+                 float* photo = nullptr) const {
+    const float* r = px.r;
     const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
     if (photo) *photo = kInvalidCost;
     if (!(ndr < -1e-3f) || !(d > 0)) return kInvalidCost;
     const float q = d * ndr;
     const float m0 = n[0] / cam_.fx / q, m1 = n[1] / cam_.fy / q;
     const float m2 = (n[2] - n[0] * cam_.cx / cam_.fx - n[1] * cam_.cy / cam_.fy) / q;
-    // The sources of this pixel's tile (all without tiles), compacted.
-    const uint32_t mask = SourceMask(x, y);
-    int idx[32];
-    int ns = 0;
-    for (int j = 0; j < static_cast<int>(src_.size()); ++j)
-      if (mask & (1u << j)) idx[ns++] = j;
+    const int ns = px.ns;
+    const int* idx = px.idx;
     if (ns < 1) return kInvalidCost;
     float hs[32 * 9];
-    GreyView views[32];
     hs[0] = 0;  // written below; tells GCC's -Wmaybe-uninitialized the array is not unread
     for (int k = 0; k < ns; ++k) {
       const SourceLevel& s = src_[idx[k]];
-      views[k] = s.view;
       float* h = hs + 9 * k;
       for (int row = 0; row < 3; ++row) {
         h[row * 3 + 0] = s.a[row * 3 + 0] + s.b[row] * m0;
@@ -275,23 +296,22 @@ class LevelSolver {
       }
     }
     float costs[32];
-    WindowCosts(views, hs, ns, static_cast<float>(x), static_cast<float>(y), pattern_, rw, costs);
+    const float x = static_cast<float>(px.x), y = static_cast<float>(px.y);
+    WindowCosts(px.views, hs, ns, x, y, pattern_, rw, costs);
     const int top_k = std::min(top_k_, ns);
     const float photometric = MeanOfSmallest(costs, ns, top_k);
     if (photo) *photo = photometric;
     if (geom_.empty()) return photometric;
     const float p[3] = {d * r[0], d * r[1], d};
-    for (int k = 0; k < ns; ++k)
-      costs[k] += geom_weight_ * GeometricError(geom_[idx[k]], p, static_cast<float>(x),
-                                                static_cast<float>(y));
+    for (int k = 0; k < ns; ++k) costs[k] += geom_weight_ * GeometricError(geom_[idx[k]], p, x, y);
     return MeanOfSmallest(costs, ns, top_k);
   }
 
-  // Depth at (x, y) of the plane through neighbour (px, py) at depth pd with normal n.
-  bool Transfer(int px, int py, float pd, const float n[3], int x, int y, float* d) const {
-    float rp[3], r[3];
+  // Depth along ray r (of the pixel it is transferred to) of the plane through neighbour
+  // (px, py) at depth pd with normal n.
+  bool Transfer(int px, int py, float pd, const float n[3], const float r[3], float* d) const {
+    float rp[3];
     cam_.Ray(static_cast<float>(px), static_cast<float>(py), rp);
-    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
     const float q = pd * (n[0] * rp[0] + n[1] * rp[1] + n[2]);
     const float ndr = n[0] * r[0] + n[1] * r[1] + n[2];
     if (!(ndr < -1e-3f)) return false;
@@ -332,13 +352,12 @@ class LevelSolver {
     n[2] = -1;
   }
 
-  bool PerturbNormal(int x, int y, const float n[3], float scale, Random* rng, float out[3]) const {
+  // n perturbed by up to `scale` per component; false when it no longer faces ray r.
+  bool PerturbNormal(const float r[3], const float n[3], float scale, Random* rng, float out[3]) const {
     out[0] = n[0] + scale * static_cast<float>(rng->Uniform(-1, 1));
     out[1] = n[1] + scale * static_cast<float>(rng->Uniform(-1, 1));
     out[2] = n[2] + scale * static_cast<float>(rng->Uniform(-1, 1));
     Normalize(out);
-    float r[3];
-    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
     return out[0] * r[0] + out[1] * r[1] + out[2] < -0.05f;
   }
 
@@ -358,6 +377,8 @@ class LevelSolver {
           const size_t i = st->Index(x, y);
           if (!st->skip.empty() && st->skip[i]) continue;  // settled (geometric pass)
           if (!Prepare(x, y, &rw)) continue;  // textureless: left without estimate
+          Pixel px;
+          MakePixel(x, y, &px);
           Hypothesis best;
           best.d = st->d[i];
           best.n[0] = st->nx[i];
@@ -379,7 +400,7 @@ class LevelSolver {
             }
             ++evals;
             float ph;
-            const float c = Evaluate(x, y, rw, d, n, &ph);
+            const float c = Evaluate(px, rw, d, n, &ph);
             if (c < best.cost) {
               best.d = d;
               std::copy(n, n + 3, best.n);
@@ -399,25 +420,25 @@ class LevelSolver {
               const size_t j = st->Index(nx1, ny1);
               float d;
               const float n[3] = {st->nx[j], st->ny[j], st->nz[j]};
-              if (st->d[j] > 0 && Transfer(nx1, ny1, st->d[j], n, x, y, &d)) consider(d, n);
+              if (st->d[j] > 0 && Transfer(nx1, ny1, st->d[j], n, px.r, &d)) consider(d, n);
             }
             int best_k = -1;
             float best_c = kInvalidCost;
             for (int k = 3; k <= far; k += 2) {
-              const int px = x + k * dir[0], py = y + k * dir[1];
-              if (px < 0 || py < 0 || px >= w || py >= h) break;
-              const size_t j = st->Index(px, py);
+              const int fx = x + k * dir[0], fy = y + k * dir[1];
+              if (fx < 0 || fy < 0 || fx >= w || fy >= h) break;
+              const size_t j = st->Index(fx, fy);
               if (st->d[j] > 0 && st->cost[j] < best_c) {
                 best_c = st->cost[j];
                 best_k = k;
               }
             }
             if (best_k > 0) {
-              const int px = x + best_k * dir[0], py = y + best_k * dir[1];
-              const size_t j = st->Index(px, py);
+              const int fx = x + best_k * dir[0], fy = y + best_k * dir[1];
+              const size_t j = st->Index(fx, fy);
               float d;
               const float n[3] = {st->nx[j], st->ny[j], st->nz[j]};
-              if (Transfer(px, py, st->d[j], n, x, y, &d)) consider(d, n);
+              if (Transfer(fx, fy, st->d[j], n, px.r, &d)) consider(d, n);
             }
           }
           // Refinement: random perturbations around the best plane.
@@ -435,7 +456,7 @@ class LevelSolver {
               float d = base.d, n[3] = {base.n[0], base.n[1], base.n[2]};
               if (type != 2)
                 d = base.d * (1.0f + depth_scale * static_cast<float>(rng.Uniform(-1, 1)));
-              if (type != 1 && !PerturbNormal(x, y, base.n, normal_scale, &rng, n)) continue;
+              if (type != 1 && !PerturbNormal(px.r, base.n, normal_scale, &rng, n)) continue;
               if (d < dmin_ || d > dmax_) continue;
               consider(d, n);
             }
@@ -490,6 +511,56 @@ class LevelSolver {
       }
       Start(x, y, d, n, &rw, st, &evals);
     });
+  }
+
+  // InitFrom and MarkSettled at once, for a start map whose photometric costs are known
+  // (`cost`: the photometric pass's own, from the same sources, window and tiles). Where
+  // the start is a valid plane with cost <= max_cost that agrees with enough sources, the
+  // pixel is settled with that cost and not evaluated again; everywhere else it starts as
+  // InitFrom starts it and is settled as MarkSettled would settle it. Only the settled
+  // pixels' aggregate cost differs from InitFrom (photometric alone, without the geometric
+  // term): it ranks nothing while far propagation is off. Returns the settled pixels.
+  size_t InitFromSettling(const ImageF32& depth, const ImageF32& normal, const ImageF32& cost,
+                          LevelState* st, std::atomic<size_t>* counter,
+                          std::atomic<size_t>* textured) const {
+    std::atomic<size_t> settled{0};
+    const float max_cost = static_cast<float>(o_.max_cost);
+    tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
+      RefWindow rw;
+      size_t evals = 0, carried = 0, count = 0;
+      for (int y = rows.begin(); y < rows.end(); ++y)
+        for (int x = 0; x < st->width; ++x) {
+          const size_t i = st->Index(x, y);
+          float n[3] = {normal.At(x, y, 0), normal.At(x, y, 1), normal.At(x, y, 2)};
+          float d = depth.At(x, y);
+          float r[3];
+          cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+          const bool valid = d >= dmin_ && d <= dmax_ && n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f;
+          const float c = cost.At(x, y);
+          if (valid && c <= max_cost && AgreeingSources(x, y, d) >= o_.geometric_settled_views) {
+            st->Set(i, d, n, c, c);
+            st->skip[i] = 1;
+            ++carried;  // textured: the photometric pass estimated it
+            ++count;
+            continue;
+          }
+          if (!valid) {
+            Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
+            RandomNormal(x, y, &rng, n);
+            d = RandomDepth(&rng);
+          }
+          Start(x, y, d, n, &rw, st, &evals);
+          if (st->photo[i] <= max_cost &&
+              AgreeingSources(x, y, st->d[i]) >= o_.geometric_settled_views) {
+            st->skip[i] = 1;
+            ++count;
+          }
+        }
+      counter->fetch_add(evals, std::memory_order_relaxed);
+      textured->fetch_add(evals + carried, std::memory_order_relaxed);
+      settled.fetch_add(count, std::memory_order_relaxed);
+    });
+    return settled;
   }
 
   // Sources whose maps agree with plane depth d at (x, y): forward-backward error under
@@ -811,7 +882,8 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
                                       const ImageF32& initial_depth, const ImageF32& initial_normal,
                                       double depth_min_m, double depth_max_m,
                                       const PatchMatchOptions& o, uint64_t image_key,
-                                      PatchMatchStats* stats, const SourceTiles* tiles) {
+                                      PatchMatchStats* stats, const SourceTiles* tiles,
+                                      const ImageF32* initial_cost) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
   const PassSetup setup(sources, depth_min_m, depth_max_m, o);
@@ -825,6 +897,9 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
                     initial_normal.width == img.width && initial_normal.height == img.height &&
                     initial_normal.channels == 3,
                 "initial maps differ in size from the image");
+  OFFSITE_CHECK(!initial_cost || (initial_cost->width == img.width &&
+                                  initial_cost->height == img.height && initial_cost->channels == 1),
+                "initial cost map differs in size from the image");
   PatchMatchOptions opt = o;
   opt.seed = Random::Derive(o.seed, image_key ^ 0x9E0A);
   const WindowPattern pattern = MakeWindowPattern(
@@ -871,12 +946,19 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
   std::atomic<size_t> evals{0}, textured{0};
   LevelState state;
   state.Resize(img.width, img.height, true);
-  solver.InitFrom(initial_depth, initial_normal, &state, &evals, &textured);
+  // With the start's costs known, settled pixels are not evaluated again (the same
+  // result while far propagation, which ranks by cost, is off).
+  const bool settle = o.geometric_iterations > 0 && o.geometric_settled_views > 0;
   size_t settled = 0, from_views = 0;
-  if (o.geometric_iterations > 0) {
-    if (o.geometric_settled_views > 0) settled = solver.MarkSettled(&state);
-    if (o.geometric_view_hypotheses) from_views = solver.ViewHypotheses(&state, &evals);
+  if (settle && initial_cost && !o.finest_far_propagation) {
+    settled = solver.InitFromSettling(initial_depth, initial_normal, *initial_cost, &state,
+                                      &evals, &textured);
+  } else {
+    solver.InitFrom(initial_depth, initial_normal, &state, &evals, &textured);
+    if (settle) settled = solver.MarkSettled(&state);
   }
+  if (o.geometric_iterations > 0 && o.geometric_view_hypotheses)
+    from_views = solver.ViewHypotheses(&state, &evals);
   // Random draws keyed apart from the first pass's levels (16), perturbations as at level 0.
   Sweeps(solver, &state, 16, 0, o.geometric_iterations, false, o.finest_far_propagation, o,
          &evals);

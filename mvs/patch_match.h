@@ -84,7 +84,9 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
 //    empty or nullptr = none) is splatted into the reference and its planes tried first,
 //    taken where cheaper and agreeing with geometric_view_hypothesis_views sources.
 // Same output as RunPatchMatch: cost and max_cost are photometric (the geometric term
-// steers the search only).
+// steers the search only). `initial_cost` (optional): the photometric pass's cost map with
+// the initial maps (same sources and tiles); settled pixels then keep their start without
+// being evaluated again (the same maps, less work).
 DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<StereoView>& sources,
                                       const std::vector<const ImageF32*>& source_depths,
                                       const std::vector<const ImageF32*>& source_normals,
@@ -92,6 +94,7 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
                                       double depth_min_m, double depth_max_m,
                                       const PatchMatchOptions& options, uint64_t image_key,
                                       PatchMatchStats* stats = nullptr,
-                                      const SourceTiles* tiles = nullptr);
+                                      const SourceTiles* tiles = nullptr,
+                                      const ImageF32* initial_cost = nullptr);
 
 }  // namespace offsite

@@ -63,8 +63,8 @@ void MakeColorWeightLut(double sigma_color, int lut_size, float* lut) {
   }
 }
 
-bool PrepareRefWindow(const GreyView& ref, int x, int y, const WindowPattern& p,
-                      const float* lut, int lut_size, float min_std, RefWindow* out) {
+bool PrepareRefWindowPortable(const GreyView& ref, int x, int y, const WindowPattern& p,
+                              const float* lut, int lut_size, float min_std, RefWindow* out) {
   const float centre = ref.data[static_cast<size_t>(y) * ref.width + x];
   float values[kMaxWindowSamples];
   double sw = 0, swr = 0, swrr = 0;
@@ -75,14 +75,15 @@ bool PrepareRefWindow(const GreyView& ref, int x, int y, const WindowPattern& p,
     const float r = ref.data[static_cast<size_t>(sy) * ref.width + sx];
     const int li = std::min(lut_size - 1, static_cast<int>(std::abs(r - centre) * lut_scale + 0.5f));
     const float w = p.spatial_weight[k] * lut[li];
-    values[k] = r;
+    const float v = r - centre;  // centred: flat windows come out exactly flat
+    values[k] = v;
     out->weight[k] = w;
     sw += w;
-    swr += w * r;
-    swrr += static_cast<double>(w) * r * r;
+    swr += static_cast<double>(w) * v;
+    swrr += static_cast<double>(w) * v * v;
   }
   if (sw <= 1e-12) return false;
-  const double mean = swr / sw;
+  const double mean = swr / sw;  // of r - centre
   const double var = std::max(0.0, swrr / sw - mean * mean);
   const double sd = std::sqrt(var);
   out->std = static_cast<float>(sd);
@@ -227,6 +228,74 @@ inline float CostFromQuadSums(__m128 sums) {
   return 1.0f - std::clamp(r[0] / std::sqrt(var), -1.0f, 1.0f);
 }
 
+// PrepareRefWindowPortable with 8 samples a step. The sums are of the values minus the
+// centre value in float lanes (the portable version sums them in double): the same
+// weights and normalisation to within float rounding.
+OFFSITE_AVX2 bool PrepareRefWindowAvx2(const GreyView& ref, int x, int y, const WindowPattern& p,
+                                       const float* lut, int lut_size, float min_std,
+                                       RefWindow* out) {
+  const float centre = ref.data[static_cast<size_t>(y) * ref.width + x];
+  const __m256 vc = _mm256_set1_ps(centre);
+  const __m256i vx = _mm256_set1_epi32(x), vy = _mm256_set1_epi32(y);
+  const __m256i xmax = _mm256_set1_epi32(ref.width - 1), ymax = _mm256_set1_epi32(ref.height - 1);
+  const __m256i zero_i = _mm256_setzero_si256(), stride = _mm256_set1_epi32(ref.width);
+  const __m256i lut_max = _mm256_set1_epi32(lut_size - 1);
+  const __m256 lut_scale = _mm256_set1_ps(static_cast<float>(lut_size - 1));
+  const __m256 half = _mm256_set1_ps(0.5f), sign = _mm256_set1_ps(-0.0f);
+  alignas(32) float values[kMaxWindowSamples];
+  alignas(32) int ii[8];
+  alignas(32) float gathered[8];
+  __m256 sw = _mm256_setzero_ps(), swv = sw, swvv = sw;
+  for (int k = 0; k < p.num_padded; k += 8) {
+    const __m256i sx = _mm256_min_epi32(
+        xmax, _mm256_max_epi32(zero_i, _mm256_add_epi32(vx, _mm256_cvttps_epi32(_mm256_load_ps(p.dx + k)))));
+    const __m256i sy = _mm256_min_epi32(
+        ymax, _mm256_max_epi32(zero_i, _mm256_add_epi32(vy, _mm256_cvttps_epi32(_mm256_load_ps(p.dy + k)))));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ii),
+                       _mm256_add_epi32(_mm256_mullo_epi32(sy, stride), sx));
+    for (int l = 0; l < 8; ++l) gathered[l] = ref.data[ii[l]];  // scalar loads beat gathers on Zen
+    const __m256 v = _mm256_sub_ps(_mm256_load_ps(gathered), vc);
+    const __m256i li = _mm256_min_epi32(
+        lut_max, _mm256_cvttps_epi32(_mm256_fmadd_ps(_mm256_andnot_ps(sign, v), lut_scale, half)));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ii), li);
+    for (int l = 0; l < 8; ++l) gathered[l] = lut[ii[l]];
+    const __m256 w = _mm256_mul_ps(_mm256_load_ps(p.spatial_weight + k), _mm256_load_ps(gathered));
+    _mm256_store_ps(values + k, v);
+    _mm256_store_ps(out->weight + k, w);
+    sw = _mm256_add_ps(sw, w);
+    const __m256 wv = _mm256_mul_ps(w, v);
+    swv = _mm256_add_ps(swv, wv);
+    swvv = _mm256_fmadd_ps(wv, v, swvv);
+  }
+  alignas(32) float a[8], b[8], c[8];
+  _mm256_store_ps(a, sw);
+  _mm256_store_ps(b, swv);
+  _mm256_store_ps(c, swvv);
+  double sum_w = 0, sum_wv = 0, sum_wvv = 0;
+  for (int l = 0; l < 8; ++l) {
+    sum_w += a[l];
+    sum_wv += b[l];
+    sum_wvv += c[l];
+  }
+  if (sum_w <= 1e-12) return false;
+  const double mean = sum_wv / sum_w;  // of v = r - centre
+  const double var = std::max(0.0, sum_wvv / sum_w - mean * mean);
+  const double sd = std::sqrt(var);
+  out->std = static_cast<float>(sd);
+  if (sd < min_std || sd <= 1e-9) return false;
+  const __m256 inv_sw = _mm256_set1_ps(static_cast<float>(1.0 / sum_w));
+  const __m256 inv_sd = _mm256_set1_ps(static_cast<float>(1.0 / sd));
+  const __m256 vmean = _mm256_set1_ps(static_cast<float>(mean));
+  for (int k = 0; k < p.num_padded; k += 8) {
+    const __m256 w = _mm256_mul_ps(_mm256_load_ps(out->weight + k), inv_sw);
+    _mm256_store_ps(out->weight + k, w);
+    _mm256_store_ps(out->weighted_ref + k,
+                    _mm256_mul_ps(_mm256_mul_ps(w, _mm256_sub_ps(_mm256_load_ps(values + k), vmean)),
+                                  inv_sd));
+  }
+  return true;
+}
+
 OFFSITE_AVX2 float WindowCostAvx2(const GreyView& src, const float* h, float x, float y,
                                   const WindowPattern& p, const RefWindow& ref) {
   __m128 sums;
@@ -254,6 +323,12 @@ const bool kHasAvx2 = DetectAvx2();
 }  // namespace
 
 bool WindowCostUsesAvx2() { return kHasAvx2; }
+
+bool PrepareRefWindow(const GreyView& ref, int x, int y, const WindowPattern& p,
+                      const float* lut, int lut_size, float min_std, RefWindow* out) {
+  return kHasAvx2 ? PrepareRefWindowAvx2(ref, x, y, p, lut, lut_size, min_std, out)
+                  : PrepareRefWindowPortable(ref, x, y, p, lut, lut_size, min_std, out);
+}
 
 void WindowCosts(const GreyView* src, const float* h, int num, float x, float y,
                  const WindowPattern& p, const RefWindow& ref, float* costs) {

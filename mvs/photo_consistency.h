@@ -50,6 +50,10 @@ std::vector<uint64_t> MakeBilinearQuads(const float* data, int width, int height
 bool PrepareRefWindow(const GreyView& ref, int x, int y, const WindowPattern& pattern,
                       const float* color_weight_lut, int lut_size, float min_std,
                       RefWindow* out);
+// The portable implementation (PrepareRefWindow uses an AVX2 one when the CPU has it).
+bool PrepareRefWindowPortable(const GreyView& ref, int x, int y, const WindowPattern& pattern,
+                              const float* color_weight_lut, int lut_size, float min_std,
+                              RefWindow* out);
 // exp(-d^2 / (2 sigma_c^2)) for d = i / (lut_size - 1), i in [0, lut_size).
 void MakeColorWeightLut(double sigma_color, int lut_size, float* lut);
 

@@ -264,6 +264,40 @@ TEST(PatchMatch, GeometricPassTakesTheSourcesPlanes) {
   EXPECT_LT(changed, kept / 100);
 }
 
+// The geometric pass given the photometric pass's costs (settled pixels not evaluated
+// again) gives exactly the maps it gives without them, with fewer evaluations.
+TEST(PatchMatch, GeometricPassWithCarriedCostsIsTheSame) {
+  const PlaneViews pv("pm_carried_costs");
+  constexpr int i = PlaneViews::kRef;
+  const StereoView ref = pv.Ref();
+  const std::vector<StereoView> src = pv.Sources();
+  PatchMatchOptions po;
+  const DepthNormalMap photo = RunPatchMatch(ref, src, pv.DepthMin(), pv.DepthMax(), po, 3);
+  std::vector<const ImageF32*> depths;
+  for (const auto& s : pv.sel.sources[i]) depths.push_back(&pv.depth[s.view]);
+  PatchMatchStats plain, carried;
+  const DepthNormalMap a = RunPatchMatchGeometric(ref, src, depths, {}, photo.depth, photo.normal,
+                                                  pv.DepthMin(), pv.DepthMax(), po, 3, &plain);
+  const DepthNormalMap b =
+      RunPatchMatchGeometric(ref, src, depths, {}, photo.depth, photo.normal, pv.DepthMin(),
+                             pv.DepthMax(), po, 3, &carried, nullptr, &photo.cost);
+  EXPECT_EQ(a.depth.data, b.depth.data);
+  EXPECT_EQ(a.normal.data, b.normal.data);
+  EXPECT_EQ(a.cost.data, b.cost.data);
+  EXPECT_EQ(plain.settled, carried.settled);
+  EXPECT_GT(carried.settled, plain.pixels / 4);
+  EXPECT_EQ(plain.textured, carried.textured);
+  EXPECT_EQ(plain.estimated, carried.estimated);
+  // One evaluation saved per settled pixel (but the few settled from a random start).
+  EXPECT_LE(carried.hypotheses + carried.settled, plain.hypotheses + plain.settled / 100);
+  EXPECT_LT(carried.hypotheses, plain.hypotheses);
+  // A cost map of another size is refused.
+  const ImageF32 small(8, 8, 1, 0.f);
+  EXPECT_THROW(RunPatchMatchGeometric(ref, src, depths, {}, photo.depth, photo.normal,
+                                      pv.DepthMin(), pv.DepthMax(), po, 3, nullptr, nullptr, &small),
+               std::exception);
+}
+
 // Sources per tile: with every tile's mask naming one source, PatchMatch (two levels) gives
 // exactly the map it gives with that source alone (every random draw is keyed by pixel, so
 // only the sources can differ); a mask naming no source, or one the pool does not have, is

@@ -1,6 +1,7 @@
 // The NCC window cost: analytic cases (an exact warp costs ~0 whatever the gain and offset
 // of the source, a wrong warp costs much more, leaving the image is invalid), the window
-// pattern, and the AVX2 kernel against the portable one.
+// pattern, and the AVX2 kernels (source window cost, reference window) against the
+// portable ones.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -132,6 +133,44 @@ TEST(WindowCost, Avx2AndPortableAgree) {
     }
   }
   EXPECT_GT(compared, 500);
+}
+
+TEST(RefWindow, Avx2AndPortableAgree) {
+  if (!WindowCostUsesAvx2()) GTEST_SKIP() << "no AVX2 on this CPU: only the portable kernel runs";
+  Images im = MakeImages();
+  // A flat patch (rejected as textureless by both) and a sharp edge (the colour weights
+  // matter there) in the corner region.
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 30; ++x) im.ref[y * im.w + x] = x < 15 ? 0.3f : 0.3f + (y < 20 ? 0.0f : 0.6f);
+  const GreyView ref{im.ref.data(), im.w, im.h, nullptr};
+  std::vector<float> lut(1024);
+  MakeColorWeightLut(0.1, 1024, lut.data());
+  Random rng(5);
+  int both = 0, neither = 0;
+  for (int n : {4, 5, 7}) {
+    const WindowPattern p = MakeWindowPattern(n, n % 2 ? 1 : 2, 3.0);
+    for (int t = 0; t < 600; ++t) {
+      // Borders included: the samples are clamped there.
+      const int x = t < 100 ? rng.UniformInt(0, 29) : rng.UniformInt(0, im.w - 1);
+      const int y = t < 100 ? rng.UniformInt(0, 29) : rng.UniformInt(0, im.h - 1);
+      RefWindow a, b;
+      const bool ok_a = PrepareRefWindow(ref, x, y, p, lut.data(), 1024, 0.004f, &a);
+      const bool ok_b = PrepareRefWindowPortable(ref, x, y, p, lut.data(), 1024, 0.004f, &b);
+      EXPECT_NEAR(a.std, b.std, 1e-5 + 1e-4 * b.std) << "x " << x << " y " << y;
+      ASSERT_EQ(ok_a, ok_b) << "x " << x << " y " << y << " std " << b.std;
+      if (!ok_a) {
+        ++neither;
+        continue;
+      }
+      ++both;
+      for (int k = 0; k < p.num_padded; ++k) {
+        EXPECT_NEAR(a.weight[k], b.weight[k], 1e-6) << k;
+        EXPECT_NEAR(a.weighted_ref[k], b.weighted_ref[k], 1e-4) << k;
+      }
+    }
+  }
+  EXPECT_GT(both, 1000);
+  EXPECT_GT(neither, 10);  // the flat patch
 }
 
 }  // namespace

@@ -237,10 +237,17 @@ TEST_F(MvsPipeline, SameOutputsWhateverTheThreadCount) {
   RunMvs(*render_, a, o, false);
   o.threads = 2;
   RunMvs(*render_, b, o, false);
-  EXPECT_EQ(ReadFileToString(a + "/fused.ply"), ReadFileToString(b + "/fused.ply"));
-  for (const char* f : {"/depth/00003.pfm", "/normal/00005.pfm", "/sparse/points3D.txt",
-                        "/stereo/depth_maps/00001.png.geometric.bin"})
-    EXPECT_EQ(ReadFileToString(a + f), ReadFileToString(b + f)) << f;
+  // More views side by side than threads: each view's work is its own, so the same bytes.
+  const std::string c = TempDir("pipeline_t2_v3");
+  o.views_in_flight = 3;
+  const MvsResult rc = RunMvs(*render_, c, o, false);
+  EXPECT_EQ(rc.views_in_flight, 3);
+  for (const std::string& other : {b, c}) {
+    EXPECT_EQ(ReadFileToString(a + "/fused.ply"), ReadFileToString(other + "/fused.ply"));
+    for (const char* f : {"/depth/00003.pfm", "/normal/00005.pfm", "/sparse/points3D.txt",
+                          "/stereo/depth_maps/00001.png.geometric.bin"})
+      EXPECT_EQ(ReadFileToString(a + f), ReadFileToString(other + f)) << other << f;
+  }
   EXPECT_EQ(ReadImageRgb8(a + "/images/00000.png").width, 160);
 }
 
