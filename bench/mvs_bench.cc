@@ -327,6 +327,10 @@ int Main(int argc, char** argv) {
     std::printf("\n%s: %d views at %dx%d, %d threads, AVX2 %s; filtered maps vs rendered depth\n",
                 render_dir.c_str(), r.num_views, r.width, r.height, r.threads,
                 r.uses_avx2 ? "yes" : "no");
+    if (r.views_in_flight > 1)
+      std::printf("(%d views side by side: an image's wall and CPU seconds overlap the others'; "
+                  "the stage totals below are the throughput)\n",
+                  r.views_in_flight);
     PrintHeader();
     std::vector<double> wall, cpu;
     for (const auto& im : r.images) {

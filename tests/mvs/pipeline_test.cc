@@ -208,6 +208,8 @@ TEST_F(MvsPipeline, OutputsAndColmapWorkspace) {
     EXPECT_FALSE(FileExists(out + "/stereo/depth_maps/" + line + ".photometric.bin"));
   }
   EXPECT_EQ(names, 8);
+  // The photometric costs the geometric pass started from are gone with those maps.
+  EXPECT_FALSE(FileExists(out + "/stereo/cost_maps"));
   const std::string pm_cfg = ReadFileToString(out + "/stereo/patch-match.cfg");
   EXPECT_EQ(std::count(pm_cfg.begin(), pm_cfg.end(), '\n'), 16);
 }
