@@ -215,8 +215,9 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   spdlog::info("mvs: {} views at {}x{}, depth range from {}, {} without sources", n,
                d.camera.width, d.camera.height, sel.depth_range_source, sel.views_without_sources);
 
-  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps", "stereo/cost_maps"})
+  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps"})
     MakeDirectories(out_dir + "/" + sub);
+  if (o.patch_match.geometric_iterations > 0) MakeDirectories(out_dir + "/stereo/cost_maps");
   const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
   const size_t cache_bytes = static_cast<size_t>(o.cache_mb) << 20;
   LruCache<ViewData> images(
