@@ -499,18 +499,32 @@ class LevelSolver {
   void InitFrom(const ImageF32& depth, const ImageF32& normal, LevelState* st,
                 std::atomic<size_t>* counter, std::atomic<size_t>* textured) const {
     ForEachPixel(*st, counter, textured, [&](int x, int y, RefWindow& rw, size_t& evals) {
-      const size_t i = st->Index(x, y);
-      float n[3] = {normal.At(x, y, 0), normal.At(x, y, 1), normal.At(x, y, 2)};
-      float d = depth.At(x, y);
-      float r[3];
-      cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
-      if (!(d >= dmin_ && d <= dmax_) || !(n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f)) {
-        Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
-        RandomNormal(x, y, &rng, n);
-        d = RandomDepth(&rng);
-      }
+      float d, n[3];
+      StartPlane(depth, normal, x, y, st->Index(x, y), &d, n);
       Start(x, y, d, n, &rw, st, &evals);
     });
+  }
+
+  // The start plane at (x, y) from a given map: its own (true) where it has a depth in range
+  // and a normal facing the camera, else a random one keyed by pixel index i (false).
+  bool StartPlane(const ImageF32& depth, const ImageF32& normal, int x, int y, size_t i,
+                  float* d, float n[3]) const {
+    for (int c = 0; c < 3; ++c) n[c] = normal.At(x, y, c);
+    *d = depth.At(x, y);
+    float r[3];
+    cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
+    if (*d >= dmin_ && *d <= dmax_ && n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f) return true;
+    Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
+    RandomNormal(x, y, &rng, n);
+    *d = RandomDepth(&rng);
+    return false;
+  }
+
+  // Whether plane depth d at (x, y) with photometric cost `photo` is settled: valid
+  // (photo <= max_cost) and agreeing with at least geometric_settled_views sources' maps.
+  bool Settles(int x, int y, float d, float photo) const {
+    return photo <= static_cast<float>(o_.max_cost) &&
+           AgreeingSources(x, y, d) >= o_.geometric_settled_views;
   }
 
   // InitFrom and MarkSettled at once, for a start map whose photometric costs are known
@@ -524,34 +538,24 @@ class LevelSolver {
                           LevelState* st, std::atomic<size_t>* counter,
                           std::atomic<size_t>* textured) const {
     std::atomic<size_t> settled{0};
-    const float max_cost = static_cast<float>(o_.max_cost);
     tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
       RefWindow rw;
       size_t evals = 0, carried = 0, count = 0;
       for (int y = rows.begin(); y < rows.end(); ++y)
         for (int x = 0; x < st->width; ++x) {
           const size_t i = st->Index(x, y);
-          float n[3] = {normal.At(x, y, 0), normal.At(x, y, 1), normal.At(x, y, 2)};
-          float d = depth.At(x, y);
-          float r[3];
-          cam_.Ray(static_cast<float>(x), static_cast<float>(y), r);
-          const bool valid = d >= dmin_ && d <= dmax_ && n[0] * r[0] + n[1] * r[1] + n[2] < -1e-3f;
+          float d, n[3];
+          const bool own = StartPlane(depth, normal, x, y, i, &d, n);
           const float c = cost.At(x, y);
-          if (valid && c <= max_cost && AgreeingSources(x, y, d) >= o_.geometric_settled_views) {
+          if (own && Settles(x, y, d, c)) {
             st->Set(i, d, n, c, c);
             st->skip[i] = 1;
             ++carried;  // textured: the photometric pass estimated it
             ++count;
             continue;
           }
-          if (!valid) {
-            Random rng(Random::Derive(o_.seed ^ 0x6E0, i));
-            RandomNormal(x, y, &rng, n);
-            d = RandomDepth(&rng);
-          }
           Start(x, y, d, n, &rw, st, &evals);
-          if (st->photo[i] <= max_cost &&
-              AgreeingSources(x, y, st->d[i]) >= o_.geometric_settled_views) {
+          if (Settles(x, y, st->d[i], st->photo[i])) {
             st->skip[i] = 1;
             ++count;
           }
@@ -581,14 +585,12 @@ class LevelSolver {
   // as they are (they still propagate to their neighbours).
   size_t MarkSettled(LevelState* st) const {
     std::atomic<size_t> settled{0};
-    const float max_cost = static_cast<float>(o_.max_cost);
     tbb::parallel_for(tbb::blocked_range<int>(0, st->height, 4), [&](const tbb::blocked_range<int>& rows) {
       size_t count = 0;
       for (int y = rows.begin(); y < rows.end(); ++y)
         for (int x = 0; x < st->width; ++x) {
           const size_t i = st->Index(x, y);
-          if (st->photo[i] <= max_cost &&
-              AgreeingSources(x, y, st->d[i]) >= o_.geometric_settled_views) {
+          if (Settles(x, y, st->d[i], st->photo[i])) {
             st->skip[i] = 1;
             ++count;
           }
