@@ -113,7 +113,13 @@ int main(int argc, char** argv) {
     Renderer renderer(ro);
     renderer.SetMesh(scene.mesh);
     RenderedImage im;
-    renderer.Render(cam, views[0].WorldFromCam(), &im);  // warm-up: shader JIT, buffers
+    // Warm-up: buffers, and llvmpipe's machine code of every program these views use (the
+    // renderer compiles a program per noise octave count at its first draw); a plan's
+    // hundreds of views pay that once.
+    const auto t_warm = Clock::now();
+    for (const View& v : views) renderer.Render(cam, v.WorldFromCam(), &im);
+    std::printf("%s warm-up (first render of each view): %.3f s per view\n", size.c_str(),
+                Since(t_warm) / views.size());
     std::vector<double> render_s, readback_s, png_s, depth_s, total_s, render_cpu_s;
     double png_bytes = 0;
     std::string png;  // storage reused, as the dataset writer does

@@ -1,5 +1,6 @@
 #include "render/png_writer.h"
 
+#include <immintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <zlib.h>
@@ -13,6 +14,73 @@
 #include "core/error.h"
 
 namespace offsite {
+
+namespace {
+
+constexpr uint32_t kAdlerMod = 65521;
+
+uint32_t Adler32Portable(uint32_t adler, const uint8_t* p, size_t n) {
+  uint64_t a = adler & 0xffff, b = adler >> 16;
+  while (n > 0) {
+    const size_t m = std::min<size_t>(n, 4096);
+    for (size_t i = 0; i < m; ++i) {
+      a += p[i];
+      b += a;
+    }
+    a %= kAdlerMod;
+    b %= kAdlerMod;
+    p += m;
+    n -= m;
+  }
+  return static_cast<uint32_t>(b << 16 | a);
+}
+
+// The sum of 8 unsigned 32-bit lanes.
+__attribute__((target("avx2"))) uint64_t HorizontalSum(__m256i v) {
+  alignas(32) uint32_t lanes[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), v);
+  uint64_t s = 0;
+  for (uint32_t l : lanes) s += l;
+  return s;
+}
+
+// 32 bytes a step: the byte sums (sad) give a, the bytes weighted 32..1 (maddubs, madd) and
+// 32 times the running sum at each step's start give b. Chunks of at most 128 steps keep
+// every lane far from overflow before the sums are reduced modulo 65521.
+__attribute__((target("avx2"))) uint32_t Adler32Avx2(uint32_t adler, const uint8_t* p,
+                                                      size_t n) {
+  uint64_t a = adler & 0xffff, b = adler >> 16;
+  const __m256i weights = _mm256_setr_epi8(32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20,
+                                           19, 18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6,
+                                           5, 4, 3, 2, 1);
+  const __m256i ones = _mm256_set1_epi16(1);
+  const __m256i zero = _mm256_setzero_si256();
+  while (n >= 32) {
+    const size_t steps = std::min<size_t>(n / 32, 128);
+    __m256i sum = zero, prefix = zero, weighted = zero;
+    for (size_t k = 0; k < steps; ++k) {
+      const __m256i d = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * k));
+      prefix = _mm256_add_epi32(prefix, sum);
+      sum = _mm256_add_epi32(sum, _mm256_sad_epu8(d, zero));
+      weighted = _mm256_add_epi32(weighted, _mm256_madd_epi16(_mm256_maddubs_epi16(d, weights), ones));
+    }
+    const uint64_t chunk = 32 * steps;
+    b += chunk * a + 32 * HorizontalSum(prefix) + HorizontalSum(weighted);
+    a += HorizontalSum(sum);
+    a %= kAdlerMod;
+    b %= kAdlerMod;
+    p += chunk;
+    n -= chunk;
+  }
+  return Adler32Portable(static_cast<uint32_t>(b << 16 | a), p, n);
+}
+
+}  // namespace
+
+uint32_t Adler32(uint32_t adler, const uint8_t* data, size_t n) {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2 ? Adler32Avx2(adler, data, n) : Adler32Portable(adler, data, n);
+}
 
 bool PngOptions::Check() const {
   return compression_level >= 0 && compression_level <= 9 && strip_rows >= 1 &&
@@ -153,6 +221,7 @@ struct FastStrip {
   size_t deflated_bytes = 0;  // the block, its end and (but for the last strip) the sync flush
 };
 
+constexpr int kMaxLiteralBits = 14;
 constexpr int kClOrder[19] = {16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15};
 
 // Sweep 1: frequencies, Adler-32, codes and exact size of strip `st` of `image`.
@@ -173,7 +242,7 @@ void PlanStrip(const ImageRgb8& image, bool final, std::vector<uint8_t>* row_buf
       ++h[3][f[i + 3]];
     }
     for (; i < n; ++i) ++h[0][f[i]];
-    adler = adler32(adler, f, static_cast<uInt>(n));
+    adler = Adler32(static_cast<uint32_t>(adler), f, n);
   }
   st->adler = adler;
   st->raw_bytes = (row_bytes + 1) * static_cast<size_t>(st->y1 - st->y0);
@@ -181,7 +250,7 @@ void PlanStrip(const ImageRgb8& image, bool final, std::vector<uint8_t>* row_buf
   for (int v = 0; v < 256; ++v)
     freq[v] = static_cast<uint64_t>(h[0][v]) + h[1][v] + h[2][v] + h[3][v];
   freq[256] = 1;  // end of block
-  st->lit_len = CodeLengths(freq, 15);
+  st->lit_len = CodeLengths(freq, kMaxLiteralBits);
   st->lit_code = CanonicalCodes(st->lit_len);
   std::vector<uint64_t> cl_freq(19, 0);
   for (int l : st->lit_len) ++cl_freq[l];
@@ -199,6 +268,9 @@ void PlanStrip(const ImageRgb8& image, bool final, std::vector<uint8_t>* row_buf
 }
 
 // Least-significant-first bits into memory; `out` needs 8 bytes of slack past the end.
+// Literal codes are at most kMaxLiteralBits (14, not DEFLATE's 15) long so that four fit in
+// one 64-bit store beside the up to 7 bits left over (a shorter limit costs nothing
+// measurable in size: image bytes have codes of 4 to 10 bits).
 class FastBitWriter {
  public:
   explicit FastBitWriter(uint8_t* out) : p_(out) {}
@@ -207,12 +279,16 @@ class FastBitWriter {
     count_ += n;
     Flush();
   }
-  // Two codes of at most 15 bits each, one store.
-  void Put2(uint32_t a, int na, uint32_t b, int nb) {
+  // Four codes of at most kMaxLiteralBits each, one store.
+  void Put4(uint32_t a, int na, uint32_t b, int nb, uint32_t c, int nc, uint32_t d, int nd) {
     acc_ |= static_cast<uint64_t>(a) << count_;
     count_ += na;
     acc_ |= static_cast<uint64_t>(b) << count_;
     count_ += nb;
+    acc_ |= static_cast<uint64_t>(c) << count_;
+    count_ += nc;
+    acc_ |= static_cast<uint64_t>(d) << count_;
+    count_ += nd;
     Flush();
   }
   // Pads to a byte boundary; returns the end of the written bytes.
@@ -265,7 +341,9 @@ void WriteStrip(const ImageRgb8& image, const FastStrip& st, bool final,
     SubFilterRow(image.At(0, y), row_bytes, f);
     const size_t n = row_bytes + 1;
     size_t i = 0;
-    for (; i + 2 <= n; i += 2) w.Put2(code[f[i]], nbits[f[i]], code[f[i + 1]], nbits[f[i + 1]]);
+    for (; i + 4 <= n; i += 4)
+      w.Put4(code[f[i]], nbits[f[i]], code[f[i + 1]], nbits[f[i + 1]], code[f[i + 2]],
+             nbits[f[i + 2]], code[f[i + 3]], nbits[f[i + 3]]);
     for (; i < n; ++i) w.Put(code[f[i]], nbits[f[i]]);
   }
   w.Put(st.lit_code[256], st.lit_len[256]);

@@ -3,6 +3,8 @@
 // image encodes on every core. Output is a standard 8-bit RGB PNG any reader opens.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "core/image.h"
@@ -19,6 +21,10 @@ struct PngOptions {
   int strip_rows = 128;           // rows per parallel strip (>= 1)
   bool Check() const;
 };
+
+// zlib's Adler-32 checksum of n bytes continued from `adler` (1 to start): AVX2 where the
+// CPU has it (about ten times zlib's speed), else plain.
+uint32_t Adler32(uint32_t adler, const uint8_t* data, size_t n);
 
 // The PNG file bytes of `image`.
 std::string EncodePng(const ImageRgb8& image, const PngOptions& options = PngOptions());

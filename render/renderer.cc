@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <tuple>
 
@@ -454,7 +455,12 @@ void main() {
 // Each triangle's cell of a square grid over the mesh's horizontal extent (at most
 // kCellsPerSide a side), by its centroid: the draw batches, ordered nearest first for each
 // view so that the depth test rejects most hidden fragments before they are shaded.
-constexpr int kCellsPerSide = 20;
+constexpr int kCellsPerSide = 40;
+
+// The most octaves of the world texture's noise a program evaluates (WtFbm's kWtFbmMaxOctaves;
+// 4 m down to the finest 3 mm is 8, whatever the texture_scale): the bound of programs that
+// do not draw the world texture.
+constexpr int kMaxFbmOctaves = 16;
 std::vector<int> SpatialCells(const TriangleMesh& mesh, const Eigen::AlignedBox3d& bounds) {
   std::vector<int> cell(mesh.num_triangles(), 0);
   if (bounds.isEmpty()) return cell;
@@ -490,8 +496,8 @@ struct Renderer::Impl {
   OsmesaContext context;
   const GlFunctions& gl;
   // Colour programs by variant: bit 0 image texture, bit 1 world texture, bit 2 lighting,
-  // bits 3-4 the face kind. Variants are compiled, not branched on uniforms or flat inputs:
-  // llvmpipe pays for untaken branches.
+  // bits 3-4 the face kind, bits 5-9 the noise octaves. Variants are compiled, not branched on
+  // uniforms or flat inputs: llvmpipe pays for untaken branches.
   std::map<int, GLuint> color_programs;
   GLuint depth_program = 0, point_program = 0, line_program = 0;
   GLuint mesh_vao = 0, mesh_vbo = 0;
@@ -500,6 +506,7 @@ struct Renderer::Impl {
     GLsizei count = 0;
     GLuint texture = 0;  // 0: no image texture
     int kind = 0;        // the world texture's pattern (WorldTextureKind) of its faces
+    float coarsest_m = 0;  // the largest coarsest noise wavelength of its faces (world texture)
     Eigen::AlignedBox3d box;  // of the batch's triangles
   };
   std::vector<Batch> batches;
@@ -551,9 +558,13 @@ struct Renderer::Impl {
     return s;
   }
 
+  // `fbm_octaves`: the world texture's kWtFbmMaxOctaves (see WtFbm) in this program.
   GLuint Link(const char* name, const std::string& vs, const std::string& fs,
-              const std::string& gs = "", const std::string& defines = "") {
-    const std::string head = std::string("#version 450 core\n") + defines + kCameraGlsl;
+              const std::string& gs = "", const std::string& defines = "",
+              int fbm_octaves = kMaxFbmOctaves) {
+    const std::string head = std::string("#version 450 core\n") + defines +
+                             fmt::format("const int kWtFbmMaxOctaves = {};\nconst bool kWtFbmBreak = {};\n", fbm_octaves, fbm_octaves == kMaxFbmOctaves ? "true" : "false") +
+                             kCameraGlsl;
     const std::string texture = WorldTextureGlsl();
     GLuint p = gl.CreateProgram();
     std::vector<GLuint> shaders = {Compile(GL_VERTEX_SHADER, head + texture + "\n" + vs, name),
@@ -583,15 +594,22 @@ struct Renderer::Impl {
         image_texture ? 1 : 0, world_texture ? 1 : 0, lighting ? 1 : 0, kind);
   }
 
-  // The face kind only matters to the world texture: other variants share kind 0.
-  GLuint ColorProgram(bool image_texture, bool world_texture, bool lighting, int kind) {
-    if (image_texture || !world_texture) kind = 0;
-    const int key =
-        (image_texture ? 1 : 0) | (world_texture ? 2 : 0) | (lighting ? 4 : 0) | (kind << 3);
+  // The face kind and the octave count only matter to the world texture: other variants
+  // share kind 0 and the most octaves. Compiled when first asked for (llvmpipe compiles a
+  // program's machine code at its first draw, a few tens of milliseconds).
+  GLuint ColorProgram(bool image_texture, bool world_texture, bool lighting, int kind,
+                      int fbm_octaves = kMaxFbmOctaves) {
+    if (image_texture || !world_texture) {
+      kind = 0;
+      fbm_octaves = kMaxFbmOctaves;
+    }
+    fbm_octaves = std::clamp(fbm_octaves, 0, kMaxFbmOctaves);
+    const int key = (image_texture ? 1 : 0) | (world_texture ? 2 : 0) | (lighting ? 4 : 0) |
+                    (kind << 3) | (fbm_octaves << 5);
     auto it = color_programs.find(key);
     if (it != color_programs.end()) return it->second;
     const GLuint p = Link("mesh colour", kMeshVs, kMeshColorFs, "",
-                          MeshDefines(image_texture, world_texture, lighting, kind));
+                          MeshDefines(image_texture, world_texture, lighting, kind), fbm_octaves);
     gl.UseProgram(p);
     gl.Uniform1i(gl.GetUniformLocation(p, "u_texture"), 0);
     color_programs[key] = p;
@@ -846,6 +864,10 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     b.count = static_cast<GLsizei>((e - k) * 3);
     b.texture = tri_texture[order[k]] >= 0 ? m.textures[tri_texture[order[k]]] : 0;
     b.kind = tri_kind[order[k]];
+    for (size_t i = k; i < e; ++i)
+      b.coarsest_m = std::max(b.coarsest_m, WorldTextureCoarsestM(face_normal(order[i]),
+                                                                  face_label(order[i]),
+                                                                  face_building(order[i])));
     m.batches.push_back(b);
     k = e;
   }
@@ -1030,12 +1052,29 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       // rejects most hidden fragments before the costly colour shader runs; a second
       // rasterisation of every triangle for the pre-pass cost more than the few fragments
       // still shaded twice.
-      // Each program's uniforms once; the batches then only switch programs.
+      // Each program's uniforms once; the batches then only switch programs. A world-textured
+      // batch's program has the most noise octaves any of its pixels can need: from the
+      // smallest footprint, at the box's corner nearest the image plane (camera z is linear,
+      // so its minimum over the box is at a corner; nothing is drawn nearer than near_m).
       std::vector<GLuint> programs(m.batches.size()), set_up;
+      const double inv_focal_px = 1.0 / std::sqrt(camera.fx * camera.fy);
+      const TextureParams texture_params{static_cast<float>(options_.texture_scale),
+                                         static_cast<float>(options_.texture_contrast)};
       for (size_t i = 0; i < m.batches.size(); ++i) {
         const Impl::Batch& b = m.batches[i];
-        const GLuint program =
-            m.ColorProgram(b.texture != 0, options_.world_texture, options_.lighting, b.kind);
+        int octaves = kMaxFbmOctaves;
+        if (b.texture == 0 && options_.world_texture && !b.box.isEmpty()) {
+          double z_min = std::numeric_limits<double>::infinity();
+          for (int c = 0; c < 8; ++c)
+            z_min = std::min(z_min, (cam_from_world *
+                                     b.box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)))
+                                        .z());
+          octaves = WorldTextureOctaves(
+              b.coarsest_m, static_cast<float>(std::max(z_min, near_m) * inv_focal_px),
+              texture_params);
+        }
+        const GLuint program = m.ColorProgram(b.texture != 0, options_.world_texture,
+                                              options_.lighting, b.kind, octaves);
         programs[i] = program;
         if (std::find(set_up.begin(), set_up.end(), program) == set_up.end()) {
           set_up.push_back(program);
@@ -1047,7 +1086,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
           gl.Uniform1f(gl.GetUniformLocation(program, "u_ambient"),
                        static_cast<float>(options_.ambient_intensity));
           gl.Uniform1f(gl.GetUniformLocation(program, "u_inv_focal_px"),
-                       static_cast<float>(1.0 / std::sqrt(camera.fx * camera.fy)));
+                       static_cast<float>(inv_focal_px));
           gl.Uniform1f(gl.GetUniformLocation(program, "u_texture_scale"),
                        static_cast<float>(options_.texture_scale));
           gl.Uniform1f(gl.GetUniformLocation(program, "u_texture_contrast"),

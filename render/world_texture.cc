@@ -1,5 +1,6 @@
 #include "render/world_texture.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/camera.h"
@@ -7,6 +8,8 @@
 
 namespace offsite {
 namespace glsl {
+constexpr int kWtFbmMaxOctaves = 16;  // the CPU's loop stops by its break (see WtFbm)
+constexpr bool kWtFbmBreak = true;
 #define OFFSITE_SHARED_SOURCE(...) __VA_ARGS__
 #include "render/world_texture_shared.inc"
 #undef OFFSITE_SHARED_SOURCE
@@ -35,6 +38,17 @@ Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector
 
 int WorldTextureKind(const Eigen::Vector3f& n, SurfaceLabel label, int building_id) {
   return glsl::WtFaceOf(ToGlsl(n), static_cast<int>(label), building_id).kind;
+}
+
+float WorldTextureCoarsestM(const Eigen::Vector3f& n, SurfaceLabel label, int building_id) {
+  return glsl::WtFaceOf(ToGlsl(n), static_cast<int>(label), building_id).noise.x;
+}
+
+int WorldTextureOctaves(float coarsest_m, float min_footprint_m, const TextureParams& params) {
+  // As WtFaceAlbedo scales the footprint; 1% smaller for the rounding of the shader's own
+  // footprint, which can only add an octave that fades to nothing.
+  const float fp = std::max(min_footprint_m / params.scale, 1e-5f) * 0.99f;
+  return glsl::WtFbmOctaves(coarsest_m, glsl::kWtFinestM, fp);
 }
 
 Eigen::Vector3f DefaultAlbedo(SurfaceLabel label) {

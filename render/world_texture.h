@@ -27,6 +27,14 @@ Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector
 // building id: 0 plain, 1 brick, 2 roof tiles (the renderer draws each with its own program).
 int WorldTextureKind(const Eigen::Vector3f& n, SurfaceLabel label, int building_id);
 
+// The coarsest wavelength (m) of the world texture's noise on such a face.
+float WorldTextureCoarsestM(const Eigen::Vector3f& n, SurfaceLabel label, int building_id);
+
+// The most noise octaves any pixel of a face with that coarsest wavelength evaluates when no
+// pixel's footprint on the surface is below min_footprint_m (metres per pixel; finer octaves
+// have faded out). The renderer compiles its fragment shaders with this many.
+int WorldTextureOctaves(float coarsest_m, float min_footprint_m, const TextureParams& params);
+
 // Base albedo by label for meshes that carry no colour (linear RGB).
 Eigen::Vector3f DefaultAlbedo(SurfaceLabel label);
 

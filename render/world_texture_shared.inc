@@ -76,11 +76,34 @@ float WtFbmNorm(float coarsest_m, float finest_m, float gain) {
   return sqrt(max(total_sq, 1e-12f));
 }
 
+// The number of octaves WtFbm evaluates for these wavelengths at this footprint: those
+// coarser than finest_m that have not faded out (the same float arithmetic as WtFbm's test).
+int WtFbmOctaves(float coarsest_m, float finest_m, float footprint_m) {
+  float wl = coarsest_m;
+  float fade = 0.5f / footprint_m;
+  int n = 0;
+  for (int i = 0; i < 16; ++i) {
+    if (wl < finest_m || clamp(wl * fade - 1.0f, 0.0f, 1.0f) <= 0.0f) break;
+    n += 1;
+    wl *= 1.0f / kWtLacunarity;
+  }
+  return n;
+}
+
 // Octaves of value noise with wavelengths from coarsest_m shrinking by kWtLacunarity down to
 // finest_m, each octave's amplitude `gain` times the previous one. An octave fades out
 // between four and two pixel footprints; finer ones are not evaluated. Divided by `norm`,
 // WtFbmNorm of the same octaves (so fading only removes detail, as a mip-map does):
 // standard deviation about 0.17 with every octave present; mean 0.
+//
+// At most kWtFbmMaxOctaves octaves; kWtFbmBreak: whether the loop stops at the first faded-
+// out octave. Both are constants of the includer. The CPU twin: 16 and true. A fragment
+// shader: the fewest octaves any pixel of its draw batch can need in the current view (the
+// Renderer works that out from the batch's point nearest the camera, with WtFbmOctaves) and
+// false, so that the loop has a constant trip count and no data-dependent exit and is
+// unrolled: llvmpipe runs the loop with the exit about a fifth slower per octave, and an
+// unrolled octave costs every pixel, so the bound must be tight. A faded-out octave adds
+// exactly 0 (w = 0), so both give the same sum.
 float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, float norm,
             float footprint_m, int seed) {
   float sum = 0.0f;
@@ -89,9 +112,12 @@ float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, fl
   float freq = 1.0f / coarsest_m;
   float fade = 0.5f / footprint_m;
   uint seed_hash = uint(seed) * 0xcb1ab31fu;  // octave i: uint(seed + 101 i) * 0xcb1ab31fu
-  for (int i = 0; i < 16; ++i) {
+  for (int i = 0; i < kWtFbmMaxOctaves; ++i) {
     float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
-    if (wl < finest_m || w <= 0.0f) break;
+    if (wl < finest_m || w <= 0.0f) {
+      if (kWtFbmBreak) break;
+      w = 0.0f;
+    }
     sum += amp * w * (WtValueNoiseRaw(px * freq, py * freq, seed_hash) - 8388608.0f);
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;

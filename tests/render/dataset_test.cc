@@ -2,7 +2,9 @@
 // an interrupted render resumes without redoing finished images; output is deterministic;
 // the fast PNG writer produces files any decoder reads back exactly.
 #include <gtest/gtest.h>
+#include <zlib.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -247,10 +249,50 @@ TEST(PngWriter, DecodersReadItBackExactly) {
     WritePng(dir + fmt::format("/flat{}.png", v), flat);
     EXPECT_EQ(ReadImageRgb8(dir + fmt::format("/flat{}.png", v)).data, flat.data);
   }
+  // Byte frequencies in the Fibonacci sequence: an unlimited Huffman code would be 24 bits
+  // deep, so the coder must limit its code lengths (to 14 bits) and still be decodable.
+  {
+    std::vector<uint8_t> symbols;
+    uint64_t f0 = 1, f1 = 1;
+    for (int v = 0; v < 25; ++v) {
+      symbols.insert(symbols.end(), f0, static_cast<uint8_t>(v));
+      const uint64_t next = f0 + f1;
+      f0 = f1;
+      f1 = next;
+    }
+    std::shuffle(symbols.begin(), symbols.end(), rng);
+    const int width = 400;
+    ImageRgb8 deep(width, static_cast<int>(symbols.size() / (3 * width)));
+    size_t k = 0;
+    for (int y = 0; y < deep.height; ++y)  // so that the Sub filter yields the symbols
+      for (int i = 0; i < 3 * width; ++i, ++k)
+        deep.data[static_cast<size_t>(y) * 3 * width + i] = static_cast<uint8_t>(
+            symbols[k] + (i >= 3 ? deep.data[static_cast<size_t>(y) * 3 * width + i - 3] : 0));
+    WritePng(dir + "/deep.png", deep);
+    EXPECT_EQ(ReadImageRgb8(dir + "/deep.png").data, deep.data);
+  }
   PngOptions bad;
   bad.compression_level = 12;
   EXPECT_THROW(EncodePng(ImageRgb8(4, 4), bad), Error);
   EXPECT_THROW(EncodePng(ImageRgb8(), PngOptions()), Error);
+}
+
+TEST(PngWriter, Adler32IsZlibs) {
+  std::mt19937 rng(3);
+  std::vector<uint8_t> data(3 << 20);
+  for (auto& b : data) b = static_cast<uint8_t>(rng());
+  // Lengths around the 32-byte steps and the 4096-byte chunks, from several start values;
+  // all-0xff bytes are the largest sums.
+  for (size_t n : {size_t{0}, size_t{1}, size_t{31}, size_t{32}, size_t{33}, size_t{4095},
+                   size_t{4096}, size_t{4097}, size_t{5553}, size_t{100000}, data.size()}) {
+    for (uint32_t start : {1u, 0x12345678u % 65521u * 65537u, 0xfff0fff0u}) {
+      const uint32_t want = static_cast<uint32_t>(adler32(start, data.data(), static_cast<uInt>(n)));
+      EXPECT_EQ(Adler32(start, data.data(), n), want) << n << " from " << start;
+    }
+  }
+  std::vector<uint8_t> ones(1 << 20, 0xff);
+  EXPECT_EQ(Adler32(1, ones.data(), ones.size()),
+            static_cast<uint32_t>(adler32(1, ones.data(), static_cast<uInt>(ones.size()))));
 }
 
 }  // namespace

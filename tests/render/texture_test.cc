@@ -18,16 +18,16 @@
 namespace offsite {
 namespace {
 
-// A 80 x 80 m square plane through `centre` with unit normal `n` (counter-clockwise seen
-// from the side n points to).
+// A square plane of side `side_m` through `centre` with unit normal `n` (counter-clockwise
+// seen from the side n points to).
 TriangleMesh Plane(const Eigen::Vector3d& centre, const Eigen::Vector3d& n, SurfaceLabel label,
-                   int building) {
+                   int building, double side_m = 80) {
   Eigen::Vector3d t = std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ().cross(n)
                                             : Eigen::Vector3d::UnitX();
   t = (t - n * n.dot(t)).normalized();
   const Eigen::Vector3d b = n.cross(t);
-  t *= 40;
-  const Eigen::Vector3d bb = b * 40;
+  t *= side_m / 2;
+  const Eigen::Vector3d bb = b * (side_m / 2);
   TriangleMesh m;
   AddQuad(&m, (centre - t - bb).cast<float>(), (centre + t - bb).cast<float>(),
           (centre + t + bb).cast<float>(), (centre - t + bb).cast<float>(), label, building);
@@ -45,6 +45,54 @@ struct Case {
   const char* what;
   double side = 1;  // -1: seen from behind (the shader turns the normal to the camera)
 };
+
+struct TwinComparison {
+  int checked = 0, off_by_more_than_2 = 0, worst = 0;
+};
+
+// Compares a grid of pixels of `im` (the plane of case c through `centre`, seen from `pose`)
+// with the CPU twin's colour of the surface point each pixel centre sees; depth too.
+TwinComparison CompareWithTwin(const RenderedImage& im, const PinholeCamera& cam,
+                               const Eigen::Isometry3d& pose, const Eigen::Vector3d& centre,
+                               const Case& c, const RenderOptions& ro, int step = 23,
+                               double twin_footprint_scale = 1) {
+  const Eigen::Vector3d n = c.normal.normalized();
+  const Eigen::Vector3d eye = pose.translation();
+  const Eigen::Vector3f sun = SunDirection(ro.sun_azimuth_deg, ro.sun_elevation_deg);
+  TextureParams params;
+  params.scale = static_cast<float>(ro.texture_scale);
+  params.contrast = static_cast<float>(ro.texture_contrast);
+  TwinComparison out;
+  for (int y = 5; y < cam.height; y += step) {
+    for (int x = 7; x < cam.width; x += step + 6) {
+      const Eigen::Vector3d ray = pose.linear() * cam.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5));
+      const double t = n.dot(centre - eye) / n.dot(ray);
+      EXPECT_GT(t, 0) << c.what;
+      if (!(t > 0) || !(im.depth.At(x, y) > 0)) continue;  // off the plane
+      const Eigen::Vector3d p = eye + t * ray;  // ray has camera z = 1: t is the depth
+      EXPECT_NEAR(im.depth.At(x, y), t, 1e-4 * t) << c.what;
+      const Eigen::Vector3d to_cam = eye - p;
+      const Eigen::Vector3d nn = n.dot(to_cam) < 0 ? -n : n;
+      const double cos_inc = std::abs(nn.dot(to_cam)) / to_cam.norm();
+      const float footprint =
+          static_cast<float>(twin_footprint_scale * t / std::sqrt(cam.fx * cam.fy) /
+                             std::max(cos_inc, 0.25));
+      const Eigen::Vector3f albedo =
+          WorldTextureAlbedo(p.cast<float>(), nn.cast<float>(), c.label, c.building,
+                             DefaultAlbedo(c.label), footprint, params);
+      const Eigen::Vector3f rgb = EncodeColor(
+          ShadeDiffuse(albedo, nn.cast<float>(), sun, static_cast<float>(ro.sun_intensity),
+                       static_cast<float>(ro.ambient_intensity)));
+      for (int k = 0; k < 3; ++k) {
+        const int d = std::abs(static_cast<int>(im.color.At(x, y)[k]) - ToByte(rgb[k]));
+        out.worst = std::max(out.worst, d);
+        if (d > 2) ++out.off_by_more_than_2;
+      }
+      ++out.checked;
+    }
+  }
+  return out;
+}
 
 TEST(WorldTexture, ShaderMatchesCpuTwin) {
   CameraOptions co;
@@ -71,10 +119,6 @@ TEST(WorldTexture, ShaderMatchesCpuTwin) {
     ro.texture_scale = 0.7;
     ro.texture_contrast = 1.3;
     Renderer renderer(ro);
-    const Eigen::Vector3f sun = SunDirection(ro.sun_azimuth_deg, ro.sun_elevation_deg);
-    TextureParams params;
-    params.scale = static_cast<float>(ro.texture_scale);
-    params.contrast = static_cast<float>(ro.texture_contrast);
     for (const Case& c : cases) {
       const Eigen::Vector3d n = c.normal.normalized();
       renderer.SetMesh(Plane(centre, n, c.label, c.building));
@@ -84,39 +128,52 @@ TEST(WorldTexture, ShaderMatchesCpuTwin) {
       YawPitchFromDirection(centre - eye, &yaw, &pitch);
       const Eigen::Isometry3d pose = WorldFromCam(eye, yaw, pitch);
       const RenderedImage im = renderer.Render(cam, pose);
-      int checked = 0, off_by_more_than_2 = 0, worst = 0;
-      for (int y = 5; y < cam.height; y += 23) {
-        for (int x = 7; x < cam.width; x += 29) {
-          const Eigen::Vector3d ray = pose.linear() * cam.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5));
-          const double t = n.dot(centre - eye) / n.dot(ray);
-          ASSERT_GT(t, 0) << c.what;
-          const Eigen::Vector3d p = eye + t * ray;  // ray has camera z = 1: t is the depth
-          EXPECT_NEAR(im.depth.At(x, y), t, 1e-4 * t) << c.what;
-          const Eigen::Vector3d to_cam = eye - p;
-          const Eigen::Vector3d nn = n.dot(to_cam) < 0 ? -n : n;
-          const double cos_inc = std::abs(nn.dot(to_cam)) / to_cam.norm();
-          const float footprint =
-              static_cast<float>(t / std::sqrt(cam.fx * cam.fy) / std::max(cos_inc, 0.25));
-          const Eigen::Vector3f albedo =
-              WorldTextureAlbedo(p.cast<float>(), nn.cast<float>(), c.label, c.building,
-                                 DefaultAlbedo(c.label), footprint, params);
-          const Eigen::Vector3f rgb = EncodeColor(
-              ShadeDiffuse(albedo, nn.cast<float>(), sun, static_cast<float>(ro.sun_intensity),
-                           static_cast<float>(ro.ambient_intensity)));
-          for (int k = 0; k < 3; ++k) {
-            const int d = std::abs(static_cast<int>(im.color.At(x, y)[k]) - ToByte(rgb[k]));
-            worst = std::max(worst, d);
-            if (d > 2) ++off_by_more_than_2;
-          }
-          ++checked;
-        }
-      }
-      EXPECT_GT(checked, 50);
-      EXPECT_EQ(off_by_more_than_2, 0) << c.what << " (" << samples << " samples)";
+      const TwinComparison r = CompareWithTwin(im, cam, pose, centre, c, ro);
+      EXPECT_GT(r.checked, 50);
+      EXPECT_EQ(r.off_by_more_than_2, 0) << c.what << " (" << samples << " samples)";
       std::printf("%-22s %d samples: %d pixels, largest difference %d/255\n", c.what, samples,
-                  checked, worst);
+                  r.checked, r.worst);
     }
   }
+}
+
+// The renderer compiles each draw batch's program with only the noise octaves its nearest
+// point can need (WorldTextureOctaves); the CPU twin evaluates them all. A ground plane
+// seen straight down from a height where the finest octave still shown is half faded
+// in makes that bound tight, so an octave too few would show at most pixels.
+TEST(WorldTexture, ShaderEvaluatesEveryOctaveThePixelsNeed) {
+  CameraOptions co;
+  co.width_px = 320;
+  co.height_px = 240;
+  const PinholeCamera cam = PinholeCamera::FromOptions(co);
+  const Case ground{SurfaceLabel::kGround, -1, Eigen::Vector3d::UnitZ(), "ground"};
+  const float coarsest = WorldTextureCoarsestM(Eigen::Vector3f::UnitZ(), SurfaceLabel::kGround, -1);
+  const float lacunarity = 2.6f;
+  // Octave 3's wavelength is three footprints at the image centre: its weight there is 0.5.
+  const double footprint = coarsest / std::pow(lacunarity, 3.0f) / 3.0;
+  const double height = footprint * std::sqrt(cam.fx * cam.fy);
+  ASSERT_EQ(WorldTextureOctaves(coarsest, static_cast<float>(footprint), TextureParams()), 4);
+  RenderOptions ro;
+  Renderer renderer(ro);
+  const Eigen::Vector3d centre(12.3, -4.5, 0.0);
+  // Larger than the view (no silhouette for the edge smoothing), and every point of it is at
+  // the same depth, so the batch's nearest point gives the footprint at the image centre.
+  renderer.SetMesh(Plane(centre, Eigen::Vector3d::UnitZ(), ground.label, -1, 3 * height));
+  const Eigen::Isometry3d nadir =
+      WorldFromCam(centre + Eigen::Vector3d(0.0, 0.0, height), 0.3, -0.5 * 3.14159265358979);
+  const RenderedImage im = renderer.Render(cam, nadir);
+  const TwinComparison r = CompareWithTwin(im, cam, nadir, centre, ground, ro, 7);
+  EXPECT_GT(r.checked, 300);
+  EXPECT_EQ(r.off_by_more_than_2, 0);
+  // The check would see a missing octave: the twin without octave 3 (a footprint 1.6 times
+  // larger fades it out and leaves octaves 0-2 at full weight) is off at most pixels.
+  ASSERT_EQ(WorldTextureOctaves(coarsest, static_cast<float>(footprint * 1.6), TextureParams()), 3);
+  const TwinComparison without = CompareWithTwin(im, cam, nadir, centre, ground, ro, 7, 1.6);
+  EXPECT_GT(without.off_by_more_than_2, without.checked / 2);
+  std::printf("without octave 3: %d colour values of %d pixels off by more than 2/255\n",
+              without.off_by_more_than_2, without.checked);
+  std::printf("nadir ground at %.1f m: %d pixels, largest difference %d/255\n", height,
+              r.checked, r.worst);
 }
 
 // Standard deviations of grey levels in 8 x 8 blocks that lie on a surface.
