@@ -78,12 +78,24 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_albedo;
 layout(location = 3) in vec2 a_uv;
 layout(location = 4) in ivec2 a_label_building;
+uniform vec3 u_sun_dir;
+uniform float u_sun;
+uniform float u_ambient;
+uniform float u_inv_focal_px;
+uniform float u_texture_scale;
+uniform float u_texture_contrast;
 out vec3 v_world;
 out float v_depth;
 out vec3 v_albedo;
 out vec2 v_uv;
 flat out vec3 v_normal;
 flat out ivec2 v_label_building;
+// What the fragment shader needs of the uniforms, passed flat: llvmpipe reads a uniform in a
+// fragment shader lane by lane (a bounds-checked gather of 8 lanes, some 20 instructions per
+// float), a flat input is one broadcast. The light is a constant of the face (its normal).
+flat out vec3 v_cam_position;
+flat out vec3 v_texture;  // footprint per depth (1 / focal px), texture scale, contrast
+flat out float v_light;   // WtLight of the face
 #if FACE_TEXTURE
 flat out WtFace v_face;
 #endif
@@ -98,6 +110,9 @@ void main() {
   if (dot(n, u_cam_position - a_position) < 0.0) n = -n;
   v_normal = n;
   v_label_building = a_label_building;
+  v_cam_position = u_cam_position;
+  v_texture = vec3(u_inv_focal_px, u_texture_scale, u_texture_contrast);
+  v_light = WtLight(n, u_sun_dir, u_sun, u_ambient);
 #if FACE_TEXTURE
   v_face = WtFaceOf(n, a_label_building.x, a_label_building.y);
 #endif
@@ -113,19 +128,17 @@ in vec3 v_albedo;
 in vec2 v_uv;
 flat in vec3 v_normal;
 flat in ivec2 v_label_building;
+flat in vec3 v_cam_position;
+flat in vec3 v_texture;
+flat in float v_light;
 #if FACE_TEXTURE
 flat in WtFace v_face;
 #endif
 uniform sampler2D u_texture;
-uniform vec3 u_sun_dir;
-uniform float u_sun;
-uniform float u_ambient;
-uniform float u_inv_focal_px;
-uniform float u_texture_scale;
-uniform float u_texture_contrast;
 layout(location = 0) out vec4 o_color;
 void main() {
-  vec3 to_cam = u_cam_position - v_world;
+  // No uniforms here (see the vertex shader).
+  vec3 to_cam = v_cam_position - v_world;
   vec3 n = v_normal;
   vec3 albedo = v_albedo;
 #if IMAGE_TEXTURE
@@ -133,12 +146,12 @@ void main() {
   albedo = t * t;  // the inverse of the camera's gamma 2
 #elif WORLD_TEXTURE
   float cos_incidence = abs(dot(n, to_cam)) / max(length(to_cam), 1e-9);
-  float footprint_m = v_depth * u_inv_focal_px / max(cos_incidence, 0.25);
+  float footprint_m = v_depth * v_texture.x / max(cos_incidence, 0.25);
   albedo = WtFaceAlbedo(v_world, v_face, FACE_KIND, v_label_building.x, albedo, footprint_m,
-                        u_texture_scale, u_texture_contrast);
+                        v_texture.y, v_texture.z);
 #endif
 #if LIGHTING
-  vec3 c = WtShade(albedo, n, u_sun_dir, u_sun, u_ambient);
+  vec3 c = albedo * v_light;  // WtShade
 #else
   vec3 c = albedo;
 #endif

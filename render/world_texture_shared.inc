@@ -264,12 +264,19 @@ vec3 WtAlbedo(vec3 p, vec3 n, int label, int building_id, vec3 base, float footp
   return WtFaceAlbedo(p, f, f.kind, label, base, footprint_m, scale, contrast);
 }
 
-// Diffuse sun plus sky ambient (brighter on faces looking up). n is the unit normal on the
-// side being seen; sun_dir points towards the sun. No specular: nothing depends on the view.
-vec3 WtShade(vec3 albedo, vec3 n, vec3 sun_dir, float sun, float ambient) {
+// Diffuse sun plus sky ambient (brighter on faces looking up): the light on a face with unit
+// normal n on the side being seen; sun_dir points towards the sun. No specular: nothing
+// depends on the view.
+float WtLight(vec3 n, vec3 sun_dir, float sun, float ambient) {
   float ndl = max(dot(n, sun_dir), 0.0f);
   float sky = ambient * (0.8f + 0.2f * n.z);
-  return albedo * (sky + sun * ndl);
+  return sky + sun * ndl;
+}
+
+// The shaded colour of albedo on that face (the fragment shader multiplies by its face's
+// WtLight, worked out per vertex).
+vec3 WtShade(vec3 albedo, vec3 n, vec3 sun_dir, float sun, float ambient) {
+  return albedo * WtLight(n, sun_dir, sun, ambient);
 }
 
 // The simulated camera's response: gamma 2 (a square root), close to sRGB and one
