@@ -78,6 +78,7 @@ layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_albedo;
 layout(location = 3) in vec2 a_uv;
 layout(location = 4) in ivec2 a_label_building;
+layout(location = 5) in vec2 a_noise_norms;  // WorldTextureFace's noise_norm, grass_norm
 uniform vec3 u_sun_dir;
 uniform float u_sun;
 uniform float u_ambient;
@@ -114,7 +115,8 @@ void main() {
   v_texture = vec3(u_inv_focal_px, u_texture_scale, u_texture_contrast);
   v_light = WtLight(n, u_sun_dir, u_sun, u_ambient);
 #if FACE_TEXTURE
-  v_face = WtFaceOf(n, a_label_building.x, a_label_building.y);
+  // The batch's faces are all of pattern FACE_KIND; their normalisations come from the CPU.
+  v_face = WtFaceOfKind(n, a_label_building.x, FACE_KIND, a_noise_norms.x, a_noise_norms.y);
 #endif
   gl_Position = ClipFromCam(pc);
 }
@@ -496,6 +498,7 @@ struct SoupVertex {
   float albedo[3];
   float uv[2];
   int32_t label_building[2];
+  float noise_norms[2];  // WorldTextureFace::noise_norm, grass_norm
 };
 
 struct OverlayVertex {
@@ -518,7 +521,7 @@ struct Renderer::Impl {
     GLint first = 0;
     GLsizei count = 0;
     GLuint texture = 0;  // 0: no image texture
-    int kind = 0;        // the world texture's pattern (WorldTextureKind) of its faces
+    int kind = 0;        // the world texture's pattern (WorldTextureFace::kind) of its faces
     float coarsest_m = 0;  // the largest coarsest noise wavelength of its faces (world texture)
     Eigen::AlignedBox3d box;  // of the batch's triangles
   };
@@ -828,12 +831,12 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
   const auto face_building = [&](size_t t) -> int32_t {
     return mesh.triangle_building_ids.empty() ? -1 : mesh.triangle_building_ids[t];
   };
-  std::vector<int> tri_kind(nt, 0);
+  std::vector<WorldTextureFace> tri_face(nt);
   for (size_t t = 0; t < nt; ++t)
     if (tri_texture[t] < 0)
-      tri_kind[t] = WorldTextureKind(face_normal(t), face_label(t), face_building(t));
+      tri_face[t] = WorldTextureFaceOf(face_normal(t), face_label(t), face_building(t));
   const auto key = [&](size_t t) {
-    return std::make_tuple(tri_texture[t], tri_kind[t], cell[t]);
+    return std::make_tuple(tri_texture[t], tri_face[t].kind, cell[t]);
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return key(a) < key(b); });
@@ -863,6 +866,8 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
       sv.uv[1] = mesh.vertex_uvs.empty() ? 0.f : mesh.vertex_uvs[vi].y();
       sv.label_building[0] = static_cast<int32_t>(label);
       sv.label_building[1] = building;
+      sv.noise_norms[0] = tri_face[t].noise_norm;
+      sv.noise_norms[1] = tri_face[t].grass_norm;
     }
   }
   for (size_t k = 0; k < nt;) {
@@ -876,11 +881,8 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     b.first = static_cast<GLint>(k * 3);
     b.count = static_cast<GLsizei>((e - k) * 3);
     b.texture = tri_texture[order[k]] >= 0 ? m.textures[tri_texture[order[k]]] : 0;
-    b.kind = tri_kind[order[k]];
-    for (size_t i = k; i < e; ++i)
-      b.coarsest_m = std::max(b.coarsest_m, WorldTextureCoarsestM(face_normal(order[i]),
-                                                                  face_label(order[i]),
-                                                                  face_building(order[i])));
+    b.kind = tri_face[order[k]].kind;
+    for (size_t i = k; i < e; ++i) b.coarsest_m = std::max(b.coarsest_m, tri_face[order[i]].coarsest_m);
     m.batches.push_back(b);
     k = e;
   }
@@ -904,7 +906,9 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
                          reinterpret_cast<const void*>(offsetof(SoupVertex, uv)));
   gl.VertexAttribIPointer(4, 2, GL_INT, stride,
                           reinterpret_cast<const void*>(offsetof(SoupVertex, label_building)));
-  for (GLuint i = 0; i < 5; ++i) gl.EnableVertexAttribArray(i);
+  gl.VertexAttribPointer(5, 2, GL_FLOAT, GL_FALSE, stride,
+                         reinterpret_cast<const void*>(offsetof(SoupVertex, noise_norms)));
+  for (GLuint i = 0; i < 6; ++i) gl.EnableVertexAttribArray(i);
   gl.BindVertexArray(0);
   m.context.CheckError("mesh upload");
 }

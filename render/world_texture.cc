@@ -36,12 +36,14 @@ Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector
                                  ToGlsl(base), footprint_m, params.scale, params.contrast));
 }
 
-int WorldTextureKind(const Eigen::Vector3f& n, SurfaceLabel label, int building_id) {
-  return glsl::WtFaceOf(ToGlsl(n), static_cast<int>(label), building_id).kind;
-}
-
-float WorldTextureCoarsestM(const Eigen::Vector3f& n, SurfaceLabel label, int building_id) {
-  return glsl::WtFaceOf(ToGlsl(n), static_cast<int>(label), building_id).noise.x;
+WorldTextureFace WorldTextureFaceOf(const Eigen::Vector3f& n, SurfaceLabel label, int building_id) {
+  const glsl::WtFace f = glsl::WtFaceOf(ToGlsl(n), static_cast<int>(label), building_id);
+  WorldTextureFace out;
+  out.kind = f.kind;
+  out.coarsest_m = f.noise.x;
+  out.noise_norm = f.noise.w;
+  out.grass_norm = f.grass_norm;
+  return out;
 }
 
 int WorldTextureOctaves(float coarsest_m, float min_footprint_m, const TextureParams& params) {

@@ -23,12 +23,15 @@ Eigen::Vector3f WorldTextureAlbedo(const Eigen::Vector3f& p, const Eigen::Vector
                                    const Eigen::Vector3f& base, float footprint_m,
                                    const TextureParams& params = {});
 
-// The world texture's pattern on a face with unit normal `n` (either side), label and
-// building id: 0 plain, 1 brick, 2 roof tiles (the renderer draws each with its own program).
-int WorldTextureKind(const Eigen::Vector3f& n, SurfaceLabel label, int building_id);
-
-// The coarsest wavelength (m) of the world texture's noise on such a face.
-float WorldTextureCoarsestM(const Eigen::Vector3f& n, SurfaceLabel label, int building_id);
+// What the renderer needs of the world texture on a face with unit normal `n` (either side),
+// label and building id, worked out once per face on the CPU.
+struct WorldTextureFace {
+  int kind = 0;             // pattern: 0 plain, 1 brick, 2 roof tiles (each its own program)
+  float coarsest_m = 0;     // the noise's coarsest wavelength
+  float noise_norm = 1;     // the noise sum's normalisation, with the face's gain
+  float grass_norm = 1;     // the same with the grass gain
+};
+WorldTextureFace WorldTextureFaceOf(const Eigen::Vector3f& n, SurfaceLabel label, int building_id);
 
 // The most noise octaves any pixel of a face with that coarsest wavelength evaluates when no
 // pixel's footprint on the surface is below min_footprint_m (metres per pixel; finer octaves

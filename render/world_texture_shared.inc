@@ -178,10 +178,20 @@ struct WtFace {
   int seed;     // noise seed
 };
 
-// The face constants for unit normal n (on the side seen), label and building id (-1 for
-// none). Walls of one building in three are brick, the others plaster; sloped roofs have
-// tiles.
-WtFace WtFaceOf(vec3 n, int label, int building_id) {
+// The noise's coarsest wavelength (m) and gain on a face of this label and pattern (kind).
+float WtNoiseCoarsest(int label, int kind) {
+  bool ground = label == 1 || label == 7;
+  return ground ? 4.0f : (kind != 0 || label == 5 ? 2.0f : 3.0f);
+}
+float WtNoiseGain(int label, int kind) {
+  return label == 7 ? 1.15f : (label == 5 ? 1.0f : (kind != 0 ? 1.05f : 1.1f));
+}
+
+// The face constants for unit normal n (on the side seen), label and pattern `kind` (as
+// WtFaceOf decides it), given the two noise normalisations (WtFbmNorm with the face's gain
+// and with the grass gain): the renderer works out the kind and the normalisations once per
+// face on the CPU, so that its vertex shader runs no loops and no hash.
+WtFace WtFaceOfKind(vec3 n, int label, int kind, float norm, float grass_norm) {
   WtFace f;
   // 2-D coordinates on the surface, projected by face orientation: near-horizontal faces use
   // world (x, y), so terrain and flat roofs are seamless; other faces use (along the face
@@ -193,25 +203,33 @@ WtFace WtFaceOf(vec3 n, int label, int building_id) {
     f.t = normalize(vec3(-n.y, n.x, 0.0f));
     f.b = cross(n, f.t);
   }
-  uint style = building_id >= 0 ? WtHash(uint(building_id) * 0x9e3779b9u) % 3u : 1u;
-  bool brick = label == 2 && style == 0u && abs(n.z) <= 0.9f;
-  bool tiles = label == 3 && abs(n.z) <= 0.97f;
-  bool patterned = brick || tiles;
-  bool ground = label == 1 || label == 7;
+  bool brick = kind == 1;
+  bool patterned = kind != 0;
   // One noise sum, its parameters by surface: stains and grain on plaster, concrete and
   // roofing; asphalt speckle on the ground (grass: see WtFaceAlbedo); faint on glass.
-  float coarsest = ground ? 4.0f : (patterned || label == 5 ? 2.0f : 3.0f);
-  float gain = label == 7 ? 1.15f : (label == 5 ? 1.0f : (patterned ? 1.05f : 1.1f));
   float amp = label == 7 ? 1.4f : (label == 5 ? 0.6f : (patterned ? 0.8f : 1.2f));
-  f.noise = vec4(coarsest, gain, amp, WtFbmNorm(coarsest, kWtFinestM, gain));
-  f.grass_norm = WtFbmNorm(coarsest, kWtFinestM, 1.15f);
+  f.noise = vec4(WtNoiseCoarsest(label, kind), WtNoiseGain(label, kind), amp, norm);
+  f.grass_norm = grass_norm;
   // One running-bond pattern: brick courses (lighter mortar) or rows of roof tiles
   // (shadowed gaps).
   f.bond = brick ? vec4(0.075f, 0.24f, 0.16f, 0.05f) : vec4(0.30f, 0.22f, 0.12f, 0.06f);
   f.tint = brick ? vec4(0.075f, 7.0f, 0.35f, 0.0f) : vec4(0.22f, 19.0f, 0.40f, 0.0f);
-  f.kind = brick ? 1 : (tiles ? 2 : 0);
+  f.kind = kind;
   f.seed = 13 + 4 * label;
   return f;
+}
+
+// The face constants for unit normal n (on the side seen), label and building id (-1 for
+// none). Walls of one building in three are brick, the others plaster; sloped roofs have
+// tiles.
+WtFace WtFaceOf(vec3 n, int label, int building_id) {
+  uint style = building_id >= 0 ? WtHash(uint(building_id) * 0x9e3779b9u) % 3u : 1u;
+  bool brick = label == 2 && style == 0u && abs(n.z) <= 0.9f;
+  bool tiles = label == 3 && abs(n.z) <= 0.97f;
+  int kind = brick ? 1 : (tiles ? 2 : 0);
+  float coarsest = WtNoiseCoarsest(label, kind);
+  return WtFaceOfKind(n, label, kind, WtFbmNorm(coarsest, kWtFinestM, WtNoiseGain(label, kind)),
+                      WtFbmNorm(coarsest, kWtFinestM, 1.15f));
 }
 
 // The textured albedo at world point p of face f (WtFaceOf) of kind `kind` (f.kind; the

@@ -147,7 +147,8 @@ TEST(WorldTexture, ShaderEvaluatesEveryOctaveThePixelsNeed) {
   co.height_px = 240;
   const PinholeCamera cam = PinholeCamera::FromOptions(co);
   const Case ground{SurfaceLabel::kGround, -1, Eigen::Vector3d::UnitZ(), "ground"};
-  const float coarsest = WorldTextureCoarsestM(Eigen::Vector3f::UnitZ(), SurfaceLabel::kGround, -1);
+  const float coarsest =
+      WorldTextureFaceOf(Eigen::Vector3f::UnitZ(), SurfaceLabel::kGround, -1).coarsest_m;
   const float lacunarity = 2.6f;
   // Octave 3's wavelength is three footprints at the image centre: its weight there is 0.5.
   const double footprint = coarsest / std::pow(lacunarity, 3.0f) / 3.0;
