@@ -7,10 +7,14 @@
 //                            [--plan DIR] [--out DIR] [--msaa N (default: the renderer's, 1)]
 //                            [--dataset 0|1 (default 1: also the dataset writer's run)]
 //                            [--pipeline 0|1 (default: the dataset writer's, 1)]
+//                            [--world-texture 0|1]
+// Without --plan the views are synthetic (obliques at 45 deg and nadirs, 30-40 m above the
+// tallest roof); with it, --views views spread evenly over the plan.
 #include <spdlog/spdlog.h>
 
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -88,8 +92,11 @@ int main(int argc, char** argv) {
   const Scene scene = LoadScene(scene_name);
   std::vector<View> views;
   if (!plan_dir.empty()) {
-    views = ReadViewsJson(plan_dir + "/views.json");
-    if (static_cast<int>(views.size()) > num_views) views.resize(num_views);
+    // --views of them spread evenly over the plan (views.json order), so that the sample
+    // covers every part of the flight, not only where it starts.
+    const std::vector<View> all = ReadViewsJson(plan_dir + "/views.json");
+    const size_t n = std::min(all.size(), static_cast<size_t>(std::max(num_views, 1)));
+    for (size_t i = 0; i < n; ++i) views.push_back(all[i * all.size() / n]);
   } else {
     views = SyntheticViews(scene, num_views);
   }
