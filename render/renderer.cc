@@ -285,6 +285,27 @@ OFFSITE_AVX2 void InteriorEdgesAvx2(const float* u, const float* c, const float*
   InteriorEdges(u, c, b, w, threshold, edge, i);
 }
 
+// The 3 x 3 tent blur (weights 1 2 1 / 2 4 2 / 1 2 1, rounded) of the RGBA pixel right of
+// `p` into 3 RGB bytes, in 16-bit SSE2 lanes (the same integers as a plain sum): each row's
+// 16 bytes from `p` (pixels i - 1 .. i + 2; the fourth is read, not used) and the rows
+// `line` bytes above and below.
+inline void TentBlurPixel(const uint8_t* p, size_t line, uint8_t* out) {
+  const __m128i zero = _mm_setzero_si128();
+  const auto row = [&](const uint8_t* r) {  // lanes 0-3: left + 2 centre + right, per channel
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r));
+    const __m128i lo = _mm_unpacklo_epi8(v, zero);  // pixels i - 1, i
+    const __m128i hi = _mm_unpackhi_epi8(v, zero);  // pixels i + 1, i + 2
+    return _mm_add_epi16(_mm_add_epi16(lo, hi), _mm_slli_epi16(_mm_srli_si128(lo, 8), 1));
+  };
+  __m128i sum = _mm_add_epi16(_mm_add_epi16(row(p - line), row(p + line)),
+                              _mm_slli_epi16(row(p), 1));
+  sum = _mm_srli_epi16(_mm_add_epi16(sum, _mm_set1_epi16(8)), 4);
+  const uint32_t rgba = static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_packus_epi16(sum, sum)));
+  out[0] = static_cast<uint8_t>(rgba);
+  out[1] = static_cast<uint8_t>(rgba >> 8);
+  out[2] = static_cast<uint8_t>(rgba >> 16);
+}
+
 // RGBA tile rows (top first) into the RGB image at (x0, y0). With `depth` (the tile's depth
 // buffer values, `depth_stride` floats per row), pixels on a depth edge (a silhouette or a
 // crease, where the second difference of inverse depth is large; planes have none) are
@@ -328,6 +349,10 @@ void ConvertTile(const uint8_t* rgba, int w, int h, const float* depth, size_t d
       const size_t line = static_cast<size_t>(w) * 4;
       // The tent blur of pixel i: weights 1 2 1 / 2 4 2 / 1 2 1, borders clamped.
       const auto blur = [&](int i) {
+        if (inner_row && i > 0 && i + 2 < w) {  // pixels i - 1 .. i + 2 of three rows exist
+          TentBlurPixel(src + 4 * (i - 1), line, dst + 3 * i);
+          return;
+        }
         if (inner_row && i > 0 && i + 1 < w) {
           const uint8_t* p = src + 4 * (i - 1);
           for (int k = 0; k < 3; ++k) {
