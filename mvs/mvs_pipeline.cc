@@ -243,7 +243,18 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   };
   auto map_bytes = [](const Maps& m) { return m.Bytes(); };
   LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric", raw_normals), map_bytes);
-  LruCache<Maps> filtered(cache_bytes / 4, map_loader("geometric", true), map_bytes);
+  // The filtered maps are read back (for fusion) from the workspace's arrays when it is
+  // written, else from the PFM outputs, so that nothing is written twice.
+  auto pfm_loader = [&d, &out_dir](int i) {
+    auto m = std::make_shared<Maps>();
+    m->depth = ReadPfm(out_dir + "/depth/" + d.views[i].stem + ".pfm");
+    m->normal = ReadPfm(out_dir + "/normal/" + d.views[i].stem + ".pfm");
+    return std::shared_ptr<const Maps>(std::move(m));
+  };
+  LruCache<Maps> filtered(cache_bytes / 4,
+                          o.write_workspace ? LruCache<Maps>::Loader(map_loader("geometric", true))
+                                            : LruCache<Maps>::Loader(pfm_loader),
+                          map_bytes);
   LruCache<Maps> refined(cache_bytes / 4, map_loader("refined", true), map_bytes);
   // A stage's maps of view i: written into the workspace under `kind` and cached (the
   // normals only when `with_normals`).
@@ -456,8 +467,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       const MvsView& v = d.views[i];
       WritePfm(out_dir + "/depth/" + v.stem + ".pfm", out->depth);
       WritePfm(out_dir + "/normal/" + v.stem + ".pfm", out->normal);
-      WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
-      WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);
+      if (o.write_workspace) {  // the same maps in COLMAP's dense layout
+        WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
+        WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);
+      }
       measure(i, out->depth, images.Get(i)->rgb, &rep.filtered_accuracy);
       filtered.Put(i, out);
       rep.filter_time_s = Since(t_img);

@@ -253,5 +253,26 @@ TEST_F(MvsPipeline, SameOutputsWhateverTheThreadCount) {
   EXPECT_EQ(ReadImageRgb8(a + "/images/00000.png").width, 160);
 }
 
+// Without the COLMAP workspace (as the harness runs it) the filtered maps exist once, as the
+// PFM outputs, and fusion reads them back from there: the same cloud, no stereo/ arrays.
+TEST_F(MvsPipeline, WithoutTheWorkspaceNothingIsWrittenTwice) {
+  MvsOptions o;
+  o.max_image_size_px = 160;
+  const std::string with = TempDir("pipeline_ws"), without = TempDir("pipeline_no_ws");
+  RunMvs(*render_, with, o, false);
+  o.write_workspace = false;
+  const MvsResult r = RunMvs(*render_, without, o, false);
+  EXPECT_GT(r.fused_points, 100u);
+  EXPECT_EQ(ReadFileToString(with + "/fused.ply"), ReadFileToString(without + "/fused.ply"));
+  EXPECT_EQ(ReadFileToString(with + "/depth/00003.pfm"), ReadFileToString(without + "/depth/00003.pfm"));
+  EXPECT_TRUE(FileExists(with + "/stereo/depth_maps/00001.png.geometric.bin"));
+  for (const char* sub : {"/stereo/depth_maps", "/stereo/normal_maps"}) {
+    int files = 0;
+    if (fs::exists(without + sub))
+      for (const auto& e : fs::directory_iterator(without + sub)) files += e.is_regular_file();
+    EXPECT_EQ(files, 0) << sub;
+  }
+}
+
 }  // namespace
 }  // namespace offsite
