@@ -245,10 +245,13 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric", raw_normals), map_bytes);
   // The filtered maps are read back (for fusion) from the workspace's arrays when it is
   // written, else from the PFM outputs, so that nothing is written twice.
-  auto pfm_loader = [&d, &out_dir](int i) {
+  const auto pfm_path = [&out_dir](const char* kind, const MvsView& v) {
+    return out_dir + "/" + kind + "/" + v.stem + ".pfm";  // kind: depth or normal
+  };
+  auto pfm_loader = [&d, &pfm_path](int i) {
     auto m = std::make_shared<Maps>();
-    m->depth = ReadPfm(out_dir + "/depth/" + d.views[i].stem + ".pfm");
-    m->normal = ReadPfm(out_dir + "/normal/" + d.views[i].stem + ".pfm");
+    m->depth = ReadPfm(pfm_path("depth", d.views[i]));
+    m->normal = ReadPfm(pfm_path("normal", d.views[i]));
     return std::shared_ptr<const Maps>(std::move(m));
   };
   LruCache<Maps> filtered(cache_bytes / 4,
@@ -465,8 +468,8 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       MvsImageReport& rep = res.images[i];
       FilterDepthMap(me, others, o.filter, &out->depth, &out->normal, &rep.filter);
       const MvsView& v = d.views[i];
-      WritePfm(out_dir + "/depth/" + v.stem + ".pfm", out->depth);
-      WritePfm(out_dir + "/normal/" + v.stem + ".pfm", out->normal);
+      WritePfm(pfm_path("depth", v), out->depth);
+      WritePfm(pfm_path("normal", v), out->normal);
       if (o.write_workspace) {  // the same maps in COLMAP's dense layout
         WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
         WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);

@@ -501,6 +501,20 @@ constexpr int kCellsPerSide = 40;
 // 4 m down to the finest 3 mm is 8, whatever the texture_scale): the bound of programs that
 // do not draw the world texture.
 constexpr int kMaxFbmOctaves = 16;
+
+// The least and greatest camera z (depth along the optical axis) over a non-empty box: z is
+// linear in the point, so both are at corners.
+Eigen::Vector2d CameraZRange(const Eigen::AlignedBox3d& box,
+                             const Eigen::Isometry3d& cam_from_world) {
+  Eigen::Vector2d range(std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity());
+  for (int i = 0; i < 8; ++i) {
+    const double z =
+        (cam_from_world * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i))).z();
+    range = Eigen::Vector2d(std::min(range.x(), z), std::max(range.y(), z));
+  }
+  return range;
+}
 std::vector<int> SpatialCells(const TriangleMesh& mesh, const Eigen::AlignedBox3d& bounds) {
   std::vector<int> cell(mesh.num_triangles(), 0);
   if (bounds.isEmpty()) return cell;
@@ -603,9 +617,12 @@ struct Renderer::Impl {
   GLuint Link(const char* name, const std::string& vs, const std::string& fs,
               const std::string& gs = "", const std::string& defines = "",
               int fbm_octaves = kMaxFbmOctaves) {
-    const std::string head = std::string("#version 450 core\n") + defines +
-                             fmt::format("const int kWtFbmMaxOctaves = {};\nconst bool kWtFbmBreak = {};\n", fbm_octaves, fbm_octaves == kMaxFbmOctaves ? "true" : "false") +
-                             kCameraGlsl;
+    // With fewer than the most octaves the loop is unrolled, so it must not exit early.
+    const std::string head =
+        std::string("#version 450 core\n") + defines +
+        fmt::format("const int kWtFbmMaxOctaves = {};\nconst bool kWtFbmBreak = {};\n",
+                    fbm_octaves, fbm_octaves == kMaxFbmOctaves ? "true" : "false") +
+        kCameraGlsl;
     const std::string texture = WorldTextureGlsl();
     GLuint p = gl.CreateProgram();
     std::vector<GLuint> shaders = {Compile(GL_VERTEX_SHADER, head + texture + "\n" + vs, name),
@@ -901,13 +918,13 @@ void Renderer::SetMesh(const TriangleMesh& mesh) {
     while (e < nt && key(order[e]) == key(order[k])) {
       for (int c = 0; c < 3; ++c)
         b.box.extend(mesh.vertices[mesh.triangles[order[e]][c]].cast<double>());
+      b.coarsest_m = std::max(b.coarsest_m, tri_face[order[e]].coarsest_m);
       ++e;
     }
     b.first = static_cast<GLint>(k * 3);
     b.count = static_cast<GLsizei>((e - k) * 3);
     b.texture = tri_texture[order[k]] >= 0 ? m.textures[tri_texture[order[k]]] : 0;
     b.kind = tri_face[order[k]].kind;
-    for (size_t i = k; i < e; ++i) b.coarsest_m = std::max(b.coarsest_m, tri_face[order[i]].coarsest_m);
     m.batches.push_back(b);
     k = e;
   }
@@ -1015,12 +1032,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
   double far_m = 1.0;
   double near_m = 1e-3;
   if (!box.isEmpty()) {
-    double max_z = 0;
-    for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d c = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
-      max_z = std::max(max_z, (cam_from_world * c).z());
-    }
-    far_m = std::max(1.0, max_z * 1.01 + 1e-3);
+    far_m = std::max(1.0, std::max(0.0, CameraZRange(box, cam_from_world).y()) * 1.01 + 1e-3);
     const double dx = std::max(camera.cx, camera.width - camera.cx) / camera.fx;
     const double dy = std::max(camera.cy, camera.height - camera.cy) / camera.fy;
     const double cos_half_diagonal = 1.0 / std::sqrt(1.0 + dx * dx + dy * dy);
@@ -1106,11 +1118,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
         const Impl::Batch& b = m.batches[i];
         int octaves = kMaxFbmOctaves;
         if (b.texture == 0 && options_.world_texture && !b.box.isEmpty()) {
-          double z_min = std::numeric_limits<double>::infinity();
-          for (int c = 0; c < 8; ++c)
-            z_min = std::min(z_min, (cam_from_world *
-                                     b.box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)))
-                                        .z());
+          const double z_min = CameraZRange(b.box, cam_from_world).x();
           octaves = WorldTextureOctaves(
               b.coarsest_m, static_cast<float>(std::max(z_min, near_m) * inv_focal_px),
               texture_params);

@@ -76,14 +76,20 @@ float WtFbmNorm(float coarsest_m, float finest_m, float gain) {
   return sqrt(max(total_sq, 1e-12f));
 }
 
-// The number of octaves WtFbm evaluates for these wavelengths at this footprint: those
-// coarser than finest_m that have not faded out (the same float arithmetic as WtFbm's test).
+// The weight of the octave of wavelength wl: 1 while it spans four or more pixel footprints
+// (fade = 0.5 / footprint), down to 0 at two; 0 too when it is finer than finest_m.
+float WtOctaveWeight(float wl, float fade, float finest_m) {
+  return wl < finest_m ? 0.0f : clamp(wl * fade - 1.0f, 0.0f, 1.0f);
+}
+
+// The number of octaves WtFbm evaluates for these wavelengths at this footprint: those with
+// a weight (WtOctaveWeight, as WtFbm tests them).
 int WtFbmOctaves(float coarsest_m, float finest_m, float footprint_m) {
   float wl = coarsest_m;
   float fade = 0.5f / footprint_m;
   int n = 0;
   for (int i = 0; i < 16; ++i) {
-    if (wl < finest_m || clamp(wl * fade - 1.0f, 0.0f, 1.0f) <= 0.0f) break;
+    if (WtOctaveWeight(wl, fade, finest_m) <= 0.0f) break;
     n += 1;
     wl *= 1.0f / kWtLacunarity;
   }
@@ -113,11 +119,8 @@ float WtFbm(float px, float py, float coarsest_m, float finest_m, float gain, fl
   float fade = 0.5f / footprint_m;
   uint seed_hash = uint(seed) * 0xcb1ab31fu;  // octave i: uint(seed + 101 i) * 0xcb1ab31fu
   for (int i = 0; i < kWtFbmMaxOctaves; ++i) {
-    float w = clamp(wl * fade - 1.0f, 0.0f, 1.0f);
-    if (wl < finest_m || w <= 0.0f) {
-      if (kWtFbmBreak) break;
-      w = 0.0f;
-    }
+    float w = WtOctaveWeight(wl, fade, finest_m);
+    if (kWtFbmBreak && w <= 0.0f) break;
     sum += amp * w * (WtValueNoiseRaw(px * freq, py * freq, seed_hash) - 8388608.0f);
     amp *= gain;
     wl *= 1.0f / kWtLacunarity;
