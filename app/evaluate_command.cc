@@ -4,7 +4,6 @@
 // truth, with coloured PLYs, pictures and a Markdown row.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
 #include <future>
 
@@ -12,6 +11,7 @@
 #include "app/command.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "core/stopwatch.h"
 #include "evaluate/evaluate.h"
 #include "evaluate/evaluate_options.h"
 #include "evaluate/evaluation_report.h"
@@ -74,11 +74,11 @@ int Run(int argc, char** argv) {
   if (const int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
 
   // The reconstruction is read while the scene loads (both are serial file parsing).
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   double read_s = 0;
   std::future<Reconstruction> reading = std::async(std::launch::async, [&] {
     Reconstruction r = ReadReconstruction(reconstruction);
-    read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    read_s = t0.ElapsedS();
     return r;
   });
 
@@ -132,10 +132,10 @@ int Run(int argc, char** argv) {
                   : !scene.config.mesh_path.empty() ? scene.config.mesh_path
                                                     : "generator:" + scene.config.generator;
   sources.transform_file = transform_file;
-  const auto t1 = std::chrono::steady_clock::now();
+  const Stopwatch t1;
   WriteEvaluationOutputs(out_dir, result, o, sources);
   spdlog::info("evaluate: wrote {} in {:.2f} s", out_dir,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+               t1.ElapsedS());
   spdlog::info("evaluate: Err90 {:.4f} m, Err95 {:.4f} m, Comp@{} {:.2f}%, AvgD {:.4f} m",
                PercentileValue(result.error, 90), PercentileValue(result.error, 95),
                o.thresholds_m.front(), 100 * result.recall.front(), result.average_distance_m);

@@ -3,7 +3,6 @@
 // and place) -> footprints_with_heights.geojson, shadows.png and heights.json.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -12,17 +11,14 @@
 #include "core/atomic_file.h"
 #include "core/image.h"
 #include "core/json_io.h"
-#include "scenes/geojson_footprints.h"
-#include "scenes/georef_image.h"
-#include "scenes/shadow_pipeline.h"
-#include "scenes/solar_position.h"
+#include "core/stopwatch.h"
+#include "proxy/geojson_footprints.h"
+#include "heights/georef_image.h"
+#include "heights/shadow_pipeline.h"
+#include "heights/solar_position.h"
 
 namespace offsite {
 namespace {
-
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 int Run(int argc, char** argv) {
   CLI::App app{
@@ -62,7 +58,7 @@ int Run(int argc, char** argv) {
                                 "(strict; see docs/readme/heights.md)");
   app.add_option("--out", out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
 
   OFFSITE_REQUIRE(!(o_georef->count() && o_world->count()),
                   "heights: give --georef or --world-file, not both");
@@ -121,7 +117,7 @@ int Run(int argc, char** argv) {
                           run.directions ? &*run.directions : nullptr);
 
   // Outputs, each atomically.
-  const auto t_write = std::chrono::steady_clock::now();
+  const Stopwatch t_write;
   MakeDirectories(out_dir);
   const std::filesystem::path out(out_dir);
   WriteFootprintsGeoJson((out / "footprints_with_heights.geojson").string(), with_heights, frame);
@@ -160,8 +156,8 @@ int Run(int argc, char** argv) {
                           {"hough", run.direction_s},
                           {"measure", run.measure_s},
                           {"pipeline", run.total_s},
-                          {"write", Since(t_write)},
-                          {"command", Since(start)}};
+                          {"write", t_write.ElapsedS()},
+                          {"command", start.ElapsedS()}};
   summary["outputs"] = {"footprints_with_heights.geojson", "shadows.png", "heights.json"};
   WriteJsonFile((out / "heights.json").string(), summary);
 
@@ -174,7 +170,7 @@ int Run(int argc, char** argv) {
              {"sun_azimuth_deg", run.sun_azimuth_deg},
              {"sun_elevation_deg", run.sun_elevation_deg},
              {"sun_source", run.sun_source},
-             {"time_s", Since(start)}};
+             {"time_s", start.ElapsedS()}};
   std::printf("%s\n", brief.dump(2).c_str());
   return 0;
 }

@@ -15,8 +15,8 @@
 #include "core/proxy.h"
 #include "planner/plan_output.h"
 #include "planner/planner.h"
-#include "scenes/height_noise.h"
-#include "scenes/proxy_builder.h"
+#include "proxy/height_noise.h"
+#include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
 
 namespace offsite {

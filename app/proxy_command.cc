@@ -2,7 +2,6 @@
 // footprints (GeoJSON), with its surface mesh, no-fly zone and a top-view picture.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -13,16 +12,13 @@
 #include "core/json_io.h"
 #include "core/ply_io.h"
 #include "core/proxy.h"
-#include "scenes/geojson_footprints.h"
-#include "scenes/proxy_builder.h"
+#include "core/stopwatch.h"
+#include "proxy/geojson_footprints.h"
+#include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
 
 namespace offsite {
 namespace {
-
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 // The proxy's footprints as GeoFootprints (one per building, one polygon per layer from the
 // ground), for footprints.geojson.
@@ -85,7 +81,7 @@ int Run(int argc, char** argv) {
   auto* o_threads = app.add_option("--threads", threads, "worker threads (0 = all cores)");
   app.add_option("--out", out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
 
   OFFSITE_REQUIRE(scene_arg.empty() != footprints.empty(),
                   "proxy: give either a scene or --footprints FILE.geojson (exactly one)");
@@ -146,7 +142,7 @@ int Run(int argc, char** argv) {
                   nofly.radius_m);
 
   // Outputs, each written atomically.
-  const auto t_write = std::chrono::steady_clock::now();
+  const Stopwatch t_write;
   MakeDirectories(out_dir);
   const std::filesystem::path out(out_dir);
   WriteProxyJson((out / "proxy.json").string(), result.proxy);
@@ -161,7 +157,7 @@ int Run(int argc, char** argv) {
     WriteFootprintsGeoJson((out / "footprints.geojson").string(), ProxyFootprints(result.proxy), frame);
     outputs.push_back("footprints.geojson");
   }
-  const double write_s = Since(t_write);
+  const double write_s = t_write.ElapsedS();
 
   Json summary = Provenance(1);
   summary["command"] = "proxy";
@@ -175,7 +171,7 @@ int Run(int argc, char** argv) {
   summary["counts"] = result.SummaryJson();
   summary["timings_s"] = result.SummaryJson()["timings_s"];
   summary["timings_s"]["write"] = write_s;
-  summary["timings_s"]["command"] = Since(start);
+  summary["timings_s"]["command"] = start.ElapsedS();
   summary["outputs"] = outputs;
   WriteJsonFile((out / "proxy_summary.json").string(), summary);
 
@@ -189,7 +185,7 @@ int Run(int argc, char** argv) {
              {"skipped_no_height", result.skipped_no_height},
              {"height_noise", result.proxy.height_noise},
              {"seed", result.proxy.seed},
-             {"time_s", Since(start)}};
+             {"time_s", start.ElapsedS()}};
   std::printf("%s\n", brief.dump(2).c_str());
   return 0;
 }

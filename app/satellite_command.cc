@@ -3,7 +3,6 @@
 // georeferencing: the input of `offsite heights` with a known answer.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -12,19 +11,16 @@
 #include "core/atomic_file.h"
 #include "core/image.h"
 #include "core/json_io.h"
-#include "render/satellite_image.h"
-#include "scenes/geojson_footprints.h"
-#include "scenes/georef_image.h"
-#include "scenes/proxy_builder.h"
+#include "core/stopwatch.h"
+#include "heights/satellite_image.h"
+#include "proxy/geojson_footprints.h"
+#include "heights/georef_image.h"
+#include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
-#include "scenes/solar_position.h"
+#include "heights/solar_position.h"
 
 namespace offsite {
 namespace {
-
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 // Default geodetic origin of scenes without one (the image needs a place for sun positions
 // and lon/lat footprints): midtown Manhattan.
@@ -64,7 +60,7 @@ int Run(int argc, char** argv) {
                                 "satellite image options JSON (strict; command-line values win)");
   app.add_option("--out", out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
 
   SatelliteImageOptions options;
   if (o_opts->count())
@@ -148,7 +144,7 @@ int Run(int argc, char** argv) {
     footprints.push_back(std::move(f));
   }
 
-  const auto t_write = std::chrono::steady_clock::now();
+  const Stopwatch t_write;
   MakeDirectories(out_dir);
   const std::filesystem::path out(out_dir);
   WriteImage((out / "satellite.png").string(), sat.image);
@@ -184,7 +180,7 @@ int Run(int argc, char** argv) {
   summary["georef"] = GeorefToJson(georef);
   summary["buildings"] = footprints.size();
   summary["timings_s"] = {{"render", sat.time_s}, {"proxy", proxy.total_s},
-                          {"write", Since(t_write)}, {"command", Since(start)}};
+                          {"write", t_write.ElapsedS()}, {"command", start.ElapsedS()}};
   summary["outputs"] = {"satellite.png", "satellite.pgw", "georef.json", "footprints.geojson",
                         "shadow_truth.png", "truth.json", "satellite_summary.json"};
   WriteJsonFile((out / "satellite_summary.json").string(), summary);
@@ -197,7 +193,7 @@ int Run(int argc, char** argv) {
              {"sun_azimuth_deg", options.sun_azimuth_deg},
              {"sun_elevation_deg", options.sun_elevation_deg},
              {"shadow_fraction", sat.shadow_fraction},
-             {"time_s", Since(start)}};
+             {"time_s", start.ElapsedS()}};
   std::printf("%s\n", brief.dump(2).c_str());
   return 0;
 }

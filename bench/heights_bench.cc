@@ -20,10 +20,10 @@
 
 #include "core/error.h"
 #include "core/statistics.h"
-#include "render/satellite_image.h"
-#include "scenes/proxy_builder.h"
+#include "heights/satellite_image.h"
+#include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
-#include "scenes/shadow_pipeline.h"
+#include "heights/shadow_pipeline.h"
 
 namespace offsite {
 namespace {

@@ -26,8 +26,8 @@
 #include "core/json_io.h"
 #include "core/statistics.h"
 #include "planner/planner.h"
-#include "scenes/height_noise.h"
-#include "scenes/proxy_builder.h"
+#include "proxy/height_noise.h"
+#include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
 
 namespace offsite {

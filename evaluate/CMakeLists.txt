@@ -1,12 +1,11 @@
 # Evaluation of a reconstruction against a scene's ground truth. PCL (point-cloud file
-# reading), nanoflann (nearest-neighbour queries), OpenCV (pictures) and TBB (parallel
-# loops) stay private to this stage.
-find_package(PCL REQUIRED COMPONENTS common io kdtree)
+# reading), nanoflann (nearest-neighbour queries) and OpenCV (pictures) stay private to
+# this stage.
+find_package(PCL REQUIRED COMPONENTS common io)
 find_package(nanoflann REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-find_package(TBB REQUIRED)
 offsite_add_library(evaluate
   PUBLIC offsite_core
-  PRIVATE pcl_common pcl_io pcl_kdtree nanoflann::nanoflann ${OpenCV_LIBS} TBB::tbb)
+  PRIVATE pcl_common pcl_io nanoflann::nanoflann ${OpenCV_LIBS})
 target_include_directories(offsite_evaluate SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(offsite_evaluate PRIVATE ${PCL_DEFINITIONS})

@@ -7,7 +7,7 @@
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "evaluate/parallel.h"
+#include "core/parallel.h"
 
 namespace offsite {
 namespace {

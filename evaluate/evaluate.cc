@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <exception>
@@ -14,27 +13,14 @@
 #include "core/random.h"
 #include "core/ray_caster.h"
 #include "evaluate/distances.h"
-#include "evaluate/parallel.h"
+#include "core/parallel.h"
+#include "core/stopwatch.h"
 #include "evaluate/surface_sampling.h"
 
 namespace offsite {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-
-class Stopwatch {
- public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double Lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - start_).count();
-    start_ = now;
-    return s;
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-};
 
 // Runs a function on its own thread; Join() waits for it and rethrows what it threw. The
 // destructor joins too, so an exception on the calling thread never leaves it running.
@@ -211,7 +197,7 @@ EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const Evaluate
   }
   r.average_distance_m = 0.5 * (r.error.mean_m + r.completeness.mean_m);
   r.timings.stats_s = lap.Lap();
-  r.timings.total_s = total.Lap();
+  r.timings.total_s = total.ElapsedS();
   spdlog::info("evaluate: {} points scored ({} cropped outside the ROI), {} ground-truth samples "
                "at {:.4g} m spacing; {:.2f} s",
                r.error_points.size(), r.cropped_outside_roi, r.gt_samples.size(), r.gt_spacing_m,

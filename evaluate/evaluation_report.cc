@@ -10,7 +10,7 @@
 #include "core/image.h"
 #include "core/ply_io.h"
 #include "evaluate/evaluation_pictures.h"
-#include "evaluate/parallel.h"
+#include "core/parallel.h"
 
 namespace offsite {
 namespace {

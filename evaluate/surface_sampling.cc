@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
-#include "evaluate/parallel.h"
+#include "core/parallel.h"
 
 namespace offsite {
 namespace {

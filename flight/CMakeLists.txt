@@ -1,4 +1,4 @@
 find_package(PROJ REQUIRED CONFIG)
 offsite_add_library(flight
-  PUBLIC offsite_scenes
+  PUBLIC offsite_core
   PRIVATE PROJ::proj)

@@ -2,13 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include "core/atomic_file.h"
 #include "core/camera.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 
 namespace offsite {
 
@@ -133,7 +133,7 @@ static MissionPart ToGeoPart(const Sortie& s, const std::vector<MissionPoint>& p
 
 ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
                            const std::string& out_dir) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   ExportOptions o = o_in;
   o.files.speed_mps = o.time.speed_mps;
   o.files.hover_s = o.time.hover_s;
@@ -276,7 +276,7 @@ ExportResult ExportMission(const MissionInputs& in, const ExportOptions& o_in,
   j["nofly"] = in.nofly.ToJson();
   j["options"] = o.ToJson();
   j["sources"] = in.sources;
-  j["timing_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  j["timing_s"] = t0.ElapsedS();
   WriteJsonFile(out_dir + "/mission.json", j);
   res.summary = j;
   return res;

@@ -4,10 +4,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 
 namespace offsite {
 
@@ -30,7 +30,7 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
   OFFSITE_CHECK(o.Check(), "invalid FusionOptions");
   OFFSITE_CHECK(static_cast<int>(neighbours.size()) == num_views, "neighbour lists: {} for {} views",
                 neighbours.size(), num_views);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   FusionResult res;
   std::vector<std::vector<uint8_t>> used(num_views);
   std::vector<char> visited(num_views, 0);
@@ -208,7 +208,7 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
       if (tr.point % track_stride == 0) kept.push_back(std::move(tr));
     res.tracks = std::move(kept);
   }
-  res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.time_s = t0.ElapsedS();
   return res;
 }
 

@@ -1,6 +1,5 @@
 #include "mvs/mvs_pipeline.h"
 
-#include <sys/resource.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
@@ -9,7 +8,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <ctime>
 #include <filesystem>
 #include <thread>
@@ -17,8 +15,10 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/image.h"
+#include "core/parallel.h"
 #include "core/ply_io.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 #include "mvs/colmap_workspace.h"
 #include "mvs/fusion.h"
 #include "mvs/lru_cache.h"
@@ -32,14 +32,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double PeakRssMb() {
-  rusage u;
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;  // KB on Linux
-}
-
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 struct ViewData {
   ImageRgb8 rgb;
@@ -181,9 +173,9 @@ Json MvsResult::ToJson() const {
 MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
                  const MvsOptions& o, bool check_ground_truth) {
   OFFSITE_REQUIRE(o.Check(), "invalid MVS options");
-  const auto t_total = Clock::now();
+  const Stopwatch t_total;
   const double cpu0 = ProcessCpuSeconds();
-  const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = ResolveThreads(o.threads);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads);
 
   MvsResult res;
@@ -201,11 +193,11 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   res.num_views = n;
   res.width = d.camera.width;
   res.height = d.camera.height;
-  auto t = Clock::now();
+  Stopwatch t;
   const SourceReselectionOptions& ro = o.reselection;
   ViewSelection sel = SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m,
                                   std::max(o.filter.num_check_views, ro.enabled ? ro.num_candidates : 0));
-  res.view_selection_s = Since(t);
+  res.view_selection_s = t.ElapsedS();
   res.depth_range_source = sel.depth_range_source;
   res.views_without_sources = sel.views_without_sources;
   OFFSITE_REQUIRE(sel.views_without_sources < n,
@@ -305,7 +297,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
 
   // 0. A quick first pass (pose-selected sources, coarse levels only), then the sources and
   // depth ranges chosen again from its maps.
-  t = Clock::now();
+  t.Restart();
   if (ro.enabled) {
     const int first_level = std::min(ro.first_pass_level, levels - 1);
     std::vector<ImageF32> first(n);
@@ -325,10 +317,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
                      .depth;
       progress.Add();
     });
-    res.first_pass_s = Since(t);
-    t = Clock::now();
+    res.first_pass_s = t.ElapsedS();
+    t.Restart();
     sel = ReselectViews(d, sel, first, ro, k_src, o.filter.num_check_views, &res.reselection);
-    res.reselection_s = Since(t);
+    res.reselection_s = t.ElapsedS();
     res.views_without_sources = sel.views_without_sources;
     spdlog::info("mvs: sources chosen again from the first pass: {} views reselected, {} kept "
                  "their pose choice, {} of {} first-pass points agree with a candidate, {} "
@@ -339,7 +331,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
 
   // 1. Depth and normal maps.
   std::vector<char> has_depth(n, 0);
-  t = Clock::now();
+  t.Restart();
   {
     Progress progress("mvs depth maps", n);
     ForEachView(n, in_flight, [&](int i) {
@@ -382,7 +374,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
     res.pixels_estimated += rep.patch_match.estimated;
   }
   res.raw_accuracy = SumAccuracy(res.images, &MvsImageReport::raw_accuracy);
-  res.patch_match_s = Since(t);
+  res.patch_match_s = t.ElapsedS();
 
   // Intermediate maps go as soon as the next stage is done with them (unless asked to stay):
   // they take 24 MB per 1500 x 1000 image per stage.
@@ -400,7 +392,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
 
   // 1b. The geometric pass: each map refined against its sources' photometric maps.
   const bool geometric = o.patch_match.geometric_iterations > 0;
-  t = Clock::now();
+  t.Restart();
   if (geometric) {
     Progress progress("mvs geometric pass", n);
     ForEachView(n, in_flight, [&](int i) {
@@ -439,11 +431,11 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
     raw.Clear();
     remove_maps("photometric");
   }
-  res.geometric_s = Since(t);
+  res.geometric_s = t.ElapsedS();
   LruCache<Maps>& stage = geometric ? refined : raw;
 
   // 2. Geometric consistency filtering.
-  t = Clock::now();
+  t.Restart();
   std::vector<std::vector<int>> check(n);
   for (int i = 0; i < n; ++i)
     for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < o.filter.num_check_views; ++s)
@@ -455,7 +447,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
         progress.Add();
         return;
       }
-      const auto t_img = Clock::now();
+      const Stopwatch t_img;
       const auto mine = stage.Get(i);
       std::vector<std::shared_ptr<const Maps>> held;
       std::vector<DepthView> others;
@@ -476,7 +468,7 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
       }
       measure(i, out->depth, images.Get(i)->rgb, &rep.filtered_accuracy);
       filtered.Put(i, out);
-      rep.filter_time_s = Since(t_img);
+      rep.filter_time_s = t_img.ElapsedS();
       progress.Add();
     });
   }
@@ -485,10 +477,10 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   raw.Clear();
   refined.Clear();
   remove_maps(geometric ? "refined" : "photometric");
-  res.filter_s = Since(t);
+  res.filter_s = t.ElapsedS();
 
   // 3. Fusion.
-  t = Clock::now();
+  t.Restart();
   std::vector<std::vector<int>> neighbours(n);
   for (int i = 0; i < n; ++i)
     for (int j : check[i]) {
@@ -518,18 +510,18 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   res.fusion_clusters = fused.clusters;
   res.fusion_dropped_few_views = fused.dropped_few_views;
   WritePointCloudPly(out_dir + "/fused.ply", fused.cloud);
-  res.fusion_s = Since(t);
+  res.fusion_s = t.ElapsedS();
 
   // 4. The COLMAP workspace; the unfiltered maps go unless asked to stay.
-  t = Clock::now();
+  t.Restart();
   if (o.write_workspace) {
     WriteColmapWorkspace(out_dir, d, sel, k_src, has_depth, fused.cloud, fused.tracks);
     res.sparse_points_written = fused.tracks.size();
   }
-  res.write_s = Since(t);
-  res.total_s = Since(t_total);
+  res.write_s = t.ElapsedS();
+  res.total_s = t_total.ElapsedS();
   res.cpu_s = ProcessCpuSeconds() - cpu0;
-  res.peak_rss_mb = PeakRssMb();
+  res.peak_rss_mb = static_cast<double>(PeakRssBytes()) / (1024.0 * 1024.0);
   WriteJsonFile(out_dir + "/mvs.json", res.ToJson());
   return res;
 }

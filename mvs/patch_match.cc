@@ -8,13 +8,13 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <limits>
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/stopwatch.h"
 #include "mvs/photo_consistency.h"
 
 namespace offsite {
@@ -62,12 +62,6 @@ GreyPyramid MakeGreyPyramid(const ImageRgb8& rgb, int num_levels) {
   }
   for (const auto& l : p.levels) p.quads.push_back(MakeBilinearQuads(l.data.data(), l.width, l.height));
   return p;
-}
-
-double ProcessCpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 namespace {
@@ -751,7 +745,7 @@ std::vector<SourceLevel> MakeSourceLevels(const StereoView& ref, const std::vect
 }
 
 DepthNormalMap MakeOutput(const LevelState& st, size_t textured, double max_cost, int levels,
-                          size_t evals, std::chrono::steady_clock::time_point t0, double cpu0,
+                          size_t evals, const Stopwatch& t0, double cpu0,
                           PatchMatchStats* stats) {
   DepthNormalMap out;
   out.depth = ImageF32(st.width, st.height, 1, 0.f);
@@ -773,7 +767,7 @@ DepthNormalMap MakeOutput(const LevelState& st, size_t textured, double max_cost
   }
   s.dropped_cost = s.textured >= s.estimated ? s.textured - s.estimated : 0;
   s.hypotheses = evals;
-  s.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.time_s = t0.ElapsedS();
   s.cpu_s = ProcessCpuSeconds() - cpu0;
   if (stats) *stats = s;
   return out;
@@ -829,7 +823,7 @@ DepthNormalMap RunPatchMatch(const StereoView& ref, const std::vector<StereoView
                              double depth_min_m, double depth_max_m, const PatchMatchOptions& o,
                              uint64_t image_key, PatchMatchStats* stats, int output_level,
                              const SourceTiles* tiles) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   const double cpu0 = ProcessCpuSeconds();
   const PassSetup setup(sources, depth_min_m, depth_max_m, o);
   CheckTiles(tiles, sources.size());
@@ -886,7 +880,7 @@ DepthNormalMap RunPatchMatchGeometric(const StereoView& ref, const std::vector<S
                                       const PatchMatchOptions& o, uint64_t image_key,
                                       PatchMatchStats* stats, const SourceTiles* tiles,
                                       const ImageF32* initial_cost) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   const double cpu0 = ProcessCpuSeconds();
   const PassSetup setup(sources, depth_min_m, depth_max_m, o);
   CheckTiles(tiles, sources.size());

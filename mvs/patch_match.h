@@ -59,9 +59,6 @@ struct PatchMatchStats {
   size_t from_views = 0;      // geometric pass: pixels that took a source's splatted plane
 };
 
-// CPU time of this process (all threads), seconds.
-double ProcessCpuSeconds();
-
 // Depth and normal map of `ref` from `sources` (at least one), with depths searched in
 // [depth_min_m, depth_max_m] (grown by options.depth_range_margin). The levels below
 // `output_level` are skipped: the map has that pyramid level's size (a quick first pass).

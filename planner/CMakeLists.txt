@@ -1,5 +1,4 @@
 # The offsite planner: samples, candidate views, reconstructability, MaxiMin, safe-zone tour,
 # and the baseline planners. Embree is reached through core's RayCaster.
 offsite_add_library(planner
-  PUBLIC offsite_scenes offsite_core
-  PRIVATE Threads::Threads)
+  PUBLIC offsite_core)

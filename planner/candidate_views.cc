@@ -5,7 +5,7 @@
 #include "core/camera.h"
 #include "core/error.h"
 #include "core/progress.h"
-#include "planner/parallel_for.h"
+#include "core/parallel.h"
 
 namespace offsite {
 

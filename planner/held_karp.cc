@@ -1,11 +1,11 @@
 #include "planner/held_karp.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 
 namespace offsite {
 
@@ -94,7 +94,7 @@ HeldKarpResult HeldKarpBound(int n, const std::vector<float>& cost, double ub,
     r.tree = {{0, 1}, {0, 1}};
     return r;
   }
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   std::vector<double> pi = start_pi.size() == static_cast<size_t>(n) ? start_pi : std::vector<double>(n, 0.0);
   std::vector<int> deg;
   std::vector<std::pair<int, int>> edges;
@@ -123,7 +123,7 @@ HeldKarpResult HeldKarpBound(int n, const std::vector<float>& cost, double ub,
       break;
     }
     if (lambda < 1e-4) break;
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+    if (start.ElapsedS() >
         options.time_limit_s) {
       r.time_limited = true;
       break;

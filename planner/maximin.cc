@@ -1,12 +1,12 @@
 #include "planner/maximin.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <queue>
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/stopwatch.h"
 #include "planner/view_similarity.h"
 
 namespace offsite {
@@ -184,7 +184,7 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
   OFFSITE_CHECK(candidates.size() == m.num_views(), "step 2: {} candidates for {} model views",
                 candidates.size(), m.num_views());
   Step2Counts c;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   ViewSimilarityIndex index(candidates, 0.5 * view_distance_m,
                             options.support_radius_factor * view_distance_m,
                             options.similarity_eps_m);
@@ -287,8 +287,7 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
     size_t swaps = 0;
     bool timed_out = false;
     for (uint32_t vi : seeds) {
-      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
-          options.time_limit_s) {
+      if (start.ElapsedS() > options.time_limit_s) {
         timed_out = true;
         break;
       }
@@ -354,20 +353,18 @@ MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& 
   }
   r.all = MeasureStep(state, threshold, r.floors, tol);
 
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch watch;
   const Step1Counts c1 = MinimizeRedundancy(&state, r.floors, tol);
   r.step1_removed = c1.removed;
   r.step1_kept = c1.kept;
   r.step1_heap_pops = c1.pops;
   r.step1_stale = c1.stale;
-  auto t1 = std::chrono::steady_clock::now();
-  r.step1_time_s = std::chrono::duration<double>(t1 - t0).count();
+  r.step1_time_s = watch.Lap();
   r.step1 = MeasureStep(state, threshold, r.floors, tol);
 
   if (view_budget > 0)
     ApplyViewBudget(&state, static_cast<size_t>(view_budget), &r.budget_removed, &r.budget_added);
-  auto t2 = std::chrono::steady_clock::now();
-  r.budget_time_s = std::chrono::duration<double>(t2 - t1).count();
+  r.budget_time_s = watch.Lap();
   r.budget = MeasureStep(state, threshold, r.floors, tol);
 
   r.step2_run = run_step2;
@@ -385,8 +382,7 @@ MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& 
     r.step2_stop = c2.stop;
     r.swaps_per_sweep = c2.swaps_per_sweep;
   }
-  r.step2_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
+  r.step2_time_s = watch.Lap();
   r.step2 = MeasureStep(state, threshold, r.floors, tol);
   r.selected = state.SelectedViews();
   for (uint32_t v : r.selected) r.redundancy.push_back(state.Redundancy(v));

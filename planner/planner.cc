@@ -1,8 +1,5 @@
 #include "planner/planner.h"
 
-#include <sys/resource.h>
-
-#include <chrono>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
@@ -10,33 +7,24 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "core/ray_caster.h"
+#include "core/stopwatch.h"
 #include "planner/reconstructability.h"
 #include "planner/recon_state.h"
 #include "planner/safe_zone.h"
 
 namespace offsite {
 
-size_t PeakRssBytes() {
-  struct rusage u;
-  if (getrusage(RUSAGE_SELF, &u) != 0) return 0;
-  return static_cast<size_t>(u.ru_maxrss) * 1024;  // Linux reports kilobytes
-}
-
 namespace {
 
 class StageTimer {
  public:
   explicit StageTimer(std::vector<std::pair<std::string, double>>* out) : out_(out) {}
-  void Stage(const std::string& name) {
-    const auto now = std::chrono::steady_clock::now();
-    out_->push_back({name, std::chrono::duration<double>(now - last_).count()});
-    last_ = now;
-  }
+  void Stage(const std::string& name) { out_->push_back({name, watch_.Lap()}); }
   void Add(const std::string& name, double s) { out_->push_back({name, s}); }
 
  private:
   std::vector<std::pair<std::string, double>>* out_;
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  Stopwatch watch_;
 };
 
 // Plan quality of an arbitrary view set on the samples (for baselines and the candidates).
@@ -64,7 +52,7 @@ PlanResult RunPlanner(const Proxy& proxy, const CameraOptions& camera_options,
   OFFSITE_REQUIRE(!(grid || method == PlannerMethod::kCandidates) || options.view_budget == 0,
                   "planner: a view budget (--views) applies to offsite and min-only, not {}",
                   PlannerMethodName(method));
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   PlanResult r;
   r.method = method;
   r.options = options;
@@ -173,7 +161,7 @@ PlanResult RunPlanner(const Proxy& proxy, const CameraOptions& camera_options,
   r.flight_time = EstimateFlightTime(r.views, r.tour.path, r.flight_time_options);
   timer.Stage("flight_time");
   r.total_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      start.ElapsedS();
   r.peak_rss_bytes = PeakRssBytes();
   return r;
 }

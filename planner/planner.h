@@ -54,7 +54,4 @@ struct PlanResult {
 PlanResult RunPlanner(const Proxy& proxy, const CameraOptions& camera, const NoFlyOptions& nofly,
                       PlannerMethod method, const PlannerOptions& options);
 
-// Peak resident memory of this process so far (getrusage), bytes.
-size_t PeakRssBytes();
-
 }  // namespace offsite

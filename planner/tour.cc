@@ -1,13 +1,13 @@
 #include "planner/tour.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <unordered_map>
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "planner/parallel_for.h"
+#include "core/parallel.h"
+#include "core/stopwatch.h"
 
 namespace offsite {
 
@@ -135,10 +135,6 @@ class EdgeStore {
   size_t routed_ = 0;
 };
 
-double Seconds(std::chrono::steady_clock::time_point a) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
-}
-
 }  // namespace
 
 TourResult PlanTour(const std::vector<View>& views, const SafeZone& zone,
@@ -157,7 +153,7 @@ TourResult PlanTour(const std::vector<View>& views, const SafeZone& zone,
   EdgeStore store(views, planner, dense);
 
   // Neighbour candidates: the nearest views by straight distance, made exact in parallel.
-  auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   const int k = std::min(options.tsp.neighbours, n - 1);
   std::vector<std::vector<int>> neighbours(n);
   ParallelFor(n, threads, 16, [&](size_t b, size_t e) {
@@ -179,10 +175,10 @@ TourResult PlanTour(const std::vector<View>& views, const SafeZone& zone,
       const double ca = store.Exact(i, a), cb = store.Exact(i, b);
       return ca < cb || (ca == cb && a < b);
     });
-  r.edges_time_s = Seconds(t0);
+  r.edges_time_s = t0.ElapsedS();
 
   // TSP.
-  auto t1 = std::chrono::steady_clock::now();
+  const Stopwatch t1;
   TspProblem problem;
   problem.n = n;
   problem.cost = [&](int i, int j) { return store.Exact(i, j); };
@@ -190,10 +186,10 @@ TourResult PlanTour(const std::vector<View>& views, const SafeZone& zone,
   problem.neighbours = neighbours;
   r.tsp = SolveTsp(problem, options.tsp, seed);
   r.tour_cost = r.tsp.cost;
-  r.tsp_time_s = Seconds(t1);
+  r.tsp_time_s = t1.ElapsedS();
 
   // Held-Karp bound with exact-edge refinement.
-  auto t2 = std::chrono::steady_clock::now();
+  const Stopwatch t2;
   if (dense && n >= 2) {
     store.FillMatrix(threads);
     HeldKarpOptions hk = options.held_karp;
@@ -215,10 +211,10 @@ TourResult PlanTour(const std::vector<View>& views, const SafeZone& zone,
     r.bound_computed = true;
     r.gap = best > 0 ? r.tour_cost / best - 1.0 : 0.0;
   }
-  r.bound_time_s = Seconds(t2);
+  r.bound_time_s = t2.ElapsedS();
 
   // Legs with waypoints, in tour order (closed: the last leg returns to the start).
-  auto t3 = std::chrono::steady_clock::now();
+  const Stopwatch t3;
   const std::vector<int>& tour = r.tsp.tour;
   for (int i : tour) r.path.order.push_back(views[i].id);
   const size_t num_legs = n >= 2 ? tour.size() : 0;
@@ -240,7 +236,7 @@ TourResult PlanTour(const std::vector<View>& views, const SafeZone& zone,
   }
   r.exact_edges = store.exact_count();
   r.routed_edges = store.routed_count();
-  r.legs_time_s = Seconds(t3);
+  r.legs_time_s = t3.ElapsedS();
   return r;
 }
 

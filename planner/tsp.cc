@@ -1,7 +1,6 @@
 #include "planner/tsp.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <deque>
 #include <numeric>
@@ -9,6 +8,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/random.h"
+#include "core/stopwatch.h"
 
 namespace offsite {
 
@@ -334,9 +334,9 @@ TspResult SolveTsp(const TspProblem& p, const TspOptions& o, uint64_t seed) {
   OFFSITE_REQUIRE(o.Check(), "TSP: bad options");
   OFFSITE_CHECK(p.n >= 0 && static_cast<int>(p.neighbours.size()) == p.n,
                 "TSP: {} neighbour lists for {} nodes", p.neighbours.size(), p.n);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return start.ElapsedS();
   };
   TspResult r;
   if (p.n <= 3) {

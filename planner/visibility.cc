@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "planner/grid_key.h"
-#include "planner/parallel_for.h"
+#include "core/parallel.h"
 #include "planner/reconstructability.h"
 
 namespace offsite {

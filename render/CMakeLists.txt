@@ -6,5 +6,5 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(ZLIB REQUIRED)
 find_package(TBB REQUIRED)
 offsite_add_library(render
-  PUBLIC offsite_scenes
+  PUBLIC offsite_core
   PRIVATE PkgConfig::OSMESA ${OpenCV_LIBS} ZLIB::ZLIB TBB::tbb)

@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <future>
@@ -18,6 +17,7 @@
 #include "core/image.h"
 #include "core/progress.h"
 #include "core/statistics.h"
+#include "core/stopwatch.h"
 
 namespace offsite {
 
@@ -58,11 +58,6 @@ std::vector<View> TourOrder(const std::vector<View>& views, const FlightPath& pa
 }
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 void WriteJpeg(const std::string& path, const ImageRgb8& image, int quality) {
   cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.data.data()));
@@ -129,7 +124,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
                             const CameraOptions& camera_options,
                             const RenderOptions& render_options, const DatasetOptions& options,
                             const std::string& out_dir, const Json& record) {
-  const auto t_start = Clock::now();
+  const Stopwatch t_start;
   OFFSITE_REQUIRE(options.Check(),
                   "invalid dataset options: image format png|jpg, depth format "
                   "pfm|colmap|none, jpeg quality 1..100, png level 0..9");
@@ -180,7 +175,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
   Renderer renderer(render_options);
   renderer.SetMesh(mesh);
   result.gl_renderer = renderer.gl_renderer();
-  result.setup_s = SecondsSince(t_start);
+  result.setup_s = t_start.ElapsedS();
 
   result.images.resize(n);
   Progress progress("render", n);
@@ -210,7 +205,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
     std::string& png_bytes = png_scratch[k];
     auto encode = [&options, &progress, &buf, &png_bytes, &rec, image_path, depth_path,
                    with_depth]() {
-      const auto t0 = Clock::now();
+      const Stopwatch t0;
       if (with_depth) {
         if (options.depth_format == "colmap")
           WriteColmapArray(depth_path, buf.depth);
@@ -221,7 +216,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
         WriteJpeg(image_path, buf.color, options.jpeg_quality);
       else
         WritePng(image_path, buf.color, options.png, &png_bytes);
-      rec.encode_s = SecondsSince(t0);
+      rec.encode_s = t0.ElapsedS();
       progress.Add();
     };
     if (options.pipeline) {
@@ -242,7 +237,7 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
                                                          result.images[i].name,
                                                          views[i].WorldFromCam()));
   WriteColmapTextModel(out_dir + "/sparse", model);
-  result.total_s = SecondsSince(t_start);
+  result.total_s = t_start.ElapsedS();
 
   // render.json: the summary (timings vary between runs; everything else is deterministic).
   Json j = Provenance(1);

@@ -7,7 +7,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -15,6 +14,7 @@
 #include <tuple>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "render/gl_functions.h"
 #include "render/osmesa_context.h"
 #include "render/world_texture.h"
@@ -45,11 +45,6 @@ RenderOptions RenderOptions::FromJson(const Json& j, const std::string& context)
 Json RenderOptions::ToJson() const { return WriteFields(*this); }
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Camera-space transform and projection shared by every program. The projection maps the
 // pinhole pixel coordinates (u, v) to window coordinates (u, v): image row 0 is window row 0,
@@ -1084,7 +1079,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
       tile.height = h;
       tile.cx -= x0;
       tile.cy -= y0;
-      const auto t_render = Clock::now();
+      const Stopwatch t_render;
       gl.BindFramebuffer(GL_FRAMEBUFFER, m.fbo_main);
       gl.Viewport(0, 0, w, h);
       const float zero[4] = {0.f, 0.f, 0.f, 0.f};
@@ -1198,10 +1193,10 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
         }
       }
       gl.Finish();
-      out.timings.render_s += SecondsSince(t_render);
+      out.timings.render_s += t_render.ElapsedS();
       m.context.CheckError("rendering");
 
-      const auto t_read = Clock::now();
+      const Stopwatch t_read;
       gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
       // Depth first: the edge smoothing of the colour needs it.
       const bool smooth = samples == 1 && options_.edge_smoothing;
@@ -1234,7 +1229,7 @@ void Renderer::Render(const PinholeCamera& camera, const Eigen::Isometry3d& worl
                   static_cast<float>(options_.edge_threshold), &out.color, x0, y0);
       if (with_depth) LineariseDepth(mapping, w, h, depth_stride, &out.depth.At(x0, y0));
       m.context.CheckError("reading pixels back");
-      out.timings.readback_s += SecondsSince(t_read);
+      out.timings.readback_s += t_read.ElapsedS();
       ++out.timings.tiles;
     }
   }

@@ -1,1 +1,1 @@
-offsite_add_tests(flight LIBS offsite_flight)
+offsite_add_tests(flight LIBS offsite_flight offsite_scenes)

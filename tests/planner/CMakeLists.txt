@@ -1,1 +1,1 @@
-offsite_add_tests(planner LIBS offsite_planner)
+offsite_add_tests(planner LIBS offsite_planner offsite_proxy offsite_scenes)

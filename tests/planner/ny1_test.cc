@@ -5,7 +5,7 @@
 
 #include "core/flight_safety.h"
 #include "planner/planner.h"
-#include "scenes/proxy_builder.h"
+#include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
 
 namespace offsite {

@@ -1,0 +1,116 @@
+// Real 2D building footprints from GeoJSON (FeatureCollection of Polygon / MultiPolygon with
+// holes), in WGS84 lon/lat (CRS84, the default) or a projected CRS, converted with PROJ to a
+// local metric frame (x east, y north, metres), and lifted into a 2.5D proxy.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/json_io.h"
+#include "core/polygon.h"
+#include "proxy/proxy_builder.h"
+
+namespace offsite {
+
+struct GeoJsonOptions {
+  std::string crs;                            // input CRS, e.g. "EPSG:32616"; "" = the file's
+                                              // "crs" member, else CRS84 lon/lat
+  std::optional<Vec2> origin;                 // input-CRS coordinates of the local origin
+                                              // (lon/lat degrees for geographic input);
+                                              // unset = centre of the data's bounding box
+  std::string height_property = "height";     // metres
+  std::string levels_property = "levels";     // storeys, used when the height is absent
+  double storey_height_m = 3.0;               // metres per storey
+  double default_height_m = -1;               // metres for buildings with neither; < 0 = skip
+  std::string confidence_property = "confidence";  // in [0, 1]; absent = 1
+  double min_area_m2 = 1.0;                   // m^2; smaller polygons are skipped (counted)
+  std::string detail = "footprints";          // "footprints" (as given) | "bbox" | "hull"
+  double height_noise = 0.0;                  // E_r of Eq. 10
+  uint64_t seed = 1;                          // seed of the height noise
+  double roi_margin_m = 20.0;                 // metres; ROI = footprint bounds grown by this
+  double ground_z_m = 0.0;                    // metres, local frame
+  double cell_m = 0.5;                        // metres per cell of the picture's height map
+
+  bool Check() const;
+  static GeoJsonOptions FromJson(const Json& j, const std::string& context,
+                                 const GeoJsonOptions& defaults);
+  Json ToJson() const;
+};
+
+// The map between the local metric frame and a GeoJSON file's CRS. Geographic input gets a
+// transverse Mercator (k = 1) centred on the origin; projected input is shifted by the
+// origin (local = projected - origin). Copies share the PROJ objects (not thread-safe).
+class GeoFrame {
+ public:
+  GeoFrame() = default;
+  // crs: any PROJ-understood name ("OGC:CRS84", "EPSG:4326", "EPSG:32616", a PROJ string);
+  // origin in that CRS (lon, lat order for geographic CRSs). Throws naming the CRS.
+  static GeoFrame Make(const std::string& crs, const Vec2& origin);
+
+  Vec2 FromInput(const Vec2& input) const;  // input CRS -> local metres
+  Vec2 ToInput(const Vec2& local) const;    // local metres -> input CRS
+  Vec2 ToLonLat(const Vec2& local) const;   // local metres -> (lon_deg, lat_deg), WGS84
+  Vec2 FromLonLat(const Vec2& lon_lat_deg) const;
+
+  bool valid() const { return impl_ != nullptr; }
+  bool geographic() const;          // input CRS is lon/lat
+  const std::string& crs() const;   // as given
+  Vec2 origin() const;              // input-CRS coordinates of the local origin
+  std::string local_definition() const;  // PROJ string of the local frame
+
+  struct Impl;
+
+ private:
+  std::shared_ptr<Impl> impl_;
+};
+
+// One feature's footprint.
+struct GeoFootprint {
+  int feature_index = -1;            // position in the FeatureCollection
+  Json properties = Json::object();  // the feature's properties, verbatim
+  std::vector<Polygon> polygons;     // local metres, simple, normalised (MultiPolygon: several)
+  std::optional<double> height_m;    // height property, or levels x storey height
+  double confidence = 1.0;           // confidence property, clamped to [0, 1]
+  bool repaired = false;             // a ring was closed or a self-intersection split
+};
+
+// What reading found; every skip is counted, the first few are described.
+struct GeoJsonReadStats {
+  int features = 0;            // features in the collection
+  int polygons = 0;            // polygon parts read (a MultiPolygon counts each part)
+  int repaired_polygons = 0;   // self-intersections split or rings closed
+  int closed_rings = 0;        // rings whose last point did not repeat the first
+  int skipped_polygons = 0;    // fewer than 3 points, NaN, zero or tiny area after repair
+  int skipped_holes = 0;       // hole rings that were invalid or outside their polygon
+  int skipped_features = 0;    // no usable polygon (or not a polygon geometry)
+  int dropped_fragments = 0;   // pieces of a repaired polygon below min_area_m2
+  std::vector<std::string> messages;  // "feature 12: ring with 2 points", at most 20
+};
+
+// Reads footprints (heights optional) from a GeoJSON FeatureCollection. `frame` (if not
+// null) receives the local frame; `stats` the counts. Throws naming the file for an
+// unreadable file, invalid JSON, a non-FeatureCollection or an unknown CRS; invalid
+// polygons are repaired when unambiguous (closing a ring, splitting self-intersections by
+// non-zero fill) or skipped and counted, never thrown.
+std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
+                                                const GeoJsonOptions& options,
+                                                GeoFrame* frame = nullptr,
+                                                GeoJsonReadStats* stats = nullptr);
+
+// Writes footprints as a CRS84 lon/lat FeatureCollection, each feature with its properties
+// (and "height" set from height_m, "confidence" from confidence when below 1), atomically.
+// Each footprint's polygons become a Polygon (one) or a MultiPolygon (several).
+void WriteFootprintsGeoJson(const std::string& path, const std::vector<GeoFootprint>& footprints,
+                            const GeoFrame& frame);
+
+// The proxy of a footprint file: each feature with a height becomes a building (a
+// MultiPolygon's parts are layers of one building, all from the ground); buildings without
+// one are skipped and counted unless options.default_height_m >= 0. Height noise applied
+// when options.height_noise > 0.
+ProxyBuildResult ProxyFromGeoJson(const std::string& path, const GeoJsonOptions& options);
+
+}  // namespace offsite

@@ -1,0 +1,1 @@
+offsite_add_tests(heights LIBS offsite_heights)

@@ -1,0 +1,1 @@
+offsite_add_tests(proxy LIBS offsite_proxy)
