@@ -32,7 +32,9 @@ function(offsite_add_tests stage)
       OFFSITE_BINARY_DIR="${CMAKE_BINARY_DIR}")
     offsite_warnings(${target})
     add_test(NAME ${stage}/${short} COMMAND ${target})
+    # A test that calls GTEST_SKIP exits 0; ctest then reports it as skipped, never passed.
     set_tests_properties(${stage}/${short} PROPERTIES TIMEOUT ${ARG_TIMEOUT}
+      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
       ENVIRONMENT "OFFSITE_SOURCE_DIR=${OFFSITE_SOURCE_DIR};OFFSITE_BINARY_DIR=${CMAKE_BINARY_DIR}")
   endforeach()
 endfunction()

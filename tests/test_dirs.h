@@ -17,6 +17,12 @@ inline std::string TestPath(const std::string& name) {
   return p.string();
 }
 
+// A file of the real data sets kept in the repository (data/<rel>, see data/README.md).
+// They are part of every checkout: a test that needs one fails when it is missing.
+inline std::string DataPath(const std::string& rel) {
+  return (std::filesystem::path(OFFSITE_SOURCE_DIR) / "data" / rel).string();
+}
+
 // The same path, created empty.
 inline std::string FreshTestDir(const std::string& name) {
   const std::string d = TestPath(name);

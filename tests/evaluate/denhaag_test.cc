@@ -1,6 +1,6 @@
 // Real data: the DenHaag LoD2 city mesh as ground truth, and a noisy, partial sampling of
 // it in the scene's input frame (EPSG:28992 metres, as a LiDAR scan would come) as the
-// reconstruction. Skips when ../shared/data/denhaag is absent.
+// reconstruction (data/denhaag, kept in the repository).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -11,16 +11,12 @@
 #include "evaluate/surface_sampling.h"
 #include "scenes/scene_loader.h"
 #include "tests/evaluate/test_shapes.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
-std::string DataFile() {
-  return (std::filesystem::path(OFFSITE_SOURCE_DIR) / ".." / "shared" / "data" / "denhaag" /
-          "DenHaag_01.gltf")
-      .lexically_normal()
-      .string();
-}
+std::string DataFile() { return testing_dirs::DataPath("denhaag/DenHaag_01.gltf"); }
 
 Scene LoadDenHaag() {
   try {
@@ -37,8 +33,7 @@ Scene LoadDenHaag() {
 }
 
 TEST(DenHaag, NoisyPartialSamplingScoresAsItsNoiseAndCoverage) {
-  if (!std::filesystem::exists(DataFile()))
-    GTEST_SKIP() << "real data absent: " << DataFile() << " (see ../shared/data/README.md)";
+  ASSERT_TRUE(std::filesystem::exists(DataFile())) << "missing from the checkout: " << DataFile();
   Scene scene = LoadDenHaag();
   ASSERT_GT(scene.mesh.num_triangles(), 40000u);
   // A 150 m x 150 m window in the city centre keeps the test short.

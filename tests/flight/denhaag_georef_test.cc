@@ -5,13 +5,14 @@
 #include "core/atomic_file.h"
 #include "flight/georef.h"
 #include "scenes/scene_loader.h"
+#include "tests/test_dirs.h"
 
 namespace offsite {
 namespace {
 
 TEST(DenHaag, SceneCrsGeoreferencesIntoTheHague) {
-  const std::string gltf = std::string(OFFSITE_SOURCE_DIR) + "/../shared/data/denhaag/DenHaag_01.gltf";
-  if (!FileExists(gltf)) GTEST_SKIP() << "real data absent: " << gltf;
+  const std::string gltf = testing_dirs::DataPath("denhaag/DenHaag_01.gltf");
+  ASSERT_TRUE(FileExists(gltf)) << "missing from the checkout: " << gltf;
   const Scene scene = LoadScene("DenHaag");
   ASSERT_EQ(scene.config.crs, "EPSG:28992");
   const Georeference g = Georeference::FromCrs(scene.config.crs, scene.origin);

@@ -1,5 +1,5 @@
 // Georeferencing for heights from shadows: world files and georef JSON round trips, GeoTIFF
-// tags of the real Atlanta tile (skipped without ../shared/data), azimuths in a UTM image
+// tags of the real Atlanta tile (data/atlanta-satellite), azimuths in a UTM image
 // (grid convergence) and bad files.
 #include <gtest/gtest.h>
 
@@ -19,10 +19,7 @@ namespace {
 
 std::string TempDir() { return testing_dirs::FreshTestDir("shadow_georef"); }
 
-std::string AtlantaDir() {
-  const char* src = std::getenv("OFFSITE_SOURCE_DIR");
-  return std::string(src ? src : OFFSITE_SOURCE_DIR) + "/../shared/data/atlanta-satellite";
-}
+std::string AtlantaDir() { return testing_dirs::DataPath("atlanta-satellite"); }
 
 TEST(ShadowGeoref, WorldFileRoundTripUsesPixelCentres) {
   const Georef g = Georef::NorthUp(Vec2(733601.0, 3725139.0), 0.5, 0.5, "EPSG:32616");
@@ -86,7 +83,7 @@ TEST(ShadowGeoref, AzimuthsInAUtmImageIncludeGridConvergence) {
 
 TEST(ShadowGeoref, AtlantaGeoTiff) {
   const std::string tif = AtlantaDir() + "/sample_geotiff.tif";
-  if (!std::filesystem::exists(tif)) GTEST_SKIP() << "no " << tif << " (../shared/data absent)";
+  ASSERT_TRUE(std::filesystem::exists(tif)) << "missing from the checkout: " << tif;
   ASSERT_TRUE(HasGeoTiffGeoref(tif));
   const Georef g = ReadGeoTiffGeoref(tif);
   EXPECT_EQ(g.crs, "EPSG:32616");

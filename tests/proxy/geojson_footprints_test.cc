@@ -254,13 +254,10 @@ TEST(GeoJsonFootprints, BadFilesAreClearErrors) {
   EXPECT_THROW(GeoJsonOptions::FromJson(Json{{"storey_height_m", 0}}, "test", GeoJsonOptions{}), Error);
 }
 
-std::string SharedData(const std::string& rel) {
-  return std::string(OFFSITE_SOURCE_DIR) + "/../shared/data/" + rel;
-}
 
 TEST(GeoJsonFootprints, KawasakiLoads) {
-  const std::string path = SharedData("kawasaki-footprints/bd_demo.json");
-  if (!FileExists(path)) GTEST_SKIP() << "absent: " << path;
+  const std::string path = testing_dirs::DataPath("kawasaki-footprints/bd_demo.json");
+  ASSERT_TRUE(FileExists(path)) << "missing from the checkout: " << path;
   GeoJsonReadStats st;
   const ProxyBuildResult r = ProxyFromGeoJson(path, GeoJsonOptions{});
   EXPECT_EQ(r.features, 1374);
@@ -288,8 +285,8 @@ TEST(GeoJsonFootprints, KawasakiLoads) {
 }
 
 TEST(GeoJsonFootprints, AtlantaLabelsReadWithoutHeights) {
-  const std::string path = SharedData("atlanta-satellite/geotiff_labels.geojson");
-  if (!FileExists(path)) GTEST_SKIP() << "absent: " << path;
+  const std::string path = testing_dirs::DataPath("atlanta-satellite/geotiff_labels.geojson");
+  ASSERT_TRUE(FileExists(path)) << "missing from the checkout: " << path;
   GeoFrame frame;
   GeoJsonReadStats st;
   const auto fps = ReadFootprintsGeoJson(path, GeoJsonOptions{}, &frame, &st);

@@ -317,8 +317,8 @@ TEST(Scenes, LabelsAreInferredWhenAFileHasNone) {
 }
 
 TEST(DenHaag, LoadsWithHundredsOfBuildings) {
-  const fs::path data = fs::path(OFFSITE_SOURCE_DIR) / "../shared/data/denhaag/DenHaag_01.gltf";
-  if (!fs::exists(data)) GTEST_SKIP() << "no ../shared/data/denhaag (real data absent)";
+  const fs::path data = testing_dirs::DataPath("denhaag/DenHaag_01.gltf");
+  ASSERT_TRUE(fs::exists(data)) << "missing from the checkout: " << data;
   const Scene s = LoadScene("DenHaag");
   EXPECT_EQ(s.config.crs, "EPSG:28992");
   EXPECT_GT(s.mesh.num_triangles(), 40000u);
