@@ -5,13 +5,13 @@
 //   build/bench/bench_evaluate [--points 10000000] [--triangles 1000000] [--runs 3]
 //                              [--open3d-runs 3] [--offsite build/offsite]
 //                              [--python /usr/bin/python3] [--no-open3d] [--work DIR]
-//                              [--threads 0]
+//                              [--threads 0] [--json FILE]
 //
 // The ground truth is a procedural city (a subdivided ground and 100 subdivided blocks,
 // 10 to 40 m tall); the reconstruction samples its surface uniformly with 1 cm isotropic
 // Gaussian noise, leaving the eastern eighth uncovered. Each job runs as a child process:
 // wall time from the parent, peak memory from wait4's rusage of that child (ru_maxrss).
-// Figures are medians over the runs.
+// Figures are medians over the runs; peak memory is the largest of the runs.
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -19,7 +19,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -28,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
+#include "bench/bench_json.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_io.h"
@@ -35,6 +36,7 @@
 #include "core/ply_io.h"
 #include "core/random.h"
 #include "core/statistics.h"
+#include "core/stopwatch.h"
 #include "evaluate/surface_sampling.h"
 
 extern char** environ;
@@ -101,7 +103,7 @@ ChildRun RunChild(const std::vector<std::string>& args, const std::string& log) 
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   pid_t pid = 0;
   const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -110,36 +112,41 @@ ChildRun RunChild(const std::vector<std::string>& args, const std::string& log) 
   struct rusage usage;
   OFFSITE_REQUIRE(wait4(pid, &status, 0, &usage) == pid, "bench: wait4 failed");
   ChildRun r;
-  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.peak_rss_gb = usage.ru_maxrss / 1024.0 / 1024.0;  // ru_maxrss is in KiB on Linux
-  r.cpu_s = usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
-            usage.ru_stime.tv_usec * 1e-6;
+  r.wall_s = watch.ElapsedS();
+  r.peak_rss_gb = PeakRssBytes(usage) / (1024.0 * 1024.0 * 1024.0);
+  r.cpu_s = CpuSeconds(usage);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return r;
 }
 
-std::string Arg(int argc, char** argv, const char* name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (!std::strcmp(argv[i], name)) return argv[i + 1];
-  return fallback;
-}
-
-bool Flag(int argc, char** argv, const char* name) {
-  for (int i = 1; i < argc; ++i)
-    if (!std::strcmp(argv[i], name)) return true;
-  return false;
-}
-
 int Main(int argc, char** argv) {
-  const size_t num_points = std::stoull(Arg(argc, argv, "--points", "10000000"));
-  const size_t num_triangles = std::stoull(Arg(argc, argv, "--triangles", "1000000"));
-  const int runs = std::stoi(Arg(argc, argv, "--runs", "3"));
-  const int o3d_runs = std::stoi(Arg(argc, argv, "--open3d-runs", "3"));
-  const std::string threads = Arg(argc, argv, "--threads", "0");
+  size_t num_points = 10000000, num_triangles = 1000000;
+  int runs = 3, o3d_runs = 3;
+  std::string threads = "0";
   const fs::path exe_dir = fs::absolute(fs::path(argv[0])).parent_path();
-  const std::string offsite = Arg(argc, argv, "--offsite", (exe_dir.parent_path() / "offsite").string());
-  const std::string python = Arg(argc, argv, "--python", "/usr/bin/python3");
-  const std::string work = Arg(argc, argv, "--work", (fs::temp_directory_path() / "offsite_bench_evaluate").string());
+  std::string offsite = (exe_dir.parent_path() / "offsite").string();
+  std::string python = "/usr/bin/python3";
+  std::string work = (fs::temp_directory_path() / "offsite_bench_evaluate").string();
+  std::string json_path;
+  bool no_open3d = false;
+  CLI::App app{"Evaluate benchmark: `offsite evaluate` end to end on a procedural city (a "
+               "reconstruction of --points noisy surface samples against a ground truth of "
+               "--triangles triangles), and the same job through Open3D; wall time, CPU time "
+               "and peak memory of each job as a child process."};
+  app.add_option("--points", num_points, "points of the reconstruction (default 10000000)");
+  app.add_option("--triangles", num_triangles, "triangles of the ground truth (default 1000000)");
+  app.add_option("--runs", runs, "runs of offsite evaluate (default 3)");
+  app.add_option("--open3d-runs", o3d_runs, "runs of the Open3D job (default 3)");
+  app.add_option("--threads", threads, "--threads of offsite evaluate (default 0: every core)");
+  app.add_option("--offsite", offsite, "the offsite binary (default: offsite beside bench/)");
+  app.add_option("--python", python, "the Python with Open3D (default /usr/bin/python3)");
+  app.add_flag("--no-open3d", no_open3d, "skip the Open3D job");
+  app.add_option("--work", work, "scratch folder (default: offsite_bench_evaluate in the "
+                 "temporary folder)");
+  AddJsonOption(app, &json_path);
+  if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
+  work = fs::absolute(work).string();  // scene.json names gt.ply by this path
+  BenchJson bench("evaluate", argc, argv);
   OFFSITE_REQUIRE(fs::exists(offsite), "bench: no offsite binary at {} (build target offsite, or "
                   "pass --offsite)", offsite);
   MakeDirectories(work);
@@ -171,7 +178,18 @@ int Main(int argc, char** argv) {
   WritePointCloudPly(rec_path, cloud);
   std::printf("ground truth: %zu triangles, %.0f m^2; reconstruction: %zu points (float PLY, %.0f MB)\n",
               gt.num_triangles(), area, cloud.size(), fs::file_size(rec_path) / 1e6);
+  BenchTable& job = bench.AddTable(
+      "The job", {"figure", "value"},
+      "a procedural city (a subdivided ground and 100 subdivided blocks, 10 to 40 m tall); the "
+      "reconstruction samples its surface with 1 cm Gaussian noise, the eastern eighth left out");
+  job.AddRow({"ground-truth triangles", gt.num_triangles()});
+  job.AddRow({"ground-truth area (m^2)", Rounded(area, 0)});
+  job.AddRow({"reconstructed points", cloud.size()});
+  job.AddRow({"reconstruction PLY (MB)", Rounded(fs::file_size(rec_path) / 1e6, 0)});
   cloud = PointCloud();
+  BenchTable& per_run = bench.AddTable("Every run, as a child process",
+                                       {"job", "run", "wall (s)", "CPU (s)", "peak memory (GB)",
+                                        "load average"});
 
   // offsite, end to end.
   std::vector<double> walls, cpus, evaluate_s, read_s, error_s, index_s, comp_s;
@@ -195,6 +213,8 @@ int Main(int argc, char** argv) {
     getloadavg(load, 1);
     std::printf("  offsite run %d: %.2f s wall, %.2f s cpu, peak %.2f GB (load average %.1f)\n",
                 r + 1, c.wall_s, c.cpu_s, c.peak_rss_gb, load[0]);
+    per_run.AddRow({"offsite", r + 1, Rounded(c.wall_s, 2), Rounded(c.cpu_s, 2),
+                    Rounded(c.peak_rss_gb, 2), Rounded(load[0], 1)});
     cpus.push_back(c.cpu_s);
   }
   metrics = ReadJsonFile(out + "/metrics.json");
@@ -216,8 +236,41 @@ int Main(int argc, char** argv) {
               metrics.at("average_distance_m").get<double>());
   std::printf("  target: < 15 s and < 6 GB: %s\n",
               Median(walls) < 15 && peak < 6 ? "met" : "NOT met");
+  job.AddRow({"points scored",
+              metrics.at("roi_treatment").at("reconstruction_points_evaluated").get<size_t>()});
+  job.AddRow({"ground-truth samples", gt_samples});
+  job.AddRow({"ground-truth sample spacing (m)",
+              Rounded(metrics.at("completeness").at("gt_spacing_m").get<double>(), 3)});
+  job.AddRow({"spacing capped",
+              metrics.at("completeness").at("gt_spacing_capped").get<bool>() ? "yes" : "no"});
+  bench
+      .AddTable(fmt::format("offsite evaluate by step, medians of {} runs", runs),
+                {"wall, end to end (s)", "read (s)", "evaluate (s)", "error (s)", "kd-tree (s)",
+                 "completeness (s)", "CPU (s)", "peak memory (GB)"},
+                fmt::format("the wall time's rest: scene load and outputs; peak memory: the "
+                            "largest of the runs; target < 15 s and < 6 GB: {}",
+                            Median(walls) < 15 && peak < 6 ? "met" : "NOT met"))
+      .AddRow({Rounded(Median(walls), 2), Rounded(Median(read_s), 2),
+               Rounded(Median(evaluate_s), 2), Rounded(Median(error_s), 2),
+               Rounded(Median(index_s), 2), Rounded(Median(comp_s), 2), Rounded(Median(cpus), 2),
+               Rounded(peak, 2)});
+  BenchTable& versus = bench.AddTable(
+      "offsite and Open3D on the same job, medians of their runs",
+      {"tool", "runs", "wall (s)", "peak memory (GB)", "Err90 (m)", "Err95 (m)", "Comp@0.02 (%)",
+       "Comp@0.075 (%)", "AvgD (m)"},
+      "peak memory: the largest of the runs");
+  versus.AddRow({"offsite", runs, Rounded(Median(walls), 2), Rounded(peak, 2),
+                 Rounded(metrics.at("error").at("percentiles_m").at("90").get<double>(), 5),
+                 Rounded(metrics.at("error").at("percentiles_m").at("95").get<double>(), 5),
+                 Rounded(100 * metrics.at("completeness").at("completeness")[0].get<double>(), 2),
+                 Rounded(100 * metrics.at("completeness").at("completeness")[2].get<double>(), 2),
+                 Rounded(metrics.at("average_distance_m").get<double>(), 5)});
 
-  if (Flag(argc, argv, "--no-open3d")) return 0;
+  if (no_open3d) {
+    versus.notes += "; Open3D: not run (--no-open3d)";
+    bench.Write(json_path);
+    return 0;
+  }
   const std::string script = (fs::path(OFFSITE_SOURCE_DIR) / "bench" / "evaluate_open3d.py").string();
   std::vector<double> o3d_walls;
   double o3d_peak = 0;
@@ -229,6 +282,8 @@ int Main(int argc, char** argv) {
                                 (fs::path(work) / "open3d.log").string());
     if (c.exit_code == 77) {
       std::printf("\nOpen3D: not importable by %s; skipped\n", python.c_str());
+      versus.notes += fmt::format("; Open3D: not importable by {}; skipped", python);
+      bench.Write(json_path);
       return 0;
     }
     OFFSITE_REQUIRE(c.exit_code == 0, "bench: the Open3D job failed (exit {}); see {}/open3d.log",
@@ -239,6 +294,8 @@ int Main(int argc, char** argv) {
     getloadavg(load, 1);
     std::printf("  Open3D run %d: %.2f s wall, %.2f s cpu, peak %.2f GB (load average %.1f)\n",
                 r + 1, c.wall_s, c.cpu_s, c.peak_rss_gb, load[0]);
+    per_run.AddRow({"Open3D", r + 1, Rounded(c.wall_s, 2), Rounded(c.cpu_s, 2),
+                    Rounded(c.peak_rss_gb, 2), Rounded(load[0], 1)});
   }
   const Json o = ReadJsonFile(o3d_json);
   std::printf("\nOpen3D %s, same job (%d runs, medians): %.2f s wall (read %.2f, point-to-mesh "
@@ -254,6 +311,21 @@ int Main(int argc, char** argv) {
   std::printf("\nratio Open3D / offsite wall time: %.2f (offsite writes its PLYs and pictures too; "
               "Open3D writes only figures)\n",
               Median(o3d_walls) / Median(walls));
+  versus.AddRow({"Open3D " + o.at("open3d_version").get<std::string>(), o3d_runs,
+                 Rounded(Median(o3d_walls), 2), Rounded(o3d_peak, 2),
+                 Rounded(o.at("err90_m").get<double>(), 5),
+                 Rounded(o.at("err95_m").get<double>(), 5),
+                 Rounded(100 * o.at("completeness")[0].get<double>(), 2),
+                 Rounded(100 * o.at("completeness")[2].get<double>(), 2),
+                 Rounded(o.at("average_distance_m").get<double>(), 5)});
+  versus.notes += fmt::format(
+      "; Open3D's steps (s): read {:.2f}, point-to-mesh {:.2f}, sampling {:.2f}, point-to-point "
+      "{:.2f}; ratio Open3D / offsite wall time {:.2f} (offsite writes its PLYs and pictures "
+      "too; Open3D writes only figures)",
+      o.at("timings_s").at("read").get<double>(), o.at("timings_s").at("error").get<double>(),
+      o.at("timings_s").at("sampling").get<double>(),
+      o.at("timings_s").at("completeness").get<double>(), Median(o3d_walls) / Median(walls));
+  bench.Write(json_path);
   return 0;
 }
 

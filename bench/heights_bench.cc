@@ -5,21 +5,21 @@
 // radius, and whether the "cut by another building" flag matches the geometry.
 //
 //   build/bench/bench_heights [SCENE ...] [--sun-azimuth-deg A --sun-elevation-deg E]
-//                             [--gsd M] [--margin M]
+//                             [--gsd M] [--margin M] [--json FILE]
 // Scenes default to NY-1 and UK-1; a scene that does not resolve is reported and skipped.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
+#include "bench/bench_json.h"
 #include "core/error.h"
 #include "core/statistics.h"
+#include "core/stopwatch.h"
 #include "heights/satellite_image.h"
 #include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
@@ -70,12 +70,15 @@ struct Args {
   double sun_az = 150, sun_el = 50, gsd = 0.5, margin = 40;
 };
 
-int RunScene(const std::string& name, const Args& args) {
+const char* YesNo(bool b) { return b ? "yes" : "no"; }
+
+int RunScene(const std::string& name, const Args& args, BenchJson* bench) {
   Scene scene;
   try {
     scene = LoadScene(name);
   } catch (const Error& e) {
     std::printf("\n## %s: skipped (%s)\n", name.c_str(), e.what());
+    bench->AddTable(name, {}, fmt::format("skipped: {}", e.what()));
     return 0;
   }
   ProxyOptions po = SceneProxyOptions(scene);
@@ -116,10 +119,10 @@ int RunScene(const std::string& name, const Args& args) {
   SunInput given;
   given.sun_azimuth_deg = so.sun_azimuth_deg;
   given.sun_elevation_deg = so.sun_elevation_deg;
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   const ShadowHeightsRun run = RunShadowHeights(image, georef, footprints, GeoFrame(), given,
                                                 HeightsOptions{}, scene.config.name);
-  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double run_s = watch.ElapsedS();
   std::vector<DirectionCandidate> ranked;
   if (run.directions)
     ranked = RankShadowDirections(*run.directions, run.mask, run.parts_px, run.building_index,
@@ -137,6 +140,14 @@ int RunScene(const std::string& name, const Args& args) {
 
   std::printf("\n| building | true H (m) | estimated H (m) | error (m) | confidence | flagged cut | "
               "truly cut | leaves image |\n|---|---|---|---|---|---|---|---|\n");
+  BenchTable& per_building = bench->AddTable(
+      fmt::format("{}: true and estimated height per building", scene.config.name),
+      {"building", "true H (m)", "estimated H (m)", "error (m)", "confidence", "flagged cut",
+       "truly cut", "leaves image"},
+      fmt::format("{} buildings, image {} x {} px at {:.2f} m/px (ROI + {:.0f} m), sun azimuth "
+                  "{:.1f} deg, elevation {:.1f} deg; render {:.2f} s",
+                  footprints.size(), sat.image.width, sat.image.height, so.gsd_m, so.margin_m,
+                  so.sun_azimuth_deg, so.sun_elevation_deg, sat.time_s));
   std::vector<double> abs_all, abs_clean;
   int within_scene = 0, within_default = 0, measured = 0, flag_tp = 0, flag_fp = 0, flag_fn = 0;
   for (size_t f = 0; f < footprints.size(); ++f) {
@@ -150,6 +161,8 @@ int RunScene(const std::string& name, const Args& args) {
       std::printf("| %zu | %.1f | - (%s) | - | - | %s | %s | %s |\n", f, truth[f], fh.status.c_str(),
                   fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
                   fh.leaves_image ? "yes" : "no");
+      per_building.AddRow({f, Rounded(truth[f], 1), "- (" + fh.status + ")", "-", "-",
+                           YesNo(fh.cut_by_building), YesNo(truly_cut), YesNo(fh.leaves_image)});
       continue;
     }
     ++measured;
@@ -161,7 +174,13 @@ int RunScene(const std::string& name, const Args& args) {
     std::printf("| %zu | %.1f | %.1f | %+.1f | %.2f | %s | %s | %s |\n", f, truth[f], fh.height_m, err,
                 fh.confidence, fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
                 fh.leaves_image ? "yes" : "no");
+    per_building.AddRow({f, Rounded(truth[f], 1), Rounded(fh.height_m, 1), Rounded(err, 1),
+                         Rounded(fh.confidence, 2), YesNo(fh.cut_by_building), YesNo(truly_cut),
+                         YesNo(fh.leaves_image)});
   }
+  BenchTable& summary = bench->AddTable(fmt::format("{}: summary", scene.config.name),
+                                        {"figure", "value"});
+  auto add = [&](const std::string& figure, Json value) { summary.AddRow({figure, value}); };
   const int n = static_cast<int>(footprints.size());
   std::printf("\n- measured: %d of %d buildings; median |error| %.2f m (all measured), %.2f m "
               "(%zu not flagged)\n",
@@ -175,6 +194,20 @@ int RunScene(const std::string& name, const Args& args) {
               flag_tp, flag_fp, flag_fn);
   std::printf("- shadow mask vs exact shadow (ground pixels): precision %.3f, recall %.3f\n",
               tp + fp > 0 ? double(tp) / (tp + fp) : 0.0, tp + fn > 0 ? double(tp) / (tp + fn) : 0.0);
+  add("buildings measured", fmt::format("{} of {}", measured, n));
+  add("median |error|, all measured (m)", Rounded(MedianOrNan(abs_all), 2));
+  add(fmt::format("median |error|, the {} not flagged (m)", abs_clean.size()),
+      Rounded(MedianOrNan(abs_clean), 2));
+  add(fmt::format("within the scene's r_b = {:.0f} m", rb_scene),
+      fmt::format("{} of {} ({:.0f}%)", within_scene, n, 100.0 * within_scene / n));
+  add(fmt::format("within the default r_b = {:.0f} m", rb_default),
+      fmt::format("{} of {} ({:.0f}%)", within_default, n, 100.0 * within_default / n));
+  add("flagged cut and truly cut", flag_tp);
+  add("flagged cut but not cut", flag_fp);
+  add("cut but not flagged", flag_fn);
+  add("shadow mask precision (ground pixels)",
+      Rounded(tp + fp > 0 ? double(tp) / (tp + fp) : 0.0, 3));
+  add("shadow mask recall (ground pixels)", Rounded(tp + fn > 0 ? double(tp) / (tp + fn) : 0.0, 3));
   if (!ranked.empty()) {
     const double hough_shadow_az =
         PixelDirectionToAzimuth(georef, Vec2(sat.image.width / 2.0, sat.image.height / 2.0),
@@ -195,11 +228,23 @@ int RunScene(const std::string& name, const Args& args) {
                 hough_shadow_az, truth_az, WrapDeg180(hough_shadow_az - truth_az),
                 ranked[0].origin.c_str(), ranked[0].score, best_hough_az,
                 WrapDeg180(best_hough_az - truth_az), run.directions->dominant.size());
+    add("automatic shadow azimuth (deg)",
+        fmt::format("{:.2f} (truth {:.2f}, error {:+.2f}; from {}, score {:.3f})", hough_shadow_az,
+                    truth_az, WrapDeg180(hough_shadow_az - truth_az), ranked[0].origin,
+                    ranked[0].score));
+    add("best Hough peak alone (deg)",
+        fmt::format("{:.2f} (error {:+.2f})", best_hough_az, WrapDeg180(best_hough_az - truth_az)));
+    add("dominant Hough orientations", run.directions->dominant.size());
   } else {
     std::printf("- Hough: %s\n", run.directions_error.c_str());
+    add("Hough", run.directions_error);
   }
   std::printf("- pipeline %.2f s (detect %.2f, Hough %.2f, measure %.2f)\n", run_s, run.detect_s,
               run.direction_s, run.measure_s);
+  add("pipeline (s)", Rounded(run_s, 2));
+  add("detect (s)", Rounded(run.detect_s, 2));
+  add("Hough (s)", Rounded(run.direction_s, 2));
+  add("measure (s)", Rounded(run.measure_s, 2));
   return 0;
 }
 
@@ -209,24 +254,23 @@ int RunScene(const std::string& name, const Args& args) {
 int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
   offsite::Args args;
-  for (int i = 1; i < argc; ++i) {
-    auto next = [&](double* v) {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "error: %s needs a value\n", argv[i]);
-        std::exit(2);
-      }
-      *v = std::atof(argv[++i]);
-    };
-    if (!std::strcmp(argv[i], "--sun-azimuth-deg")) next(&args.sun_az);
-    else if (!std::strcmp(argv[i], "--sun-elevation-deg")) next(&args.sun_el);
-    else if (!std::strcmp(argv[i], "--gsd")) next(&args.gsd);
-    else if (!std::strcmp(argv[i], "--margin")) next(&args.margin);
-    else args.scenes.push_back(argv[i]);
-  }
+  std::string json_path;
+  CLI::App app{"Heights from shadows on synthetic satellite images: per scene, a nadir image "
+               "with exact cast shadows, the heights pipeline with the true sun and the Hough "
+               "azimuth, and true against estimated heights per building."};
+  app.add_option("scenes", args.scenes, "scenes (default: NY-1 UK-1)");
+  app.add_option("--sun-azimuth-deg", args.sun_az, "sun azimuth, degrees (default 150)");
+  app.add_option("--sun-elevation-deg", args.sun_el, "sun elevation, degrees (default 50)");
+  app.add_option("--gsd", args.gsd, "ground sample distance of the image, m/px (default 0.5)");
+  app.add_option("--margin", args.margin, "image margin around the ROI, m (default 40)");
+  offsite::AddJsonOption(app, &json_path);
+  if (int rc = offsite::ParseCli(app, argc, argv); rc >= 0) return rc;
   if (args.scenes.empty()) args.scenes = {"NY-1", "UK-1"};
   std::printf("# Heights from shadows on synthetic satellite images\n");
   try {
-    for (const std::string& s : args.scenes) offsite::RunScene(s, args);
+    offsite::BenchJson bench("heights", argc, argv);
+    for (const std::string& s : args.scenes) offsite::RunScene(s, args, &bench);
+    bench.Write(json_path);
   } catch (const offsite::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

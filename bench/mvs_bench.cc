@@ -10,6 +10,7 @@
 //                         (the diagnostic below on the filtered maps already in DIR)
 //   build/bench/bench_mvs <render-dir> --geometric-from RUN [--every K] [--options F]
 //                         (the geometric pass alone, see GeometricFrom)
+//   ... [--json FILE]     (the printed figures also as tables, bench/bench_json.h)
 //
 // After a full run (and with --covisibility-only) a diagnostic restricts the figures to
 // the surface points another view sees at all (from the other views' rendered depth, every
@@ -22,19 +23,18 @@
 // CPU seconds are the process's CPU time per image: on a machine shared with other jobs
 // wall time stretches, CPU time does not; with both cores free, wall ~ CPU / 2.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "app/cli.h"
+#include "bench/bench_json.h"
 #include "core/error.h"
 #include "core/json_io.h"
+#include "core/parallel.h"
 #include "core/statistics.h"
 #include "mvs/colmap_workspace.h"
 #include "mvs/consistency_filter.h"
@@ -49,11 +49,18 @@
 namespace offsite {
 namespace {
 
+// The columns of a per-image table, `last` the one after the seconds.
+std::vector<std::string> RowColumns(const std::string& last) {
+  return {"image", "estimated (%)", "within 1% (%)", "textured (px)", "wall (s)", "CPU (s)", last};
+}
 
+// Prints a row of the per-image table and adds it to `table`, `last` in its last column.
 void PrintRow(const std::string& name, const DepthAccuracy& a, double wall_s, double cpu_s,
-              double mem_mb) {
+              double mem_mb, BenchTable* table, Json last) {
   std::printf("%-12s %9.1f%% %9.1f%% %10zu %8.2f %8.2f %9.0f\n", name.c_str(),
               100 * a.EstimatedShare(), 100 * a.WithinShare(), a.textured, wall_s, cpu_s, mem_mb);
+  table->AddRow({name, Rounded(100 * a.EstimatedShare(), 1), Rounded(100 * a.WithinShare(), 1),
+                 a.textured, Rounded(wall_s, 2), Rounded(cpu_s, 2), std::move(last)});
 }
 
 void PrintHeader() {
@@ -72,13 +79,9 @@ void CovisibilityDiagnostic(const MvsDataset& d, const std::string& out_dir, int
   std::vector<ImageF32> coarse(n);
   std::vector<PinholeCamera> coarse_cam(n);
   auto parallel = [&](auto&& fn) {
-    std::atomic<int> next{0};
-    std::vector<std::thread> pool;
-    for (int t = 0; t < std::max(1, threads); ++t)
-      pool.emplace_back([&] {
-        for (int i; (i = next.fetch_add(1)) < n;) fn(i);
-      });
-    for (auto& th : pool) th.join();
+    ParallelFor(n, threads, 1, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) fn(static_cast<int>(i));
+    });
   };
   parallel([&](int i) {
     const auto gt = LoadGroundTruthDepth(d, d.views[i]);
@@ -146,7 +149,8 @@ void CovisibilityDiagnostic(const MvsDataset& d, const std::string& out_dir, int
   }
 }
 
-void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int threads) {
+void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int threads,
+                       BenchJson* bench) {
   DepthAccuracy all, cov;
   CovisibilityDiagnostic(d, out_dir, threads, &all, &cov);
   std::printf("diagnostic, every 4th pixel: all textured %zu px: %.1f%% estimated, %.1f%% within "
@@ -154,6 +158,16 @@ void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int thre
               all.textured, 100 * all.EstimatedShare(), 100 * all.WithinShare(), cov.textured,
               all.textured ? 100.0 * cov.textured / all.textured : 0.0,
               100 * cov.EstimatedShare(), 100 * cov.WithinShare());
+  BenchTable& t = bench->AddTable(
+      "Filtered maps on the surface other views see, every 4th pixel in x and y",
+      {"pixels", "textured (px)", "of all textured (%)", "estimated (%)", "within 1% (%)"},
+      "seen by another view: in its image, in front of it and within 2% of its rendered depth "
+      "there");
+  t.AddRow({"all textured", all.textured, 100.0, Rounded(100 * all.EstimatedShare(), 1),
+            Rounded(100 * all.WithinShare(), 1)});
+  t.AddRow({"seen by another view", cov.textured,
+            Rounded(all.textured ? 100.0 * cov.textured / all.textured : 0.0, 1),
+            Rounded(100 * cov.EstimatedShare(), 1), Rounded(100 * cov.WithinShare(), 1)});
 }
 
 // The geometric pass alone, for tuning it: RUN is a finished full run made with
@@ -164,7 +178,8 @@ void PrintCovisibility(const MvsDataset& d, const std::string& out_dir, int thre
 // the same others for both, so a comparison, not the pipeline's kept share). mvs.json does
 // not hold a run's source tiles: every pixel matches with all of a view's listed sources,
 // so compare runs made with "reselection": {"source_pool": 0}.
-void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions& o, int every) {
+void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions& o, int every,
+                   BenchJson* bench) {
   const Json j = ReadJsonFile(run + "/mvs.json");
   std::map<std::string, int> index;
   for (size_t i = 0; i < d.views.size(); ++i) index[d.views[i].name] = static_cast<int>(i);
@@ -181,6 +196,13 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
   };
   std::printf("%-12s %21s %21s %21s %21s %7s %7s %7s\n", "", "run: geometric pass", "run: filtered",
               "new: geometric pass", "new: filtered", "wall_s", "settled", "views");
+  BenchTable& table = bench->AddTable(
+      fmt::format("The geometric pass alone against {}'s, every {}-th view", run, every),
+      {"view", "run: geometric, estimated (%)", "run: geometric, within 1% (%)",
+       "run: filtered, estimated (%)", "run: filtered, within 1% (%)",
+       "new: geometric, estimated (%)", "new: geometric, within 1% (%)",
+       "new: filtered, estimated (%)", "new: filtered, within 1% (%)", "wall (s)", "settled (%)",
+       "from views (%)"});
   DepthAccuracy run_g, run_f, new_g, new_f;
   std::vector<double> wall;
   size_t settled = 0, from_views = 0, pixels = 0;
@@ -226,6 +248,7 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
     const auto gt = LoadGroundTruthDepth(d, d.views[i]);
     OFFSITE_REQUIRE(gt.has_value(), "no ground-truth depth for {}", d.views[i].name);
     const ImageRgb8 rgb = LoadViewImage(d, d.views[i]);
+    Json row = Json::array({d.views[i].name});
     auto measure = [&](const ImageF32& depth, const ImageF32& normal, DepthAccuracy* g,
                        DepthAccuracy* f) {
       const DepthAccuracy ag = CompareDepth(depth, *gt, rgb, DepthAccuracyOptions());
@@ -238,6 +261,9 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
       f->Add(af);
       std::printf("  %9.1f%% %9.1f%%  %9.1f%% %9.1f%%", 100 * ag.EstimatedShare(),
                   100 * ag.WithinShare(), 100 * af.EstimatedShare(), 100 * af.WithinShare());
+      for (double v :
+           {ag.EstimatedShare(), ag.WithinShare(), af.EstimatedShare(), af.WithinShare()})
+        row.push_back(Rounded(100 * v, 1));
     };
     std::printf("%-12s", d.views[i].name.c_str());
     measure(run_depth, run_normal, &run_g, &run_f);
@@ -245,6 +271,10 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
     std::printf(" %7.2f %6.1f%% %6.1f%%\n", st.time_s, 100.0 * st.settled / st.pixels,
                 100.0 * st.from_views / st.pixels);
     std::fflush(stdout);
+    row.push_back(Rounded(st.time_s, 2));
+    row.push_back(Rounded(100.0 * st.settled / st.pixels, 1));
+    row.push_back(Rounded(100.0 * st.from_views / st.pixels, 1));
+    table.AddRow(row);
     wall.push_back(st.time_s);
     settled += st.settled;
     from_views += st.from_views;
@@ -260,10 +290,23 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
   std::printf("correct (within 1%% of textured): run %.1f%% / %.1f%% filtered, new %.1f%% / %.1f%% "
               "filtered; %zu views, median %.2f s per geometric pass\n",
               correct(run_g), correct(run_f), correct(new_g), correct(new_f), wall.size(), Median(wall));
+  Json all = Json::array({"all"});
+  for (const DepthAccuracy* a : {&run_g, &run_f, &new_g, &new_f}) {
+    all.push_back(Rounded(pct(*a), 1));
+    all.push_back(Rounded(within(*a), 1));
+  }
+  all.push_back(Rounded(Median(wall), 2));
+  all.push_back(Rounded(pixels ? 100.0 * settled / pixels : 0.0, 1));
+  all.push_back(Rounded(pixels ? 100.0 * from_views / pixels : 0.0, 1));
+  table.AddRow(all);
+  table.notes = fmt::format(
+      "all: pooled shares and the median wall seconds of a geometric pass; correct (within 1% "
+      "of textured): run {:.1f}% / {:.1f}% filtered, new {:.1f}% / {:.1f}% filtered; {} views",
+      correct(run_g), correct(run_f), correct(new_g), correct(new_f), wall.size());
 }
 
 int Main(int argc, char** argv) {
-  std::string render_dir, out_dir, options_file, synthetic_dir, geometric_from;
+  std::string render_dir, out_dir, options_file, synthetic_dir, geometric_from, json_path;
   int images = 0, threads = 0, every = 1;
   bool pm_only = false, covisibility_only = false, reselect = false;
   SyntheticRenderOptions so;
@@ -271,33 +314,35 @@ int Main(int argc, char** argv) {
   so.height_px = 1000;
   so.texture_cell_m = 0.08;
   so.supersampling = 2;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      OFFSITE_REQUIRE(i + 1 < argc, "{} needs a value", a);
-      return argv[++i];
-    };
-    if (a == "--out") out_dir = next();
-    else if (a == "--options") options_file = next();
-    else if (a == "--images") images = std::atoi(next().c_str());
-    else if (a == "--threads") threads = std::atoi(next().c_str());
-    else if (a == "--patch-match-only") pm_only = true;
-    else if (a == "--reselect") reselect = true;
-    else if (a == "--every") every = std::max(1, std::atoi(next().c_str()));
-    else if (a == "--covisibility-only") covisibility_only = true;
-    else if (a == "--geometric-from") geometric_from = next();
-    else if (a == "--synthetic") synthetic_dir = next();
-    else if (a == "--width") so.width_px = std::atoi(next().c_str());
-    else if (a == "--height") so.height_px = std::atoi(next().c_str());
-    else if (a == "--texture-cell") so.texture_cell_m = std::atof(next().c_str());
-    else if (a == "--help" || a == "-h") {
-      std::printf("usage: bench_mvs <render-dir> | --synthetic DIR  [--out DIR] [--options F] "
-                  "[--images N] [--patch-match-only [--reselect] [--every K]] [--threads N] "
-                  "[--geometric-from RUN [--every K]] [--width W --height H --texture-cell M]\n");
-      return 0;
-    } else if (!a.empty() && a[0] != '-' && render_dir.empty()) render_dir = a;
-    else throw Error("unknown argument " + a);
-  }
+  CLI::App app{"MVS benchmark: the built-in MVS against rendered ground-truth depth (the share "
+               "of textured pixels with an estimate and of those within 1% relative depth "
+               "error), seconds per reference image, and memory. Give a render folder or "
+               "--synthetic DIR."};
+  app.add_option("render-dir", render_dir, "a render folder (from `offsite render`)");
+  app.add_option("--out", out_dir, "output folder of the run (default: a temporary folder)");
+  app.add_option("--options", options_file, "a JSON file of MVS options");
+  app.add_option("--images", images, "with --patch-match-only: the first N images (default: all)");
+  app.add_option("--threads", threads, "worker threads (default: the options', every core)");
+  app.add_flag("--patch-match-only", pm_only, "raw depth maps only, before filtering, for tuning");
+  app.add_flag("--reselect", reselect, "with --patch-match-only: the first pass and the sources "
+               "chosen again, as RunMvs does (needs --out)");
+  app.add_option("--every", every, "every K-th view (--patch-match-only, --geometric-from; "
+                 "default 1)");
+  app.add_flag("--covisibility-only", covisibility_only, "the covisibility diagnostic on the "
+               "filtered maps of a finished run in --out");
+  app.add_option("--geometric-from", geometric_from, "the geometric pass alone, from RUN (a full "
+                 "run made with \"keep_photometric\": true)")->type_name("RUN");
+  app.add_option("--synthetic", synthetic_dir,
+                 "write the synthetic scene into DIR first and use it")
+      ->type_name("DIR");
+  app.add_option("--width", so.width_px, "synthetic image width, px (default 1500)");
+  app.add_option("--height", so.height_px, "synthetic image height, px (default 1000)");
+  app.add_option("--texture-cell", so.texture_cell_m,
+                 "synthetic finest texture cell, m (default 0.08)");
+  AddJsonOption(app, &json_path);
+  if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
+  every = std::max(1, every);
+  BenchJson bench("mvs", argc, argv);
   if (!synthetic_dir.empty()) {
     std::printf("writing the synthetic scene at %dx%d into %s\n", so.width_px, so.height_px,
                 synthetic_dir.c_str());
@@ -309,15 +354,18 @@ int Main(int argc, char** argv) {
   if (!options_file.empty()) o = MvsOptions::FromJson(ReadJsonFile(options_file), options_file, o);
   if (threads > 0) o.threads = threads;
 
-  const int diag_threads =
-      o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int diag_threads = ResolveThreads(o.threads);
   if (!geometric_from.empty()) {
-    GeometricFrom(ReadMvsDataset(render_dir, o.max_image_size_px), geometric_from, o, every);
+    GeometricFrom(ReadMvsDataset(render_dir, o.max_image_size_px), geometric_from, o, every,
+                  &bench);
+    bench.Write(json_path);
     return 0;
   }
   if (covisibility_only) {
     OFFSITE_REQUIRE(!out_dir.empty(), "--covisibility-only needs --out DIR (a finished run)");
-    PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads);
+    PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads,
+                      &bench);
+    bench.Write(json_path);
     return 0;
   }
   if (!pm_only) {
@@ -331,6 +379,16 @@ int Main(int argc, char** argv) {
       std::printf("(%d views side by side: an image's wall and CPU seconds overlap the others'; "
                   "the stage totals below are the throughput)\n",
                   r.views_in_flight);
+    BenchTable& per_image = bench.AddTable(
+        "Filtered depth maps against the rendered depth, per image", RowColumns("memory (MB)"),
+        fmt::format("{} views at {}x{}, {} threads, AVX2 {}; seconds: the first, photometric "
+                    "and geometric passes; all: the pooled shares and the median seconds{}",
+                    r.num_views, r.width, r.height, r.threads, r.uses_avx2 ? "yes" : "no",
+                    r.views_in_flight > 1
+                        ? fmt::format("; {} views side by side: an image's seconds overlap the "
+                                      "others', the stage totals are the throughput",
+                                      r.views_in_flight)
+                        : std::string()));
     PrintHeader();
     std::vector<double> wall, cpu;
     for (const auto& im : r.images) {
@@ -339,18 +397,29 @@ int Main(int argc, char** argv) {
       // that ran).
       const double wall_s = im.first_pass.time_s + im.patch_match.time_s + im.geometric.time_s;
       const double cpu_s = im.first_pass.cpu_s + im.patch_match.cpu_s + im.geometric.cpu_s;
-      PrintRow(im.name, *im.filtered_accuracy, wall_s, cpu_s, im.working_set_bytes / 1048576.0);
+      PrintRow(im.name, *im.filtered_accuracy, wall_s, cpu_s, im.working_set_bytes / 1048576.0,
+               &per_image, Rounded(im.working_set_bytes / 1048576.0, 0));
       wall.push_back(wall_s);
       cpu.push_back(cpu_s);
     }
     if (r.filtered_accuracy) {
-      PrintRow("all", *r.filtered_accuracy, Median(wall), Median(cpu), 0);
+      PrintRow("all", *r.filtered_accuracy, Median(wall), Median(cpu), 0, &per_image, nullptr);
       std::printf("raw (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
                   100 * r.raw_accuracy->EstimatedShare(), 100 * r.raw_accuracy->WithinShare());
       if (r.geometric_accuracy)
         std::printf("after the geometric pass (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
                     100 * r.geometric_accuracy->EstimatedShare(),
                     100 * r.geometric_accuracy->WithinShare());
+      BenchTable& steps = bench.AddTable("Depth maps of every image, pooled, after each step",
+                                         {"maps", "estimated (%)", "within 1% (%)"});
+      auto add = [&](const char* name, const DepthAccuracy& a) {
+        steps.AddRow(
+            {name, Rounded(100 * a.EstimatedShare(), 1), Rounded(100 * a.WithinShare(), 1)});
+      };
+      add("raw (before filtering)", *r.raw_accuracy);
+      if (r.geometric_accuracy)
+        add("after the geometric pass (before filtering)", *r.geometric_accuracy);
+      add("filtered", *r.filtered_accuracy);
     }
     std::printf("stages (wall s): view selection %.2f, first pass %.1f, reselection %.2f, "
                 "patch match %.1f, geometric pass %.1f, "
@@ -360,8 +429,28 @@ int Main(int argc, char** argv) {
                 r.total_s / std::max(1, r.num_views), r.cpu_s, r.cpu_s / std::max(1, r.num_views));
     std::printf("fused points %zu; peak RSS %.0f MB; outputs in %s\n", r.fused_points,
                 r.peak_rss_mb, out_dir.c_str());
+    BenchTable& stages = bench.AddTable("Stages, wall seconds, and the run's totals",
+                                        {"figure", "value"});
+    const std::vector<std::pair<std::string, Json>> stage_figures = {
+        {"view selection (s)", Rounded(r.view_selection_s, 2)},
+        {"first pass (s)", Rounded(r.first_pass_s, 1)},
+        {"reselection (s)", Rounded(r.reselection_s, 2)},
+        {"patch match (s)", Rounded(r.patch_match_s, 1)},
+        {"geometric pass (s)", Rounded(r.geometric_s, 1)},
+        {"filter (s)", Rounded(r.filter_s, 1)},
+        {"fusion (s)", Rounded(r.fusion_s, 1)},
+        {"workspace (s)", Rounded(r.write_s, 1)},
+        {"total (s)", Rounded(r.total_s, 1)},
+        {"total per image (s)", Rounded(r.total_s / std::max(1, r.num_views), 2)},
+        {"CPU (s)", Rounded(r.cpu_s, 1)},
+        {"CPU per image (s)", Rounded(r.cpu_s / std::max(1, r.num_views), 2)},
+        {"fused points", r.fused_points},
+        {"peak RSS (MB)", Rounded(r.peak_rss_mb, 0)}};
+    for (const auto& [name, value] : stage_figures) stages.AddRow({name, value});
     if (r.filtered_accuracy)
-      PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads);
+      PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads,
+                        &bench);
+    bench.Write(json_path);
     return 0;
   }
 
@@ -391,6 +480,7 @@ int Main(int argc, char** argv) {
     }
     return src;
   };
+  std::string reselected;
   if (reselect) {
     // The pipeline's first pass over every view (its maps kept in --out/first_pass and
     // reused by the next run with the same dataset, options aside from reselection's
@@ -422,9 +512,19 @@ int Main(int argc, char** argv) {
                         o.filter.num_check_views, &rs);
     std::printf("reselected: %d views, %zu sources changed\n", rs.views_reselected,
                 rs.sources_changed);
+    reselected = fmt::format("; reselected: {} views, {} sources changed", rs.views_reselected,
+                             rs.sources_changed);
   }
   std::printf("%s: %zu views at %dx%d, %d levels; raw depth maps of every %d-th of the first %d\n",
               render_dir.c_str(), d.views.size(), d.camera.width, d.camera.height, levels, every, n);
+  BenchTable& per_image = bench.AddTable(
+      fmt::format("Raw depth maps (patch match only) against the rendered depth, every {}-th of "
+                  "the first {}",
+                  every, n),
+      RowColumns("hypotheses per pixel"),
+      fmt::format("{} views at {}x{}, {} levels; all: the pooled shares and the median "
+                  "seconds{}",
+                  d.views.size(), d.camera.width, d.camera.height, levels, reselected));
   PrintHeader();
   DepthAccuracy total;
   std::vector<double> wall, cpu;
@@ -439,13 +539,15 @@ int Main(int argc, char** argv) {
     const auto gt = LoadGroundTruthDepth(d, d.views[i]);
     OFFSITE_REQUIRE(gt.has_value(), "{}: no ground-truth depth for {}", render_dir, d.views[i].name);
     const DepthAccuracy a = CompareDepth(m.depth, *gt, rgb[i], DepthAccuracyOptions());
-    PrintRow(d.views[i].name, a, st.time_s, st.cpu_s, 0);
+    PrintRow(d.views[i].name, a, st.time_s, st.cpu_s, 0, &per_image,
+             Rounded(double(st.hypotheses) / st.pixels, 1));
     std::printf("             %.1f hypotheses per pixel\n", double(st.hypotheses) / st.pixels);
     total.Add(a);
     wall.push_back(st.time_s);
     cpu.push_back(st.cpu_s);
   }
-  PrintRow("all", total, Median(wall), Median(cpu), 0);
+  PrintRow("all", total, Median(wall), Median(cpu), 0, &per_image, nullptr);
+  bench.Write(json_path);
   return 0;
 }
 

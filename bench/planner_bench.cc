@@ -1,13 +1,15 @@
 // Planner benchmark: prints the figures issue 3 asks for, measured on this machine.
 //   bench_planner [--runs N] [--scene NY-1] [--large UK-1] [--no-large] [--no-scaling]
+//                 [--json FILE]
 // 1. NY-1 full plan (samples to tour) time by stage, median of N runs (default 5);
 // 2. step 2's gain in H over step 1 at the same view count;
 // 3. tour cost against its Held-Karp lower bound;
 // 4. height noise 15% with 4 seeds: the view count change;
 // 5. view counts and path lengths of every planner side by side;
-// 6. the large scene (UK-1) time and peak memory (in a child process, getrusage);
+// 6. the large scene (UK-1) time and peak memory (in a child process, wait4's rusage);
 // 7. time against the number of samples at 3 sizes (view distance scaled).
-// The proxy is built once per scene (not part of the plan time). Ends with a JSON summary.
+// The proxy is built once per scene (not part of the plan time). Ends with a JSON summary;
+// --json FILE writes the same figures as tables (bench/bench_json.h).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,16 +17,17 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
+#include "bench/bench_json.h"
 #include "core/json_io.h"
 #include "core/statistics.h"
+#include "core/stopwatch.h"
 #include "planner/planner.h"
 #include "proxy/height_noise.h"
 #include "proxy/proxy_builder.h"
@@ -44,10 +47,10 @@ struct LoadedScene {
 LoadedScene Load(const std::string& name) {
   LoadedScene s;
   s.config = ResolveScene(name);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   const Scene scene = LoadScene(s.config);
   s.proxy = BuildProxyFromScene(scene, SceneProxyOptions(scene)).proxy;
-  s.proxy_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.proxy_time_s = watch.ElapsedS();
   s.options = PlannerOptions::FromJson(s.config.planner, s.config.path + ": planner");
   return s;
 }
@@ -65,19 +68,24 @@ int main(int argc, char** argv) {
   using namespace offsite;
   spdlog::set_level(spdlog::level::warn);
   int runs = 5;
-  std::string scene_name = "NY-1", large_name = "UK-1";
-  bool large = true, scaling = true;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) scene_name = argv[++i];
-    else if (!std::strcmp(argv[i], "--large") && i + 1 < argc) large_name = argv[++i];
-    else if (!std::strcmp(argv[i], "--no-large")) large = false;
-    else if (!std::strcmp(argv[i], "--no-scaling")) scaling = false;
-    else {
-      std::fprintf(stderr, "usage: bench_planner [--runs N] [--scene NAME] [--large NAME] [--no-large] [--no-scaling]\n");
-      return 2;
-    }
-  }
+  std::string scene_name = "NY-1", large_name = "UK-1", json_path;
+  bool no_large = false, no_scaling = false;
+  CLI::App app{"Planner benchmark: the full plan's time by stage (median of --runs), step 2's "
+               "gain, the tour's gap to its Held-Karp bound, height noise, every planner side "
+               "by side, time against the number of samples, and the large scene's time and "
+               "peak memory in a child process."};
+  app.add_option("--runs", runs,
+                 "runs of the full plan; its figures are their medians (default 5)");
+  app.add_option("--scene", scene_name,
+                 "the scene of every figure but the large scene's (default NY-1)");
+  app.add_option("--large", large_name,
+                 "the large scene, planned in a child process (default UK-1)");
+  app.add_flag("--no-large", no_large, "skip the large scene");
+  app.add_flag("--no-scaling", no_scaling, "skip time against the number of samples");
+  AddJsonOption(app, &json_path);
+  if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
+  const bool large = !no_large, scaling = !no_scaling;
+  BenchJson bench("planner", argc, argv);
   Json summary;
   try {
     const LoadedScene ny = Load(scene_name);
@@ -98,10 +106,21 @@ int main(int argc, char** argv) {
                 runs, Median(totals), *std::min_element(totals.begin(), totals.end()),
                 *std::max_element(totals.begin(), totals.end()));
     Json stages;
+    BenchTable& stage_table = bench.AddTable(
+        fmt::format("{}: full plan (samples to tour), time by stage, median of {} runs",
+                    scene_name, runs),
+        {"stage", "median (s)"},
+        fmt::format("{} buildings, {} layers; the proxy (built in {:.2f} s) is not counted; "
+                    "total min {:.2f} s, max {:.2f} s; target < 10 s",
+                    ny.proxy.buildings.size(), ny.proxy.NumLayers(), ny.proxy_time_s,
+                    *std::min_element(totals.begin(), totals.end()),
+                    *std::max_element(totals.begin(), totals.end())));
     for (const auto& [n, t] : last.timings_s) {
       std::printf("    %-16s %8.3f s\n", n.c_str(), Median(stage_times[n]));
       stages[n] = Median(stage_times[n]);
+      stage_table.AddRow({n, Rounded(Median(stage_times[n]), 3)});
     }
+    stage_table.AddRow({"total", Rounded(Median(totals), 3)});
     std::printf("    samples %zu, candidates %zu (dropped %zu), views %zu (step 1: %zu), q values %zu\n",
                 last.sampling.samples.size(), last.candidates.views.size(), last.candidates.dropped,
                 last.views.size(), last.maximin.step1.views, last.q_values);
@@ -115,12 +134,47 @@ int main(int argc, char** argv) {
                 "seeing it), %zu of %zu positive-gain swaps refused by a floor (%zu by a weak sample's)\n",
                 last.maximin.step2_frozen_views, last.views.size(), last.maximin.step2_blocked_by_floor,
                 last.maximin.step2_positive, last.maximin.step2_blocked_by_weak_floor);
+    BenchTable& figures = bench.AddTable(
+        fmt::format("{}: the plan (the last of the {} runs)", scene_name, runs),
+        {"figure", "value"},
+        "step 2's gain: target >= 20%, paper 34%; tour gap: target < 5%");
+    const std::vector<std::pair<std::string, Json>> plan_figures = {
+        {"samples", last.sampling.samples.size()},
+        {"candidates", last.candidates.views.size()},
+        {"candidates dropped", last.candidates.dropped},
+        {"views", last.views.size()},
+        {"views after step 1", last.maximin.step1.views},
+        {"q values", last.q_values},
+        {"H after step 1", Rounded(last.maximin.step1.H, 2)},
+        {"H after step 2", Rounded(last.maximin.step2.H, 2)},
+        {"step 2's gain in H (%)", Rounded(100 * gain, 1)},
+        {"step 2 sweeps", last.maximin.step2_sweeps},
+        {"step 2 swaps", last.maximin.step2_swaps},
+        {"step 2 stop", last.maximin.step2_stop},
+        {"support set size k", ny.options.maximin.support_set_size},
+        {"views seeing a weak sample", last.maximin.step2_frozen_views},
+        {"positive-gain swaps", last.maximin.step2_positive},
+        {"swaps refused by a floor", last.maximin.step2_blocked_by_floor},
+        {"swaps refused by a weak sample's floor", last.maximin.step2_blocked_by_weak_floor},
+        {"tour cost", Rounded(last.tour.tour_cost, 1)},
+        {"Held-Karp lower bound", Rounded(last.tour.lower_bound, 1)},
+        {"tour gap (%)", Rounded(100 * last.tour.gap, 2)},
+        {"path (m)", Rounded(last.tour.length_m, 1)},
+        {"legs routed around or over buildings", last.tour.routed_legs},
+        {"legs", last.tour.path.legs.size()}};
+    for (const auto& [name, value] : plan_figures) figures.AddRow({name, value});
     // Step 2's gain over sampling seeds, with METHOD.md's swap (out: the seed view) and the
     // neighbourhood swap (out: any selected view sharing a sample with the incoming one).
     Json gains = Json::array();
+    BenchTable& gain_table = bench.AddTable(
+        fmt::format("{}: step 2's gain in H by sampling seed", scene_name),
+        {"seed", "H after step 1", "gain, seed swap (%)", "gain, neighbourhood swap (%)"},
+        "seed swap: out goes the seed view (METHOD.md); neighbourhood swap: out goes any "
+        "selected view sharing a sample with the incoming one");
     std::printf("    seed  step1_H   +%% (seed swap)  +%% (neighbourhood swap)\n");
     for (uint64_t seed = 0; seed <= 3; ++seed) {
       Json row{{"seed", seed}};
+      Json table_row = Json::array({seed});
       std::printf("    %4llu", static_cast<unsigned long long>(seed));
       for (const char* search : {"seed", "neighbourhood"}) {
         PlannerOptions o = ny.options;
@@ -128,12 +182,17 @@ int main(int argc, char** argv) {
         o.maximin.step2_search = search;
         const PlanResult p = RunPlanner(ny.proxy, ny.config.camera, nofly, PlannerMethod::kOffsite, o);
         const double g = p.maximin.step2.H / p.maximin.step1.H - 1.0;
-        if (std::string(search) == "seed") std::printf(" %8.1f", p.maximin.step1.H);
+        if (std::string(search) == "seed") {
+          std::printf(" %8.1f", p.maximin.step1.H);
+          table_row.push_back(Rounded(p.maximin.step1.H, 1));
+        }
         std::printf(" %14.1f%%", 100 * g);
         row[std::string("gain_") + search] = g;
+        table_row.push_back(Rounded(100 * g, 1));
       }
       std::printf("\n");
       gains.push_back(row);
+      gain_table.AddRow(table_row);
     }
     summary["step2_gain_by_seed"] = gains;
     std::printf("[3] tour cost %.1f vs Held-Karp bound %.1f: %.2f%% above (target < 5%%); path %.1f m, "
@@ -160,6 +219,9 @@ int main(int argc, char** argv) {
     // 4: height noise.
     std::printf("\n[4] height noise E_r = 0.15, 4 seeds (views without noise: %zu)\n", last.views.size());
     Json noise = Json::array();
+    BenchTable& noise_table = bench.AddTable(
+        fmt::format("{}: height noise E_r = 0.15, 4 seeds", scene_name),
+        {"seed", "views", "change (%)", "path (m)"});
     double mean_change = 0;
     for (uint64_t seed = 1; seed <= 4; ++seed) {
       Proxy noisy = ny.proxy;
@@ -170,14 +232,22 @@ int main(int argc, char** argv) {
       std::printf("    seed %llu: %zu views (%+.1f%%), path %.0f m\n", static_cast<unsigned long long>(seed),
                   r.views.size(), 100 * change, r.tour.length_m);
       noise.push_back({{"seed", seed}, {"views", r.views.size()}, {"change", change}, {"path_length_m", r.tour.length_m}});
+      noise_table.AddRow(
+          {seed, r.views.size(), Rounded(100 * change, 1), Rounded(r.tour.length_m, 0)});
     }
     std::printf("    mean change %+.1f%% (target |change| < 10%%; paper +4%%)\n", 100 * mean_change);
+    noise_table.notes = fmt::format("views without noise: {}; mean change {:+.1f}% (target "
+                                    "|change| < 10%; paper +4%)",
+                                    last.views.size(), 100 * mean_change);
     summary["height_noise"] = {{"e_r", 0.15}, {"runs", noise}, {"mean_change", mean_change}};
 
     // 5: every planner.
     std::printf("\n[5] every planner on %s\n    %-11s %7s %10s %10s %9s %8s\n", scene_name.c_str(), "planner",
                 "views", "path (m)", "H", "flight(s)", "time(s)");
     Json planners = Json::array();
+    BenchTable& planner_table = bench.AddTable(
+        fmt::format("{}: every planner", scene_name),
+        {"planner", "views", "path (m)", "H", "flight (s)", "time (s)"});
     for (PlannerMethod m : {PlannerMethod::kOffsite, PlannerMethod::kMinOnly, PlannerMethod::kOblique,
                             PlannerMethod::kNadir, PlannerMethod::kCandidates}) {
       const PlanResult r = RunPlanner(ny.proxy, ny.config.camera, nofly, m, ny.options);
@@ -187,6 +257,9 @@ int main(int argc, char** argv) {
                           {"path_length_m", r.tour.length_m}, {"H", r.final_figures.H},
                           {"flight_time_s", r.flight_time.total_s}, {"time_s", r.total_time_s},
                           {"gap", r.tour.gap}});
+      planner_table.AddRow({PlannerMethodName(m), r.views.size(), Rounded(r.tour.length_m, 1),
+                            Rounded(r.final_figures.H, 1), Rounded(r.flight_time.total_s, 0),
+                            Rounded(r.total_time_s, 2)});
     }
     summary["planners"] = planners;
 
@@ -194,6 +267,10 @@ int main(int argc, char** argv) {
     if (scaling) {
       std::printf("\n[7] time against the number of samples (view distance scaled)\n");
       Json scale = Json::array();
+      BenchTable& scale_table = bench.AddTable(
+          fmt::format("{}: time against the number of samples (view distance scaled)", scene_name),
+          {"d_GSD (m)", "samples", "candidates", "views", "total (s)", "visibility (s)",
+           "MaxiMin (s)", "tour (s)"});
       std::vector<std::pair<double, double>> pts;
       for (double f : {1.25, 1.0, 0.75}) {
         PlannerOptions o = ny.options;
@@ -209,14 +286,20 @@ int main(int argc, char** argv) {
                          {"candidates", r.candidates.views.size()}, {"views", r.views.size()},
                          {"total_s", r.total_time_s}, {"visibility_s", pre},
                          {"maximin_s", Stage(r, "maximin")}, {"tour_s", Stage(r, "tour")}});
+        scale_table.AddRow({Rounded(o.view_distance_m, 1), r.sampling.samples.size(),
+                            r.candidates.views.size(), r.views.size(), Rounded(r.total_time_s, 2),
+                            Rounded(pre, 2), Rounded(Stage(r, "maximin"), 2),
+                            Rounded(Stage(r, "tour"), 2)});
       }
       const double slope = (pts.back().second - pts.front().second) / (pts.back().first - pts.front().first);
       std::printf("    time grows like samples^%.2f over this range\n", slope);
+      scale_table.notes = fmt::format("time grows like samples^{:.2f} over this range", slope);
       summary["scaling"] = {{"points", scale}, {"exponent", slope}};
     }
   } catch (const Error& e) {
     std::printf("skipped %s: %s\n", scene_name.c_str(), e.what());
     summary["plan"] = {{"skipped", e.what()}};
+    bench.AddTable(scene_name, {}, fmt::format("skipped: {}", e.what()));
   }
 
   // 6: the large scene in a child process, for its own peak memory.
@@ -252,9 +335,11 @@ int main(int argc, char** argv) {
     struct rusage usage;
     wait4(pid, &status, 0, &usage);
     Json out = text.empty() ? Json{{"skipped", "child failed"}} : Json::parse(text);
-    out["peak_rss_bytes"] = static_cast<double>(usage.ru_maxrss) * 1024;
+    out["peak_rss_bytes"] = static_cast<double>(PeakRssBytes(usage));
     if (out.contains("skipped")) {
       std::printf("\n[6] %s skipped: %s\n", large_name.c_str(), out["skipped"].get<std::string>().c_str());
+      bench.AddTable(fmt::format("{}: full plan in a child process", large_name), {},
+                     "skipped: " + out["skipped"].get<std::string>());
     } else {
       std::printf("\n[6] %s: %d buildings, %d samples, %d candidates, %d views, path %.0f m: plan %.1f s "
                   "(target < 60 s), peak memory %.2f GB (target < 4 GB), tour gap %.2f%%\n",
@@ -262,10 +347,22 @@ int main(int argc, char** argv) {
                   out["candidates"].get<int>(), out["views"].get<int>(), out["path_length_m"].get<double>(),
                   out["total_s"].get<double>(), out["peak_rss_bytes"].get<double>() / 1e9,
                   100 * out["gap"].get<double>());
+      bench
+          .AddTable(fmt::format("{}: full plan in a child process", large_name),
+                    {"buildings", "samples", "candidates", "views", "path (m)", "plan (s)",
+                     "peak memory (GB)", "tour gap (%)"},
+                    "targets: plan < 60 s, peak memory < 4 GB")
+          .AddRow({out["buildings"].get<int>(), out["samples"].get<int>(),
+                   out["candidates"].get<int>(), out["views"].get<int>(),
+                   Rounded(out["path_length_m"].get<double>(), 0),
+                   Rounded(out["total_s"].get<double>(), 1),
+                   Rounded(out["peak_rss_bytes"].get<double>() / 1e9, 2),
+                   Rounded(100 * out["gap"].get<double>(), 2)});
     }
     summary["large"] = out;
     summary["large"]["scene"] = large_name;
   }
   std::printf("\n%s\n", summary.dump(2).c_str());
+  bench.Write(json_path);
   return 0;
 }

@@ -7,44 +7,30 @@
 //                            [--plan DIR] [--out DIR] [--msaa N (default: the renderer's, 1)]
 //                            [--dataset 0|1 (default 1: also the dataset writer's run)]
 //                            [--pipeline 0|1 (default: the dataset writer's, 1)]
-//                            [--world-texture 0|1]
+//                            [--world-texture 0|1] [--json FILE]
 // Without --plan the views are synthetic (obliques at 45 deg and nadirs, 30-40 m above the
 // tallest roof); with it, --views views spread evenly over the plan.
 #include <spdlog/spdlog.h>
 
-#include <time.h>
-
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "app/cli.h"
+#include "bench/bench_json.h"
 #include "core/camera.h"
 #include "core/image.h"
 #include "core/plan_io.h"
 #include "core/statistics.h"
+#include "core/stopwatch.h"
 #include "render/dataset.h"
 #include "render/png_writer.h"
 #include "render/renderer.h"
 #include "scenes/scene_loader.h"
 
 using namespace offsite;
-using Clock = std::chrono::steady_clock;
-
-// Process CPU seconds (all threads, llvmpipe's included): less disturbed than wall time by
-// other work on the machine.
-static double ProcessCpuS() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Views like a plan's: obliques from eight headings at a typical distance, and nadirs.
 static std::vector<View> SyntheticViews(const Scene& scene, int n) {
@@ -74,20 +60,29 @@ static std::vector<View> SyntheticViews(const Scene& scene, int n) {
 
 int main(int argc, char** argv) {
   std::string scene_name = "NY-1", sizes = "6000x4000,1500x1000", plan_dir, out_dir = "/tmp/offsite_render_bench";
+  std::string json_path;
   int num_views = 8, msaa = RenderOptions{}.msaa_samples;  // as `offsite render`
-  bool dataset = true, pipeline = DatasetOptions{}.pipeline;
-  bool world_texture = RenderOptions{}.world_texture;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--views")) num_views = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--plan")) plan_dir = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--out")) out_dir = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--msaa")) msaa = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--dataset")) dataset = std::atoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--pipeline")) pipeline = std::atoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--world-texture")) world_texture = std::atoi(argv[i + 1]) != 0;
-  }
+  int dataset = 1, pipeline = DatasetOptions{}.pipeline ? 1 : 0;
+  int world_texture = RenderOptions{}.world_texture ? 1 : 0;
+  CLI::App app{"Render benchmark: seconds per image by step (GL drawing, readback, PNG encode, "
+               "depth write; medians over the views) at each size, then the dataset writer's "
+               "wall time per image as `offsite render` runs it."};
+  app.add_option("--scene", scene_name, "scene name or path (default NY-1)");
+  app.add_option("--views", num_views, "number of views (default 8)");
+  app.add_option("--sizes", sizes, "image sizes, WxH,WxH,... (default 6000x4000,1500x1000)");
+  app.add_option("--plan", plan_dir, "a plan folder: --views of its views spread evenly over "
+                 "views.json (default: synthetic obliques and nadirs)");
+  app.add_option("--out", out_dir, "scratch folder (default /tmp/offsite_render_bench)");
+  app.add_option("--msaa", msaa, "MSAA samples (default: the renderer's)");
+  app.add_option("--dataset", dataset,
+                 "1: also time the dataset writer's run, 0: do not (default 1)");
+  app.add_option("--pipeline", pipeline, "1: the dataset writer encodes behind rendering, 0: in "
+                 "turn (default: the dataset writer's)");
+  app.add_option("--world-texture", world_texture, "1: the procedural world-space texture, 0: "
+                 "without (default: the renderer's)");
+  AddJsonOption(app, &json_path);
+  if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
+  BenchJson bench("render", argc, argv);
   spdlog::set_level(spdlog::level::warn);
   const Scene scene = LoadScene(scene_name);
   std::vector<View> views;
@@ -102,9 +97,25 @@ int main(int argc, char** argv) {
   }
   std::printf("scene %s: %zu triangles; %zu views; msaa %d\n", scene_name.c_str(),
               scene.mesh.num_triangles(), views.size(), msaa);
+  const std::string setting =
+      fmt::format("scene {}: {} triangles; {} views ({}); msaa {}", scene_name,
+                  scene.mesh.num_triangles(), views.size(),
+                  plan_dir.empty() ? "synthetic obliques and nadirs" : "spread over the plan",
+                  msaa);
+  BenchTable& steps = bench.AddTable(
+      fmt::format("Seconds per image by step, median over {} views", views.size()),
+      {"size", "tiles", "warm-up (s per view)", "render (s)", "readback (s)", "PNG encode (s)",
+       "PNG (MB)", "PNG (bytes/px)", "depth write (s)", "sum (s)", "render + readback (CPU s)"},
+      setting + "; warm-up: the first render of each view (buffers, llvmpipe's shader code)");
+  BenchTable* writer = nullptr;
+  if (dataset)
+    writer = &bench.AddTable("The dataset writer, as `offsite render` runs it (PNG + PFM)",
+                             {"size", "encoding", "wall (s per image)", "setup (s)",
+                              "CPU (s per image, setup included)"},
+                             setting);
   RenderOptions ro;
   ro.msaa_samples = msaa;
-  ro.world_texture = world_texture;
+  ro.world_texture = world_texture != 0;
   std::filesystem::create_directories(out_dir);
 
   size_t pos = 0;
@@ -123,26 +134,25 @@ int main(int argc, char** argv) {
     // Warm-up: buffers, and llvmpipe's machine code of every program these views use (the
     // renderer compiles a program per noise octave count at its first draw); a plan's
     // hundreds of views pay that once.
-    const auto t_warm = Clock::now();
+    const Stopwatch warm;
     for (const View& v : views) renderer.Render(cam, v.WorldFromCam(), &im);
-    std::printf("%s warm-up (first render of each view): %.3f s per view\n", size.c_str(),
-                Since(t_warm) / views.size());
+    const double warm_s = warm.ElapsedS() / views.size();
+    std::printf("%s warm-up (first render of each view): %.3f s per view\n", size.c_str(), warm_s);
     std::vector<double> render_s, readback_s, png_s, depth_s, total_s, render_cpu_s;
     double png_bytes = 0;
     std::string png;  // storage reused, as the dataset writer does
     for (const View& v : views) {
-      const double cpu0 = ProcessCpuS();
+      const double cpu0 = ProcessCpuSeconds();
       renderer.Render(cam, v.WorldFromCam(), &im);
-      render_cpu_s.push_back(ProcessCpuS() - cpu0);
-      auto t0 = Clock::now();
+      render_cpu_s.push_back(ProcessCpuSeconds() - cpu0);
+      Stopwatch watch;
       EncodePng(im.color, PngOptions(), &png);
-      const double encode = Since(t0);
-      t0 = Clock::now();
+      const double encode = watch.Lap();
       // A new file each time, as the dataset writer makes (replacing one would add the
       // freeing of the old file's pages); removed after timing.
       const std::string depth_path = out_dir + "/bench_depth_" + std::to_string(v.id) + ".pfm";
       WritePfm(depth_path, im.depth);
-      const double depth = Since(t0);
+      const double depth = watch.Lap();
       std::filesystem::remove(depth_path);
       png_bytes += static_cast<double>(png.size());
       render_s.push_back(im.timings.render_s);
@@ -159,21 +169,32 @@ int main(int argc, char** argv) {
         Median(readback_s), Median(png_s), png_bytes / views.size() / 1e6,
         png_bytes / views.size() / (static_cast<double>(cam.width) * cam.height), Median(depth_s),
         Median(total_s), Median(render_cpu_s));
+    steps.AddRow({size, im.timings.tiles, Rounded(warm_s, 3), Rounded(Median(render_s), 3),
+                  Rounded(Median(readback_s), 3), Rounded(Median(png_s), 3),
+                  Rounded(png_bytes / views.size() / 1e6, 1),
+                  Rounded(png_bytes / views.size() /
+                              (static_cast<double>(cam.width) * cam.height), 2),
+                  Rounded(Median(depth_s), 3), Rounded(Median(total_s), 3),
+                  Rounded(Median(render_cpu_s), 3)});
 
     if (!dataset) continue;
     // As `offsite render` runs it: encoding of image i behind rendering of image i + 1.
     DatasetOptions dopt;
     dopt.resume = false;
-    dopt.pipeline = pipeline;
+    dopt.pipeline = pipeline != 0;
     const std::string dir = out_dir + "/dataset_" + size;
-    const double cpu0 = ProcessCpuS();
+    const double cpu0 = ProcessCpuSeconds();
     const DatasetResult r = RenderDataset(scene.mesh, views, co, ro, dopt, dir);
-    const double cpu_s = ProcessCpuS() - cpu0;
+    const double cpu_s = ProcessCpuSeconds() - cpu0;
     std::printf("%s dataset (%s, PNG + PFM): %.3f s wall per image (setup %.2f s); %.3f CPU s "
                 "per image (setup included)\n",
                 size.c_str(), pipeline ? "pipelined" : "not pipelined",
                 (r.total_s - r.setup_s) / r.num_rendered, r.setup_s, cpu_s / r.num_rendered);
     std::fflush(stdout);
+    writer->AddRow({size, pipeline ? "pipelined" : "not pipelined",
+                    Rounded((r.total_s - r.setup_s) / r.num_rendered, 3), Rounded(r.setup_s, 2),
+                    Rounded(cpu_s / r.num_rendered, 3)});
   }
+  bench.Write(json_path);
   return 0;
 }

@@ -15,7 +15,16 @@ double ProcessCpuSeconds() {
 size_t PeakRssBytes() {
   rusage u{};
   if (getrusage(RUSAGE_SELF, &u) != 0) return 0;
-  return static_cast<size_t>(u.ru_maxrss) * 1024;  // Linux reports kilobytes
+  return PeakRssBytes(u);
+}
+
+size_t PeakRssBytes(const rusage& usage) {
+  return static_cast<size_t>(usage.ru_maxrss) * 1024;  // Linux reports kilobytes
+}
+
+double CpuSeconds(const rusage& usage) {
+  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
 }  // namespace offsite

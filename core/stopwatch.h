@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cstddef>
 
+struct rusage;
+
 namespace offsite {
 
 // Wall-clock time on the steady clock, started at construction.
@@ -33,5 +35,10 @@ double ProcessCpuSeconds();
 
 // Peak resident memory of this process so far (getrusage), bytes; 0 when unavailable.
 size_t PeakRssBytes();
+
+// The same figures from a resource usage, e.g. wait4's of a finished child process: its peak
+// resident memory in bytes, and its CPU seconds (user + system).
+size_t PeakRssBytes(const struct rusage& usage);
+double CpuSeconds(const struct rusage& usage);
 
 }  // namespace offsite
