@@ -1,17 +1,56 @@
-"""The paper's ablations: height noise (Table 4), footprint detail (Table 3), two-step (Table 5)."""
+"""The paper's ablations: height noise (Table 4), footprint detail (Table 3), two-step (Table 5),
+and the image budget: each planner family over a range of image counts."""
 import argparse
+import json
+import math
 import os
 import statistics
 import sys
 
-from . import cli, jobs, plots, presets, summary, util
+from . import cli, jobs, mvs_backends, plots, presets, summary, util
 from .util import HarnessError, log
 
 KINDS = {
     "height-noise": "views and quality against height noise E_r (paper Table 4)",
     "footprint-detail": "bbox vs hull vs detailed footprints (paper Table 3)",
     "two-step": "MaxiMin without step 2 (min-only) vs both steps (paper Table 5)",
+    "budget": "each planner family over a range of image counts: offsite at 0.6 to 1.5 times its own view "
+              "count, the oblique and nadir grids at several overlaps",
 }
+
+# The image-budget ablation's settings: offsite's view budget as a multiple of its own count
+# (the views of its default plan), the grids' (forward, side) overlaps.
+BUDGET_FAMILIES = ["offsite", "oblique", "nadir"]
+BUDGET_OFFSITE_FACTORS = (0.6, 0.8, 1.0, 1.25, 1.5)
+BUDGET_OBLIQUE_OVERLAPS = ((0.60, 0.50), (0.70, 0.60), (0.80, 0.70), (0.85, 0.80))
+BUDGET_NADIR_OVERLAPS = ((0.70, 0.70), (0.80, 0.80), (0.85, 0.85))
+
+
+def _canonical(obj):
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
+
+
+def budget_settings(planner, own_views=None):
+    """The budget ablation's settings of one planner family, in increasing image count:
+    [{"setting": text, "views": N} or {"setting": text, "planner_options": JSON}].
+    offsite needs own_views, the view count of its default plan."""
+    if planner == "offsite":
+        if not own_views or own_views < 1:
+            raise HarnessError("budget: offsite's own view count is needed (got %r)" % (own_views,))
+        out, seen = [], set()
+        for f in BUDGET_OFFSITE_FACTORS:
+            n = max(1, int(math.floor(f * own_views + 0.5)))
+            if n not in seen:  # a small plan can round two factors to one count
+                seen.add(n)
+                out.append({"setting": "%.2f x %d views" % (f, own_views), "factor": f, "views": n})
+        return out
+    grids = {"oblique": BUDGET_OBLIQUE_OVERLAPS, "nadir": BUDGET_NADIR_OVERLAPS}
+    if planner not in grids:
+        raise HarnessError("budget: no settings for planner '%s' (%s)" % (planner, ", ".join(BUDGET_FAMILIES)))
+    return [{"setting": "overlap %g/%g %%" % (round(100 * f, 3), round(100 * sd, 3)),
+             "overlaps": [f, sd],
+             "planner_options": _canonical({planner: {"forward_overlap": f, "side_overlap": sd}})}
+            for f, sd in grids[planner]]
 
 
 def _mean_std(vals):
@@ -36,33 +75,62 @@ def main(argv=None):
     ap.add_argument("--seeds", default="0,1,2,3", help="seeds (height-noise: 4 by default)")
     ap.add_argument("--stop-after", default="evaluate", choices=["plan", "evaluate"],
                     help="plan: planning figures only (fast); evaluate: the whole loop (default)")
+    ap.add_argument("--planners", default=",".join(BUDGET_FAMILIES),
+                    help="budget: the planner families run, comma list of %s (default all)" % ",".join(BUDGET_FAMILIES))
     cli.add_common_args(ap)
     args = ap.parse_args(argv)
     try:
         preset = presets.preset(args.preset)
+        ((mvs, min_views),) = cli.mvs_variants(args, multi=False)
+        families = cli.parse_list(args.planners)
+        for p in families:
+            if p not in BUDGET_FAMILIES:
+                raise HarnessError("--planners: '%s' is not a budget planner family (%s)" % (p, ", ".join(BUDGET_FAMILIES)))
+        if args.kind != "budget" and args.planners != ap.get_default("planners"):
+            raise HarnessError("--planners applies to the budget ablation only")
         util.ensure_built(args.no_setup)
+        if args.stop_after == "evaluate":
+            mvs_backends.check(mvs)  # colmap installed, when the back-end runs it
         specs = []
         seeds = cli.parse_list(args.seeds, int)
+        common = dict(preset=args.preset, mvs=mvs, fusion_min_views=min_views, stop_after=args.stop_after,
+                      coverage=not args.no_coverage)
+        runner = jobs.Runner(preset)
+        budget = {}  # job name -> its budget setting
         for scene in args.scenes:
             named = dict(scene=scene, scene_name=cli.scene_name_of(scene))
             if args.kind == "height-noise":
                 for e in cli.parse_list(args.noise_levels, float):
                     for s in seeds:
-                        specs.append(jobs.JobSpec(**named, planner="offsite", height_noise=e, seed=s,
-                                                  preset=args.preset, mvs=args.mvs, stop_after=args.stop_after))
+                        specs.append(jobs.JobSpec(**named, planner="offsite", height_noise=e, seed=s, **common))
             elif args.kind == "footprint-detail":
                 for d in jobs.DETAILS:
-                    specs.append(jobs.JobSpec(**named, planner="offsite", detail=d, seed=seeds[0],
-                                              preset=args.preset, mvs=args.mvs, stop_after=args.stop_after))
+                    specs.append(jobs.JobSpec(**named, planner="offsite", detail=d, seed=seeds[0], **common))
+            elif args.kind == "budget":
+                for family in families:
+                    own = None
+                    if family == "offsite":  # its own count: the views of its default plan
+                        base = jobs.JobSpec(**named, planner="offsite", seed=seeds[0],
+                                            **dict(common, stop_after="plan"))
+                        plan = util.read_json(os.path.join(runner.run_steps(base)["plan"], "plan.json"))
+                        own = summary._get(plan, "counts.selected_views")
+                        log("budget: %s: the default offsite plan has %s views" % (scene, own))
+                    for k, st in enumerate(budget_settings(family, own)):
+                        spec = jobs.JobSpec(**named, planner=family, seed=seeds[0], views=st.get("views", 0),
+                                            planner_options=st.get("planner_options", ""), **common)
+                        specs.append(spec)
+                        budget[spec.name] = dict(st, planner=family, order=k, own_views=own)
             else:
                 for p in ("min-only", "offsite"):
-                    specs.append(jobs.JobSpec(**named, planner=p, seed=seeds[0], preset=args.preset,
-                                              mvs=args.mvs, stop_after=args.stop_after))
+                    specs.append(jobs.JobSpec(**named, planner=p, seed=seeds[0], **common))
         run_id = args.run_id or "ablations/%s-%s-%s" % (args.kind, "+".join(jobs.scene_label(s) for s in args.scenes),
                                                   args.preset)
         run_dir = os.path.join(util.RESULTS, run_id)
-        rows, meta = cli.run_specs(specs, preset, run_dir, args.jobs, not args.no_history, run_id)
-        write_ablation(args.kind, run_dir, rows, meta, args)
+        rows, meta = cli.run_specs(specs, preset, run_dir, args.jobs, not args.no_history, run_id, runner=runner)
+        if args.kind == "budget":
+            write_budget(run_dir, rows, meta, args.scenes, budget)
+        else:
+            write_ablation(args.kind, run_dir, rows, meta, args)
         return 1 if meta["failed"] else 0
     except HarnessError as e:
         sys.stderr.write("error: %s\n" % e)
@@ -146,6 +214,69 @@ def write_ablation(kind, run_dir, rows, meta, args):
             else:
                 plots.grouped_bars(png, groups, ["views"], [[r["views"]] for r in vals], "views", "%s: %s" % (scene, kind))
             md += ["", "![%s](%s)" % (scene, os.path.basename(png)), ""]
+    util.write_atomic(os.path.join(run_dir, "ablation.md"), "\n".join(md) + "\n")
+    util.write_json(os.path.join(run_dir, "ablation.json"), out)
+    sys.stdout.write("\n".join(md) + "\n")
+    log("ablation written to %s" % os.path.join(run_dir, "ablation.md"))
+
+
+def _pct(v):
+    return "%.2f" % (100 * v) if v is not None else "-"
+
+
+def write_budget(run_dir, rows, meta, scenes, budget):
+    """ablation.md, ablation.json and budget.png of the image-budget ablation.
+
+    rows: summary rows (summary.job_row); budget: {job name (row["job"]): the setting it ran
+    (budget_settings' dict plus "planner", "order", "own_views")}. Rows of other jobs are
+    left out."""
+    thresholds = next((r["thresholds"] for r in rows if r.get("thresholds")), meta.get("preset", {}).get(
+        "thresholds_m", []))
+    mid = summary.middle_index(thresholds)
+    with_cov = any(r.get("coverage") for r in rows if r["job"] in budget)
+    md = ["# Ablation: budget", "", KINDS["budget"] + ".", "",
+          "Scenes: %s; preset `%s`; revision %s. Images: the plan's selected views; completeness and error from "
+          "the MVS (%s); coverage shares from the coverage step (ground-truth samples seen by >= 2 views, with a "
+          "5-60 deg parallax pair, h_GT)." % (", ".join(scenes), meta.get("preset", {}).get("name"),
+                                              meta.get("revision"), ", ".join(sorted(set(
+                                                  str(r.get("mvs")) for r in rows))) or "-"), ""]
+    failed = meta.get("failed", [])
+    if failed:
+        md += ["**%d job(s) failed:** %s" % (len(failed), ", ".join(f["job"] for f in failed)), ""]
+    out = {"format_version": 1, "kind": "budget", "meta": meta, "thresholds_m": thresholds, "groups": []}
+    plot_scenes = []
+    for scene in scenes:
+        title = jobs.scene_label(scene)
+        srows = sorted((r for r in rows if r["scene"] == title and r["job"] in budget),
+                       key=lambda r: (BUDGET_FAMILIES.index(budget[r["job"]]["planner"]), budget[r["job"]]["order"]))
+        head = ["Planner", "Setting", "Images"] + ["Comp <%g m (%%)" % t for t in thresholds] + ["Err 90% (m)"]
+        if with_cov:
+            head += ["Seen >=2 views (%)", "Parallax pair (%)", "h_GT (%)"]
+        md += ["## %s" % scene, "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        families = {}
+        for r in srows:
+            st = budget[r["job"]]
+            cov = r.get("coverage") or {}
+            comp = list(r.get("completeness") or [])
+            cells = [st["planner"], st["setting"], "%d" % r["views"] if r["views"] is not None else "-"]
+            cells += [_pct(comp[i] if i < len(comp) else None) for i in range(len(thresholds))]
+            cells.append("%.3f" % r["err90"] if r["err90"] is not None else "-")
+            if with_cov:
+                cells += [_pct(cov.get("seen_2")), _pct(cov.get("parallax_5_60")), _pct(cov.get("h_gt"))]
+            md.append("| " + " | ".join(cells) + " |")
+            out["groups"].append({
+                "scene": title, "planner": st["planner"], "setting": st["setting"], "job": r["job"],
+                "views_requested": st.get("views"), "factor": st.get("factor"), "own_views": st.get("own_views"),
+                "overlaps": st.get("overlaps"), "images": r["views"], "completeness": comp, "err90": r["err90"],
+                "coverage": {k: cov.get(k) for k in ("seen_2", "parallax_5_60", "h_gt")} if cov else None})
+            c_mid = comp[mid] * 100 if mid is not None and mid < len(comp) else None
+            seen = cov.get("seen_2") * 100 if cov.get("seen_2") is not None else None
+            families.setdefault(st["planner"], []).append((r["views"], c_mid, seen, r["err90"]))
+        md.append("")
+        plot_scenes.append((title, families))
+    md += ["![budget](budget.png)", ""]
+    plots.budget_panels(os.path.join(run_dir, "budget.png"), plot_scenes,
+                        "<%g m" % thresholds[mid] if mid is not None else "")
     util.write_atomic(os.path.join(run_dir, "ablation.md"), "\n".join(md) + "\n")
     util.write_json(os.path.join(run_dir, "ablation.json"), out)
     sys.stdout.write("\n".join(md) + "\n")

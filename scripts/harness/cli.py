@@ -9,7 +9,7 @@ import sys
 import time
 import traceback
 
-from . import history, jobs, presets, summary, util
+from . import history, jobs, mvs_backends, presets, summary, util
 from .util import HarnessError, log
 
 
@@ -17,11 +17,19 @@ def parse_list(s, kind=str):
     return [kind(x) for x in s.split(",") if x.strip()]
 
 
-def add_common_args(ap):
+def add_common_args(ap, multi_mvs=False):
     ap.add_argument("--preset", default="standard", choices=sorted(presets.PRESETS),
                     help="image resolution and thresholds (default standard)")
     ap.add_argument("--mvs", default="builtin",
-                    help="builtin | colmap-sparse | external:DIR (default builtin)")
+                    help="MVS back-end: %s (default builtin)%s" % (
+                        " | ".join(mvs_backends.names()),
+                        "; run_benchmark takes a comma list, one job per back-end" if multi_mvs else ""))
+    ap.add_argument("--fusion-min-views", default="", metavar="N",
+                    help="the built-in fusion's minimum number of agreeing views, %d to %d (default: the "
+                         "preset's, i.e. the MVS options' default); part of the job's name (-fvN)%s" % (
+                             jobs.FUSION_MIN_VIEWS + (", comma list allowed" if multi_mvs else "",)))
+    ap.add_argument("--no-coverage", action="store_true",
+                    help="skip the coverage step after evaluate (offsite coverage)")
     ap.add_argument("--jobs", type=int, default=1, help="jobs run in parallel (default 1)")
     ap.add_argument("--run-id", help="results/<run-id>/ (default: from scenes and preset)")
     ap.add_argument("--no-setup", action="store_true", help="do not run scripts/setup first")
@@ -34,7 +42,50 @@ def scene_name_of(scene):
     return title if title != scene else ""
 
 
+def mvs_variants(args, multi=True):
+    """[(back-end, fusion min views)] of --mvs and --fusion-min-views, checked; nothing is
+    written before this passes."""
+    backends = parse_list(args.mvs)
+    if not backends:
+        raise HarnessError("--mvs '%s': no back-end (registered: %s)" % (args.mvs, ", ".join(mvs_backends.names())))
+    if not multi and len(backends) > 1:
+        raise HarnessError("--mvs %s: one back-end per run here" % args.mvs)
+    for b in backends:
+        mvs_backends.resolve(b)
+    if len(set(backends)) != len(backends):
+        raise HarnessError("--mvs %s: a back-end is listed twice" % args.mvs)
+    mins = [jobs.parse_fusion_min_views(t) for t in args.fusion_min_views.split(",") if t.strip()] \
+        if args.fusion_min_views.strip() else []
+    if args.fusion_min_views.strip() and not mins:
+        raise HarnessError("--fusion-min-views '%s': no value" % args.fusion_min_views)
+    if not multi and len(mins) > 1:
+        raise HarnessError("--fusion-min-views %s: one value per run here" % args.fusion_min_views)
+    if len(set(mins)) != len(mins):
+        raise HarnessError("--fusion-min-views %s: a value is listed twice" % args.fusion_min_views)
+    out = []
+    for b in backends:
+        takes = mvs_backends.resolve(b)[0].mvs_options
+        if mins and takes:
+            out += [(b, n) for n in mins]
+        else:
+            out.append((b, 0))
+    if mins and not any(n for _, n in out):
+        raise HarnessError("--fusion-min-views applies to the built-in MVS back-ends (%s), not to --mvs %s" % (
+            ", ".join(b.name for b in mvs_backends.REGISTRY.values() if b.mvs_options), args.mvs))
+    for b, n in out:
+        if mins and not n:
+            log("note: --fusion-min-views does not apply to --mvs %s: its jobs run without it" % b)
+    return out
+
+
+def check_mvs_environment(specs):
+    """What the chosen back-ends need (colmap on PATH): before any job runs."""
+    for m in sorted(set(s.mvs for s in specs)):
+        mvs_backends.check(m)
+
+
 def build_specs(args):
+    variants = mvs_variants(args)
     heights = parse_list(args.heights)
     for h in heights:
         if h not in jobs.HEIGHTS:
@@ -52,29 +103,31 @@ def build_specs(args):
         for planner in parse_list(args.planners):
             if planner not in jobs.PLANNERS:
                 raise HarnessError("unknown planner '%s' (choose from %s)" % (planner, ", ".join(jobs.PLANNERS)))
-            common = dict(scene=scene, scene_name=scene_name, planner=planner,
-                          views=args.views, max_altitude=args.max_altitude, preset=args.preset, mvs=args.mvs,
-                          stop_after=args.stop_after)
-            if "truth" in heights:
-                for detail in parse_list(args.detail):
-                    if detail not in jobs.DETAILS:
-                        raise HarnessError("unknown detail '%s' (bbox, hull, detailed)" % detail)
-                    for noise in parse_list(args.height_noise, float):
-                        if not 0 <= noise < 1:
-                            raise HarnessError("--height-noise %g: must be in [0, 1)" % noise)
-                        for seed in parse_list(args.seeds, int):
-                            specs.append(jobs.JobSpec(detail=detail, height_noise=noise, seed=seed, **common))
-            if "shadows" in heights:
-                # The offsite proxy: a 2D map's footprints with heights measured from shadows
-                # on a (synthetic) satellite image; no detail or noise options apply.
-                for seed in parse_list(args.seeds, int):
-                    specs.append(jobs.JobSpec(seed=seed, heights="shadows", **common))
+            for mvs, min_views in variants:
+                common = dict(scene=scene, scene_name=scene_name, planner=planner,
+                              views=args.views, max_altitude=args.max_altitude, preset=args.preset, mvs=mvs,
+                              fusion_min_views=min_views, stop_after=args.stop_after,
+                              coverage=not args.no_coverage)
+                if "truth" in heights:
+                    for detail in parse_list(args.detail):
+                        if detail not in jobs.DETAILS:
+                            raise HarnessError("unknown detail '%s' (bbox, hull, detailed)" % detail)
+                        for noise in parse_list(args.height_noise, float):
+                            if not 0 <= noise < 1:
+                                raise HarnessError("--height-noise %g: must be in [0, 1)" % noise)
+                            for seed in parse_list(args.seeds, int):
+                                specs.append(jobs.JobSpec(detail=detail, height_noise=noise, seed=seed, **common))
+                if "shadows" in heights:
+                    # The offsite proxy: a 2D map's footprints with heights measured from shadows
+                    # on a (synthetic) satellite image; no detail or noise options apply.
+                    for seed in parse_list(args.seeds, int):
+                        specs.append(jobs.JobSpec(seed=seed, heights="shadows", **common))
     return specs
 
 
-def run_specs(specs, preset, run_dir, n_jobs, record_history=True, run_id=None):
+def run_specs(specs, preset, run_dir, n_jobs, record_history=True, run_id=None, runner=None):
     """Runs jobs (in parallel when asked); failed jobs are reported and the others go on."""
-    runner = jobs.Runner(preset)
+    runner = runner or jobs.Runner(preset)
     os.makedirs(run_dir, exist_ok=True)
     failed, job_dirs = [], {}
     progress = util.Progress("jobs", len(specs))
@@ -105,7 +158,8 @@ def run_specs(specs, preset, run_dir, n_jobs, record_history=True, run_id=None):
     rows = [summary.job_row(job_dirs[s]) for s in specs if s in job_dirs]
     meta = {"run_id": run_id or os.path.basename(run_dir), "revision": runner.revision, "preset": preset,
             "date": time.strftime("%Y-%m-%d %H:%M:%S"), "jobs": len(specs), "failed": failed,
-            "steps_run": runner.ran, "steps_reused": runner.reused, "wall_s": time.time() - t0}
+            "steps_run": runner.ran, "steps_reused": runner.reused, "wall_s": time.time() - t0,
+            "notes": list(runner.notes)}
     summary.write_summary(run_dir, rows, meta)
     if record_history:
         history.record(rows, meta["run_id"], runner.revision, preset["name"])
@@ -121,8 +175,12 @@ def emit(specs, args, run_dir, kind):
     lines = []
     for s in specs:
         cmd = [me, s.scene, "--planners", s.planner, "--detail", s.detail, "--height-noise", repr(s.height_noise),
-               "--seeds", str(s.seed), "--preset", args.preset, "--mvs", args.mvs, "--run-id", args.run_id,
+               "--seeds", str(s.seed), "--preset", args.preset, "--mvs", s.mvs, "--run-id", args.run_id,
                "--no-setup", "--no-history", "--stop-after", args.stop_after, "--heights", s.heights]
+        if s.fusion_min_views:
+            cmd += ["--fusion-min-views", str(s.fusion_min_views)]
+        if not s.coverage:
+            cmd += ["--no-coverage"]
         if s.views:
             cmd += ["--views", str(s.views)]
         if s.max_altitude:
@@ -151,7 +209,7 @@ def emit(specs, args, run_dir, kind):
     return script
 
 
-def main(argv=None):
+def parser():
     ap = argparse.ArgumentParser(prog="run_benchmark", description=(
         "Runs the whole loop (proxy, plan, render, MVS, evaluate) for each planner on each scene "
         "and writes results/<run-id>/ with summary.md, summary.json and report.html."))
@@ -170,8 +228,12 @@ def main(argv=None):
                          "scene's nofly.max_altitude_m, else none)")
     ap.add_argument("--stop-after", default="evaluate", choices=["proxy", "plan", "render", "mvs", "evaluate"])
     ap.add_argument("--emit", choices=["slurm", "parallel"], help="write a cluster job list instead of running")
-    add_common_args(ap)
-    args = ap.parse_args(argv)
+    add_common_args(ap, multi_mvs=True)
+    return ap
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
     try:
         preset = presets.preset(args.preset)
         specs = build_specs(args)
@@ -183,6 +245,8 @@ def main(argv=None):
             emit(specs, args, run_dir, args.emit)
             return 0
         util.ensure_built(args.no_setup)
+        if args.stop_after in ("mvs", "evaluate"):
+            check_mvs_environment(specs)
         rows, meta = run_specs(specs, preset, run_dir, args.jobs, not args.no_history, args.run_id)
         sys.stdout.write(summary.markdown_table(rows))
         return 1 if meta["failed"] else 0

@@ -16,7 +16,7 @@ import subprocess
 import threading
 import time
 
-from . import util
+from . import mvs_backends, util
 from .util import HarnessError, log
 
 PLANNERS = ["offsite", "min-only", "oblique", "nadir", "candidates"]
@@ -42,6 +42,36 @@ def scene_label(scene):
     return re.sub(r"[^A-Za-z0-9._+-]", "_", name) or "scene"
 
 
+FUSION_MIN_VIEWS = (2, 10)  # --fusion-min-views: the range the harness accepts
+
+
+def parse_fusion_min_views(text):
+    """--fusion-min-views N: an integer (as the C++ JSON reader wants for an int field; "2.5"
+    or "2.0" is refused rather than truncated) in FUSION_MIN_VIEWS."""
+    lo, hi = FUSION_MIN_VIEWS
+    t = str(text).strip()
+    if not re.fullmatch(r"[+-]?[0-9]+", t):
+        raise HarnessError("--fusion-min-views %s: not an integer (views that must agree for a fused point, "
+                           "%d to %d)" % (text, lo, hi))
+    n = int(t)
+    if not lo <= n <= hi:
+        raise HarnessError("--fusion-min-views %s: out of range (views that must agree for a fused point, "
+                           "%d to %d)" % (text, lo, hi))
+    return n
+
+
+def planner_options_tag(options_json):
+    """A job name's short tag for planner options: f60s50 for a grid's forward/side overlaps
+    (oblique or nadir), otherwise po<hash>."""
+    o = json.loads(options_json)
+    if len(o) == 1:
+        (grid, g), = o.items()
+        if grid in ("oblique", "nadir") and isinstance(g, dict) and g and \
+                set(g) <= {"forward_overlap", "side_overlap"}:
+            return "".join("%s%g" % (k[0], round(100 * g[k], 3)) for k in ("forward_overlap", "side_overlap") if k in g)
+    return "po" + util.sha256_json(o)[:8]
+
+
 @dataclasses.dataclass(frozen=True)
 class JobSpec:
     scene: str
@@ -52,17 +82,22 @@ class JobSpec:
     views: int = 0            # 0: the planner decides
     max_altitude: float = 0.0  # altitude ceiling above ground, metres; 0: the scene's (none by default)
     preset: str = "standard"
-    mvs: str = "builtin"      # builtin | colmap-sparse | external:DIR
+    mvs: str = "builtin"      # an MVS back-end (mvs_backends.py): builtin | colmap-fusion | colmap-sparse | external:DIR
     stop_after: str = "evaluate"  # proxy | plan | render | mvs | evaluate
     heights: str = "truth"    # truth (proxy from the ground truth) | shadows (offsite: 2D map + satellite)
     scene_name: str = ""      # what folders and tables call the scene (scene_label); "": `scene`
+    fusion_min_views: int = 0  # the built-in fusion's min_views; 0: the preset's (MvsOptions' default)
+    planner_options: str = ""  # JSON object for `offsite plan --options` (canonical, sort_keys); "": none
+    coverage: bool = True     # run the coverage step after evaluate
 
     @property
     def scene_title(self):
         return self.scene_name or self.scene
 
     @property
-    def config(self):
+    def setting(self):
+        """The configuration without the reconstruction path: jobs with the same setting and
+        planner differ only in how their images were reconstructed."""
         if self.heights == "shadows":
             parts = ["shadows", "s%d" % self.seed]
         else:
@@ -71,9 +106,23 @@ class JobSpec:
             parts.append("v%d" % self.views)
         if self.max_altitude:
             parts.append("c%g" % self.max_altitude)
+        if self.planner_options:
+            parts.append(planner_options_tag(self.planner_options))
+        return "-".join(parts)
+
+    @property
+    def config(self):
+        parts = [self.setting]
         if self.mvs != "builtin":
             parts.append(self.mvs.split(":")[0])
+        if self.fusion_min_views:
+            parts.append("fv%d" % self.fusion_min_views)
         return "-".join(parts)
+
+    @property
+    def recon_path(self):
+        """The reconstruction path as reports name it: the back-end and its fusion setting."""
+        return self.mvs + (" (fusion min_views %d)" % self.fusion_min_views if self.fusion_min_views else "")
 
     @property
     def label(self):
@@ -88,7 +137,7 @@ class JobSpec:
         return dataclasses.asdict(self)
 
 
-STEPS = ["proxy", "plan", "picture", "render", "mvs", "evaluate"]
+STEPS = ["proxy", "plan", "picture", "render", "mvs", "evaluate", "coverage"]
 HEIGHTS = ["truth", "shadows"]
 
 # The synthetic satellite image of the offsite chain (heights from shadows): the sun and
@@ -110,6 +159,8 @@ class Runner:
         self._locks_mu = threading.Lock()
         self._scene_hash = {}
         self.keep_going = keep_going
+        self._commands = {}
+        self.notes = []  # what a report should say about this run (e.g. a step skipped)
         self.reused = 0
         self.ran = 0
 
@@ -134,12 +185,16 @@ class Runner:
             return self._locks.setdefault(key, threading.Lock())
 
     # ------------------------------------------------------------------ steps
-    def step(self, kind, args_fn, key, reads=(), script=None):
-        """Runs (or reuses) one step. args_fn(out_dir) -> the argument list of
-        `offsite` (or of scripts/<script> when script is given).
+    def step(self, kind, args_fn, key, reads=(), script=None, program=None, env=None, finish=None):
+        """Runs (or reuses) one step. args_fn(out_dir) -> the argument list of `offsite`
+        (or of scripts/<script>, or of `program`: a path or a name on PATH).
 
         key: what identifies the step besides the binary and upstream steps.
         reads: folders of upstream steps (their names carry their hashes).
+        env: variables set for the program on top of the harness's environment.
+        finish(out_dir, command): called when the program succeeded, before the step is
+            marked finished; may write more files; returns a dict added to step.json (e.g. a
+            tool's version).
         """
         h = util.sha256_json({"kind": kind, "key": key, "reads": [os.path.basename(r) for r in reads],
                               "binary": self.binary_hash})[:16]
@@ -151,13 +206,15 @@ class Runner:
             partial = final + ".partial"
             os.makedirs(partial, exist_ok=True)
             args = args_fn(partial)
-            program = os.path.join(util.ROOT, "scripts", script) if script else util.OFFSITE
-            cmd = [program] + args
+            if script:
+                program = os.path.join(util.ROOT, "scripts", script)
+            cmd = [program or util.OFFSITE] + args
             t0 = time.time()
             with open(os.path.join(partial, "log.txt"), "a") as logf:
                 logf.write("$ %s\n" % " ".join(cmd))
                 logf.flush()
-                r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=logf, text=True)
+                r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=logf, text=True,
+                                   env=dict(os.environ, **env) if env else None)
             seconds = time.time() - t0
             if r.returncode != 0:
                 tail = ""
@@ -166,19 +223,59 @@ class Runner:
                 raise HarnessError("%s step failed (exit %d), log %s:\n%s" % (
                     kind, r.returncode, os.path.join(partial, "log.txt"), tail))
             util.write_atomic(os.path.join(partial, "stdout.txt"), r.stdout)
-            util.write_json(os.path.join(partial, "step.json"), {
-                "kind": kind, "key": key, "command": cmd, "seconds": seconds,
-                "revision": self.revision, "binary_sha256": self.binary_hash,
-                "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+            record = {"kind": kind, "key": key, "command": cmd, "seconds": seconds,
+                      "revision": self.revision, "binary_sha256": self.binary_hash,
+                      "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+            if env:
+                record["env"] = env
+            if finish:
+                record.update(finish(partial, cmd) or {})
+            util.write_json(os.path.join(partial, "step.json"), record)
             if os.path.exists(final):
                 shutil.rmtree(final)
             os.replace(partial, final)
             self.ran += 1
             return final
 
+    def has_command(self, name):
+        """Whether this offsite binary has the subcommand (`offsite NAME --help` exits 0)."""
+        with self._locks_mu:
+            if name not in self._commands:
+                r = subprocess.run([util.OFFSITE, name, "--help"], stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)
+                self._commands[name] = r.returncode == 0
+                if not self._commands[name]:
+                    self.notes.append("this offsite binary has no `%s` command: the %s step was skipped"
+                                      % (name, name))
+                    log(self.notes[-1])
+            return self._commands[name]
+
     # ------------------------------------------------------------------ a job
     def run_job(self, spec, run_dir):
         """Runs every step of a job; links them into run_dir/<scene>/<planner>-<config>/."""
+        steps = self.run_steps(spec)
+        job_dir = os.path.join(run_dir, spec.scene_title, "%s-%s" % (spec.planner, spec.config))
+        os.makedirs(job_dir, exist_ok=True)
+        for name, path in steps.items():
+            link = os.path.join(job_dir, name)
+            target = os.path.relpath(path, job_dir)
+            if os.path.islink(link) or os.path.exists(link):
+                if os.path.islink(link) and os.readlink(link) == target:
+                    continue
+                os.unlink(link)
+            os.symlink(target, link)
+        for name in STEPS + ["mvs-workspace", "satellite", "heights"]:
+            link = os.path.join(job_dir, name)  # a step this job no longer has (e.g. --no-coverage)
+            if name not in steps and os.path.islink(link):
+                os.unlink(link)
+        util.write_json(os.path.join(job_dir, "job.json"), {
+            "format_version": 1, "spec": spec.to_json(), "preset": self.preset,
+            "steps": {k: os.path.basename(v) for k, v in steps.items()},
+            "revision": self.revision})
+        return job_dir
+
+    def run_steps(self, spec):
+        """Runs (or reuses) a job's steps up to spec.stop_after: {step name: folder}."""
         p = self.preset
         scene_key = {"scene": spec.scene, "scene_hash": self.scene_hash(spec.scene)}
         steps = {}
@@ -191,13 +288,21 @@ class Runner:
                              repr(spec.height_noise), "--seed", str(spec.seed), "--out", out],
                 dict(scene_key, detail=spec.detail, noise=spec.height_noise, seed=spec.seed))
         if spec.stop_after != "proxy":
-            plan_args = lambda out: (["plan", spec.scene, "--proxy", steps["proxy"], "--planner", spec.planner,
-                                      "--seed", str(spec.seed), "--out", out]
-                                     + (["--views", str(spec.views)] if spec.views else [])
-                                     + (["--max-altitude", repr(spec.max_altitude)] if spec.max_altitude else []))
+            def plan_args(out):
+                a = (["plan", spec.scene, "--proxy", steps["proxy"], "--planner", spec.planner,
+                      "--seed", str(spec.seed), "--out", out]
+                     + (["--views", str(spec.views)] if spec.views else [])
+                     + (["--max-altitude", repr(spec.max_altitude)] if spec.max_altitude else []))
+                if spec.planner_options:
+                    opt = os.path.join(out, "planner_options.json")
+                    util.write_json(opt, json.loads(spec.planner_options))
+                    a += ["--options", opt]
+                return a
             plan_key = dict(scene_key, planner=spec.planner, seed=spec.seed, views=spec.views)
             if spec.max_altitude:  # absent when unset: earlier runs' cache entries stay valid
                 plan_key["max_altitude"] = spec.max_altitude
+            if spec.planner_options:  # likewise
+                plan_key["options"] = json.loads(spec.planner_options)
             steps["plan"] = self.step("plan", plan_args, plan_key,
                                       reads=[steps["proxy"]])
             steps["picture"] = self.step(
@@ -212,29 +317,24 @@ class Runner:
                              "--height", str(p["height"]), "--out", out],
                 dict(scene_key, width=p["width"], height=p["height"]), reads=[steps["plan"]])
         if spec.stop_after not in ("proxy", "plan", "render"):
-            steps["mvs"] = self._mvs_step(spec, steps["render"])
+            mvs = mvs_backends.run(self, spec, p, steps["render"])
+            steps.update(mvs.extra_steps)
+            steps["mvs"] = mvs.step_dir
         if spec.stop_after == "evaluate":
-            cloud = os.path.join(steps["mvs"], "sparse.ply" if spec.mvs == "colmap-sparse" else "fused.ply")
             steps["evaluate"] = self.step(
                 "evaluate",
-                lambda out: ["evaluate", cloud, spec.scene, "--thresholds",
+                lambda out: ["evaluate", mvs.cloud, spec.scene, "--thresholds",
                              ",".join("%g" % t for t in p["thresholds_m"]), "--out", out],
                 dict(scene_key, thresholds=p["thresholds_m"]), reads=[steps["mvs"]])
-        job_dir = os.path.join(run_dir, spec.scene_title, "%s-%s" % (spec.planner, spec.config))
-        os.makedirs(job_dir, exist_ok=True)
-        for name, path in steps.items():
-            link = os.path.join(job_dir, name)
-            target = os.path.relpath(path, job_dir)
-            if os.path.islink(link) or os.path.exists(link):
-                if os.path.islink(link) and os.readlink(link) == target:
-                    continue
-                os.unlink(link)
-            os.symlink(target, link)
-        util.write_json(os.path.join(job_dir, "job.json"), {
-            "format_version": 1, "spec": spec.to_json(), "preset": p,
-            "steps": {k: os.path.basename(v) for k, v in steps.items()},
-            "revision": self.revision})
-        return job_dir
+            if spec.coverage and self.has_command("coverage"):
+                # What the plan lets the MVS see (views per sample, parallax, h_GT), crossed
+                # with what the MVS reconstructed (the evaluation's completeness).
+                steps["coverage"] = self.step(
+                    "coverage",
+                    lambda out: ["coverage", spec.scene, steps["plan"], "--out", out,
+                                 "--render-dir", steps["render"], "--evaluation", steps["evaluate"]],
+                    dict(scene_key), reads=[steps["plan"], steps["render"], steps["evaluate"]])
+        return steps
 
     def _shadow_proxy_steps(self, spec, scene_key):
         """The offsite proxy: a synthetic satellite image of the scene, heights measured
@@ -261,33 +361,3 @@ class Runner:
                          "--out", out],
             {"from": "heights"}, reads=[steps["heights"]])
         return steps
-
-    def _mvs_step(self, spec, render_dir):
-        p = self.preset
-        if spec.mvs == "builtin":
-            def args(out):
-                a = ["mvs", render_dir, "--max-image-size", str(p["mvs_max_image_size"]),
-                     "--num-sources", str(p["mvs_num_sources"]), "--out", out]
-                if p.get("mvs_options"):
-                    opt = os.path.join(out, "mvs_options.json")
-                    util.write_json(opt, p["mvs_options"])
-                    a += ["--options", opt]
-                return a
-            return self.step(
-                "mvs", args,
-                {"max_image_size": p["mvs_max_image_size"], "num_sources": p["mvs_num_sources"],
-                 "options": p.get("mvs_options", {})},
-                reads=[render_dir])
-        if spec.mvs == "colmap-sparse":
-            return self.step("mvs-colmap-sparse", lambda out: [render_dir, "--out", out], {},
-                             reads=[render_dir], script="colmap_sparse")
-        if spec.mvs.startswith("external:"):
-            ext = spec.mvs.split(":", 1)[1]
-            cloud = os.path.join(ext, spec.scene_title, "%s-%s" % (spec.planner, spec.config), "fused.ply")
-            if not os.path.exists(cloud):
-                cloud = os.path.join(ext, "fused.ply")
-            if not os.path.exists(cloud):
-                raise HarnessError("external MVS: no %s (put each job's cloud at "
-                                   "DIR/<scene>/<planner>-<config>/fused.ply)" % cloud)
-            return os.path.dirname(cloud)
-        raise HarnessError("unknown --mvs '%s' (builtin, colmap-sparse, external:DIR)" % spec.mvs)

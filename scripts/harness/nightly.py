@@ -5,7 +5,7 @@ import os
 import sys
 import time
 
-from . import cli, history, jobs, plots, presets, summary, util
+from . import cli, history, jobs, mvs_backends, plots, presets, summary, util
 from .util import HarnessError, log
 
 DEFAULT_SCENES = "tiny,NY-1,Concave-2"
@@ -109,7 +109,8 @@ def main(argv=None):
     ap.add_argument("--stop-after", default="evaluate", choices=["plan", "evaluate"])
     ap.add_argument("--no-ablation", action="store_true", help="skip the quick height-noise ablation")
     ap.add_argument("--preset", default="quick", choices=sorted(presets.PRESETS))
-    ap.add_argument("--mvs", default="builtin")
+    ap.add_argument("--mvs", default="builtin", help="MVS back-end: %s (default builtin)" % " | ".join(
+        mvs_backends.names()))
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--no-setup", action="store_true")
     args = ap.parse_args(argv)
@@ -122,6 +123,7 @@ def main(argv=None):
             util.write_atomic(pin_file, args.pin + "\n")
             log("pinned %s as the nightly baseline" % args.pin)
             return 0
+        mvs_backends.resolve(args.mvs)
         util.ensure_built(args.no_setup)
         preset = presets.preset(args.preset)
         run_id = "nightly/%s" % args.date

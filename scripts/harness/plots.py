@@ -64,3 +64,47 @@ def trends(path, dates, series, title):
     ax.legend(fontsize=7)
     ax.set_title(title)
     _save(fig, path)
+
+
+def budget_panels(path, scenes, threshold_label):
+    """The image-budget ablation: per scene a row of two panels against the image count,
+    completeness at the middle threshold (a solid line per planner family for the MVS, a
+    dashed one for the coverage share seen by >= 2 views when present) and Error 90%.
+
+    scenes: list of (title, {family: [(images, completeness %, seen>=2 %, err90 m)]}); None
+    values are left out of a line."""
+    fig, axes = plt.subplots(len(scenes), 2, figsize=(10, 3.6 * len(scenes)), squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for row, (title, families) in zip(axes, scenes):
+        ax_c, ax_e = row
+        drawn_c = drawn_e = False
+        for k, (family, pts) in enumerate(families.items()):
+            color = colors[k % len(colors)]
+            pts = sorted((p for p in pts if p[0] is not None), key=lambda p: p[0])
+            c = [(p[0], p[1]) for p in pts if p[1] is not None]
+            if c:
+                ax_c.plot([x for x, _ in c], [y for _, y in c], marker="o", color=color, label="%s (MVS)" % family)
+                drawn_c = True
+            s = [(p[0], p[2]) for p in pts if p[2] is not None]
+            if s:
+                ax_c.plot([x for x, _ in s], [y for _, y in s], marker="s", linestyle="--", color=color,
+                          label="%s (seen >= 2 views)" % family)
+                drawn_c = True
+            e = [(p[0], p[3]) for p in pts if p[3] is not None]
+            if e:
+                ax_e.plot([x for x, _ in e], [y for _, y in e], marker="o", color=color, label=family)
+                drawn_e = True
+        ax_c.set_xlabel("images")
+        ax_c.set_ylabel("completeness %s (%%)" % threshold_label)
+        ax_c.set_title("%s: completeness" % title)
+        ax_e.set_xlabel("images")
+        ax_e.set_ylabel("Error 90% (m)")
+        ax_e.set_title("%s: error" % title)
+        for ax, drawn in ((ax_c, drawn_c), (ax_e, drawn_e)):
+            ax.grid(alpha=0.3)
+            if drawn:
+                ax.legend(fontsize=7)
+            else:
+                ax.text(0.5, 0.5, "no evaluation (planning only)", ha="center", va="center", transform=ax.transAxes)
+    fig.tight_layout()
+    _save(fig, path)

@@ -1,9 +1,10 @@
 """Rows, tables and reports from finished job folders.
 
 Every figure a report shows is read from the files the stages wrote (plan.json,
-metrics.json, step.json); nothing is computed here but the layout and the best-of-column
-marks.
+metrics.json, coverage.json, step.json); nothing is computed here but the layout, the
+best-of-column marks and the planners' order under each reconstruction path.
 """
+import dataclasses
 import html
 import json
 import os
@@ -11,6 +12,13 @@ import time
 
 from . import util
 from .jobs import JobSpec
+
+# coverage.json's shares shown (and kept in summary.json), its cells, and the surface
+# classes of coverage.json and metrics.json in report order (others follow, sorted).
+COVERAGE_SHARES = ["seen_1", "seen_2", "seen_3", "parallax_5_60", "h_gt"]
+COVERAGE_CELLS = ["observable_reconstructed", "observable_missed", "unobservable_reconstructed",
+                  "unobservable_missed"]
+CLASSES = ["ground", "roof", "wall_low", "wall_high", "other"]
 
 
 def _get(d, path, default=None):
@@ -38,18 +46,63 @@ def _step_seconds(job_dir, step):
     return s.get("seconds") if s else None
 
 
+def _spec(spec):
+    """The JobSpec of a job.json's "spec" (keys a newer harness added are left out)."""
+    if not spec:
+        return None
+    names = {f.name for f in dataclasses.fields(JobSpec)}
+    return JobSpec(**{k: v for k, v in spec.items() if k in names})
+
+
+def middle_index(thresholds):
+    """The middle threshold's index (the one per-class and coverage figures are shown at)."""
+    return len(thresholds) // 2 if thresholds else None
+
+
+def coverage_figures(cov):
+    """The flat figures of a coverage.json a table shows (None without one)."""
+    if not isinstance(cov, dict):
+        return None
+    out = {k: _get(cov, "shares." + k) for k in COVERAGE_SHARES}
+    out.update({k: _get(cov, "cells." + k) for k in COVERAGE_CELLS})
+    out["samples"] = cov.get("samples")
+    out["threshold_m"] = cov.get("threshold_m")
+    return out
+
+
+def class_completeness(metrics):
+    """{class: completeness at the middle threshold} from metrics.json's "classes" ({} without)."""
+    classes = metrics.get("classes") if isinstance(metrics, dict) else None
+    mid = middle_index(metrics.get("thresholds_m", [])) if isinstance(metrics, dict) else None
+    out = {}
+    if isinstance(classes, dict) and mid is not None:
+        for name, c in classes.items():
+            comp = c.get("completeness") if isinstance(c, dict) else None
+            if isinstance(comp, list) and mid < len(comp):
+                out[name] = comp[mid]
+    return out
+
+
 def job_row(job_dir):
     """One summary row for a finished (or partly finished) job folder."""
     job = _load(os.path.join(job_dir, "job.json")) or {}
     spec = job.get("spec", {})
+    js = _spec(spec)
     plan = _load(os.path.join(job_dir, "plan", "plan.json")) or {}
     metrics = _load(os.path.join(job_dir, "evaluate", "metrics.json")) or {}
+    cov = _load(os.path.join(job_dir, "coverage", "coverage.json"))
+    times = {s: _step_seconds(job_dir, s) for s in ("proxy", "plan", "render", "mvs", "evaluate", "coverage")}
+    ws = _step_seconds(job_dir, "mvs-workspace")  # colmap-fusion: the offsite mvs run before COLMAP's fusion
+    if ws is not None and times["mvs"] is not None:
+        times["mvs"] += ws
     row = {
         "job": os.path.relpath(job_dir, os.path.dirname(os.path.dirname(job_dir))),
         "scene": spec.get("scene_name") or spec.get("scene"),
-        "planner": JobSpec(**spec).label if spec else None,
+        "planner": js.label if js else None,
         "heights": spec.get("heights", "truth"),
-        "config": JobSpec(**spec).config if spec else os.path.basename(job_dir),
+        "config": js.config if js else os.path.basename(job_dir),
+        "setting": js.setting if js else os.path.basename(job_dir),
+        "mvs": js.recon_path if js else None,
         "detail": spec.get("detail"),
         "height_noise": spec.get("height_noise"),
         "seed": spec.get("seed"),
@@ -63,19 +116,29 @@ def job_row(job_dir):
         "thresholds": list(metrics.get("thresholds_m", [])) if metrics else [],
         "completeness": list(_get(metrics, "completeness.completeness", [])) if metrics else [],
         "fscore": [t.get("fscore") for t in metrics.get("tanks_and_temples", [])] if metrics else [],
-        "time_s": {s: _step_seconds(job_dir, s) for s in ("proxy", "plan", "render", "mvs", "evaluate")},
+        "points": _get(metrics, "reconstruction.points_read"),
+        # The coverage step (None when it did not run: an older cache, --no-coverage).
+        "coverage": coverage_figures(cov),
+        "coverage_detail": {k: cov.get(k) for k in ("area_shares", "classes", "cells_by_class") if k in cov}
+        if isinstance(cov, dict) else None,
+        # metrics.json's per-class figures ({} when the evaluator wrote none).
+        "class_completeness": class_completeness(metrics),
+        "classes": metrics.get("classes") if metrics else None,
+        "time_s": times,
         "status": "done" if metrics else ("planned" if plan else "incomplete"),
         "pictures": {
             "plan": os.path.join("picture", "plan.png"),
             "error": os.path.join("evaluate", "error.png"),
             "completeness": os.path.join("evaluate", "completeness.png"),
             "cdf": os.path.join("evaluate", "cdf.png"),
+            "coverage": os.path.join("coverage", "coverage.png"),
         },
     }
     return row
 
 
-# Columns of the paper's Tables 6/7 plus times: (key, title, lower-is-better, format).
+# Columns of the paper's Tables 6/7 plus times: (key, title, lower-is-better, format);
+# lower-is-better None: no best mark (a figure that is neither good nor bad alone).
 def columns(rows):
     cols = [("views", "Views", True, "%d"), ("path_m", "Path (m)", True, "%.0f"),
             ("flight_time_s", "Flight (min)", True, "min"),
@@ -88,6 +151,34 @@ def columns(rows):
     cols.append(("avgd", "AvgD (m)", True, "%.3f"))
     for s in ("plan", "render", "mvs", "evaluate"):
         cols.append(("time_s.%s" % s, "t %s (s)" % s, True, "%.1f"))
+    return cols
+
+
+def _classes_in(rows):
+    seen = set()
+    for r in rows:
+        seen.update((r.get("class_completeness") or {}).keys())
+    return [c for c in CLASSES if c in seen] + sorted(seen - set(CLASSES))
+
+
+def has_coverage(rows):
+    return any(r.get("coverage") or r.get("class_completeness") for r in rows)
+
+
+def coverage_columns(rows):
+    """The coverage step's figures and the evaluator's per-class completeness."""
+    thresholds = next((r["thresholds"] for r in rows if r.get("thresholds")), [])
+    mid = middle_index(thresholds)
+    t = "<%g m" % thresholds[mid] if mid is not None else "(middle threshold)"
+    cols = [("coverage.seen_2", "Seen >=2 views (%)", False, "pct"),
+            ("coverage.parallax_5_60", "Parallax pair 5-60 deg (%)", False, "pct"),
+            ("coverage.h_gt", "h_GT (%)", False, "pct"),
+            ("coverage.observable_reconstructed", "Observable, reconstructed (%)", False, "pct"),
+            ("coverage.observable_missed", "Observable, missed (%)", True, "pct"),
+            ("coverage.unobservable_reconstructed", "Unobservable, reconstructed (%)", None, "pct"),
+            ("coverage.unobservable_missed", "Unobservable, missed (%)", True, "pct")]
+    for c in _classes_in(rows):
+        cols.append(("class_completeness.%s" % c, "Comp %s %s (%%)" % (c, t), False, "pct"))
     return cols
 
 
@@ -117,15 +208,17 @@ def _fmt(v, f):
 
 
 def best_marks(rows, cols):
-    """For each column and scene, the row indices holding the best value."""
+    """For each column, scene and reconstruction path, the row indices holding the best value."""
     marks = set()
-    scenes = sorted(set(r["scene"] for r in rows if r["scene"]))
-    for scene in scenes:
-        idx = [i for i, r in enumerate(rows) if r["scene"] == scene]
+    groups = {}
+    for i, r in enumerate(rows):
+        if r["scene"]:
+            groups.setdefault((r["scene"], r.get("mvs")), []).append(i)
+    for idx in groups.values():
         if len(idx) < 2:
             continue
         for key, _, lower, _ in cols:
-            if key.startswith("time_s"):
+            if key.startswith("time_s") or lower is None:
                 continue
             vals = [(i, _val(rows[i], key)) for i in idx if _val(rows[i], key) is not None]
             if len(vals) < 2:
@@ -137,19 +230,101 @@ def best_marks(rows, cols):
     return marks
 
 
-def markdown_table(rows):
-    cols = columns(rows)
+def _several_paths(rows):
+    return len(set(r.get("mvs") for r in rows)) > 1
+
+
+def _lead_cells(r, paths):
+    return [str(r["scene"]), str(r["planner"]), str(r["config"])] + ([str(r.get("mvs"))] if paths else [])
+
+
+def markdown_table(rows, cols=None):
+    cols = cols if cols is not None else columns(rows)
     marks = best_marks(rows, cols)
-    head = "| Scene | Planner | Config | " + " | ".join(c[1] for c in cols) + " |"
-    sep = "|" + "---|" * (3 + len(cols))
+    paths = _several_paths(rows)
+    lead = ["Scene", "Planner", "Config"] + (["MVS"] if paths else [])
+    head = "| " + " | ".join(lead + [c[1] for c in cols]) + " |"
+    sep = "|" + "---|" * (len(lead) + len(cols))
     lines = [head, sep]
     for i, r in enumerate(rows):
         cells = []
         for key, _, _, f in cols:
             s = _fmt(_val(r, key), f)
             cells.append("**%s**" % s if (i, key) in marks else s)
-        lines.append("| %s | %s | %s | %s |" % (r["scene"], r["planner"], r["config"], " | ".join(cells)))
+        lines.append("| %s |" % " | ".join(_lead_cells(r, paths) + cells))
     return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------- rankings
+def _order(entries):
+    """[(planner, value)] -> the order, best first, ties grouped: [["a"], ["b", "c"]]."""
+    out, last = [], None
+    for name, v in sorted(entries, key=lambda e: (-e[1], e[0])):
+        if out and v == last:
+            out[-1].append(name)
+        else:
+            out.append([name])
+        last = v
+    return out
+
+
+def order_text(order):
+    return " > ".join(" = ".join(g) for g in order)
+
+
+def rankings(rows):
+    """Per scene and setting (everything but the reconstruction path) with jobs under more
+    than one path: the planners' order by completeness at each threshold under each path,
+    and whether it is the same under every path. Only planners done under every path of
+    the group are ranked (the others are listed as left out)."""
+    groups = {}
+    for r in rows:
+        if r.get("status") != "done" or not r.get("completeness") or not r.get("scene"):
+            continue
+        key = (r["scene"], r.get("setting") or r.get("config"), tuple(r.get("thresholds") or []))
+        by_path = groups.setdefault(key, {})
+        by_path.setdefault(r.get("mvs"), {})[r["planner"]] = r
+    out = []
+    for (scene, setting, thresholds), by_path in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), str(kv[0][1]))):
+        if len(by_path) < 2:
+            continue
+        paths = sorted(by_path, key=lambda p: (p != "builtin", str(p)))
+        common = set.intersection(*[set(by_path[p]) for p in paths])
+        everyone = set.union(*[set(by_path[p]) for p in paths])
+        if len(common) < 2:
+            continue
+        n = min(len(by_path[p][pl]["completeness"]) for p in paths for pl in common)
+        orders = {p: [_order([(pl, by_path[p][pl]["completeness"][i]) for pl in common]) for i in range(n)]
+                  for p in paths}
+        same = [all(orders[p][i] == orders[paths[0]][i] for p in paths) for i in range(n)]
+        out.append({
+            "scene": scene, "setting": setting, "thresholds_m": list(thresholds[:n]),
+            "planners": sorted(common), "left_out": sorted(everyone - common), "paths": paths,
+            "orders": {p: [order_text(o) for o in orders[p]] for p in paths},
+            "completeness": {p: {pl: by_path[p][pl]["completeness"][:n] for pl in sorted(common)} for p in paths},
+            "same_per_threshold": same, "same": all(same)})
+    return out
+
+
+def rankings_markdown(ranks):
+    if not ranks:
+        return []
+    md = ["## The planners' ranking under each reconstruction path", "",
+          "Planners ordered by completeness (best first; `=` a tie) at each threshold, per reconstruction "
+          "path; **same** when every path orders them alike.", ""]
+    for g in ranks:
+        md.append("### %s, %s: %s" % (g["scene"], g["setting"], "same under every path" if g["same"] else
+                                       "the order differs between paths"))
+        md.append("")
+        if g["left_out"]:
+            md += ["Not ranked (not done under every path): %s." % ", ".join(g["left_out"]), ""]
+        md.append("| Path | " + " | ".join("Comp <%g m" % t for t in g["thresholds_m"]) + " |")
+        md.append("|---|" + "---|" * len(g["thresholds_m"]))
+        for p in g["paths"]:
+            md.append("| %s | %s |" % (p, " | ".join(g["orders"][p])))
+        md.append("| **order** | %s |" % " | ".join("**same**" if s else "**differs**" for s in g["same_per_threshold"]))
+        md.append("")
+    return md
 
 
 def _resolution_note(meta):
@@ -162,10 +337,16 @@ def _resolution_note(meta):
                                                  pr.get("mvs_num_sources", 0)))
 
 
+COVERAGE_NOTE = ("Coverage (offsite coverage, on the ground-truth surface samples): the share seen by at "
+                 "least 2 views, with a view pair at 5 to 60 deg parallax, and its h_GT share; the four cells "
+                 "cross observability with the MVS (reconstructed within the middle threshold); per-class "
+                 "completeness from the evaluator. \"-\": not computed for that job.")
+
+
 def write_summary(run_dir, rows, meta):
     """summary.json, summary.md and report.html in run_dir."""
     md = ["# offsite benchmark: %s" % os.path.basename(run_dir), ""]
-    md.append("Revision %s, preset `%s`, %s. Best value per scene and column in bold "
+    md.append("Revision %s, preset `%s`, %s. Best value per scene, reconstruction path and column in bold "
               "(lower is better except completeness)." % (meta.get("revision"), meta.get("preset", {}).get("name"),
                                                          meta.get("date")))
     th = meta.get("preset", {}).get("thresholds_m")
@@ -175,20 +356,44 @@ def write_summary(run_dir, rows, meta):
                       ", ".join("%g" % t for t in th), meta["preset"].get("threshold_scale", 1)))
     if _resolution_note(meta):
         md.append(_resolution_note(meta))
+    for note in meta.get("notes", []):
+        md.append("Note: %s." % note)
     failed = meta.get("failed", [])
     if failed:
         md.append("")
         md.append("**%d job(s) failed:** %s" % (len(failed), ", ".join(f["job"] for f in failed)))
     md += ["", markdown_table(rows)]
+    if has_coverage(rows):
+        md += ["## Coverage", "", COVERAGE_NOTE, "", markdown_table(rows, coverage_columns(rows))]
+    ranks = rankings(rows)
+    md += rankings_markdown(ranks)
     util.write_atomic(os.path.join(run_dir, "summary.md"), "\n".join(md))
-    util.write_json(os.path.join(run_dir, "summary.json"), {"format_version": 1, "meta": meta, "rows": rows})
-    util.write_atomic(os.path.join(run_dir, "report.html"), html_report(run_dir, rows, meta))
+    util.write_json(os.path.join(run_dir, "summary.json"), {"format_version": 1, "meta": meta, "rows": rows,
+                                                            "rankings": ranks})
+    util.write_atomic(os.path.join(run_dir, "report.html"), html_report(run_dir, rows, meta, ranks))
 
 
-def html_report(run_dir, rows, meta):
-    cols = columns(rows)
-    marks = best_marks(rows, cols)
+def _html_table(rows, cols):
     e = html.escape
+    marks = best_marks(rows, cols)
+    paths = _several_paths(rows)
+    lead = ["Scene", "Planner", "Config"] + (["MVS"] if paths else [])
+    out = ["<table><tr>%s%s</tr>" % ("".join("<th>%s</th>" % e(l) for l in lead),
+                                     "".join("<th>%s</th>" % e(c[1]) for c in cols))]
+    for i, r in enumerate(rows):
+        cells = []
+        for key, _, _, f in cols:
+            s = e(_fmt(_val(r, key), f))
+            cells.append("<td>%s</td>" % ("<b>%s</b>" % s if (i, key) in marks else s))
+        out.append("<tr>%s%s</tr>" % ("".join("<td class='l'>%s</td>" % e(c) for c in _lead_cells(r, paths)),
+                                      "".join(cells)))
+    out.append("</table>")
+    return out
+
+
+def html_report(run_dir, rows, meta, ranks=None):
+    e = html.escape
+    ranks = rankings(rows) if ranks is None else ranks
     out = ["<!doctype html><html><head><meta charset='utf-8'><title>offsite %s</title>" % e(os.path.basename(run_dir)),
            "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
            "td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee}"
@@ -203,18 +408,30 @@ def html_report(run_dir, rows, meta):
                    % e(", ".join("%g" % t for t in th)))
     if _resolution_note(meta):
         out.append("<p>%s</p>" % e(_resolution_note(meta)))
+    for note in meta.get("notes", []):
+        out.append("<p>Note: %s.</p>" % e(note))
     for f in meta.get("failed", []):
         out.append("<p class='bad'>Failed: %s: <pre>%s</pre></p>" % (e(f["job"]), e(f["error"][-1500:])))
-    out.append("<table><tr><th>Scene</th><th>Planner</th><th>Config</th>%s</tr>" %
-               "".join("<th>%s</th>" % e(c[1]) for c in cols))
-    for i, r in enumerate(rows):
-        cells = []
-        for key, _, _, f in cols:
-            s = e(_fmt(_val(r, key), f))
-            cells.append("<td>%s</td>" % ("<b>%s</b>" % s if (i, key) in marks else s))
-        out.append("<tr><td class='l'>%s</td><td class='l'>%s</td><td class='l'>%s</td>%s</tr>" % (
-            e(str(r["scene"])), e(str(r["planner"])), e(str(r["config"])), "".join(cells)))
-    out.append("</table>")
+    out += _html_table(rows, columns(rows))
+    if has_coverage(rows):
+        out += ["<h2>Coverage</h2>", "<p>%s</p>" % e(COVERAGE_NOTE)] + _html_table(rows, coverage_columns(rows))
+    if ranks:
+        out.append("<h2>The planners' ranking under each reconstruction path</h2>"
+                   "<p>Planners ordered by completeness (best first; = a tie) at each threshold, per "
+                   "reconstruction path.</p>")
+        for g in ranks:
+            out.append("<h3>%s, %s: %s</h3>" % (e(str(g["scene"])), e(g["setting"]),
+                                                "same under every path" if g["same"] else
+                                                "<span class='bad'>the order differs between paths</span>"))
+            if g["left_out"]:
+                out.append("<p>Not ranked (not done under every path): %s.</p>" % e(", ".join(g["left_out"])))
+            out.append("<table><tr><th>Path</th>%s</tr>" % "".join("<th>Comp &lt;%g m</th>" % t
+                                                                    for t in g["thresholds_m"]))
+            for p in g["paths"]:
+                out.append("<tr><td class='l'>%s</td>%s</tr>" % (e(str(p)), "".join(
+                    "<td class='l'>%s</td>" % e(o) for o in g["orders"][p])))
+            out.append("<tr><th>order</th>%s</tr></table>" % "".join(
+                "<td>%s</td>" % ("same" if s else "<span class='bad'>differs</span>") for s in g["same_per_threshold"]))
     for r in rows:
         out.append("<h2>%s</h2><div>" % e(r["job"]))
         job_dir = os.path.join(run_dir, r["job"])

@@ -1,5 +1,9 @@
 #!/usr/bin/python3
-"""End-to-end tests of scripts/run_benchmark, resume, and the nightly regression flag."""
+"""End-to-end tests of scripts/run_benchmark, resume, the nightly regression flag, the MVS
+back-ends, the ranking under several reconstruction paths, coverage columns and the image
+budget ablation."""
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -14,6 +18,52 @@ import unittest
 SRC = os.environ.get("OFFSITE_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 BUILD = os.environ.get("OFFSITE_BUILD_DIR", os.path.join(SRC, "build"))
 SCRIPTS = os.path.join(SRC, "scripts")
+os.environ.setdefault("OFFSITE_BUILD_DIR", BUILD)  # for the harness modules imported below
+sys.path.insert(0, SCRIPTS)
+from harness import ablate, cli, jobs, mvs_backends, presets, summary  # noqa: E402
+from harness.util import HarnessError  # noqa: E402
+
+
+def offsite_has(command):
+    return subprocess.run([os.path.join(BUILD, "offsite"), command, "--help"], stdout=subprocess.DEVNULL,
+                          stderr=subprocess.DEVNULL).returncode == 0
+
+
+def read_text(path):
+    with open(path) as f:
+        return f.read()
+
+
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def write_json(path, obj):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(obj, f)
+
+
+def fake_job(run_dir, spec, views, completeness, err90=0.05, thresholds=(0.2, 0.5, 0.75), coverage=None,
+             classes=None):
+    """A finished job's folder as the harness links it, from made-up stage outputs:
+    job.json, plan/plan.json, evaluate/metrics.json and (when given) coverage/coverage.json."""
+    job = os.path.join(run_dir, spec.scene_title, "%s-%s" % (spec.planner, spec.config))
+    write_json(os.path.join(job, "job.json"), {"format_version": 1, "spec": spec.to_json(),
+                                               "preset": presets.preset("quick"), "steps": {}, "revision": "test"})
+    write_json(os.path.join(job, "plan", "plan.json"), {"counts": {"selected_views": views},
+                                                        "path": {"length_m": 10.0 * views}})
+    metrics = {"format_version": 1, "thresholds_m": list(thresholds),
+               "completeness": {"completeness": list(completeness)},
+               "error": {"percentiles_m": {"90": err90, "95": 2 * err90}}, "average_distance_m": err90,
+               "reconstruction": {"points_read": 1000 * views}}
+    if classes is not None:
+        metrics["classes"] = classes
+    write_json(os.path.join(job, "evaluate", "metrics.json"), metrics)
+    if coverage is not None:
+        write_json(os.path.join(job, "coverage", "coverage.json"), coverage)
+    return job
 
 
 def env_for(results):
@@ -232,6 +282,412 @@ class HarnessTest(unittest.TestCase):
         r = self.run_script(["run_benchmark"] + paths + ["--no-setup", "--stop-after", "proxy"])
         self.assertNotEqual(r.returncode, 0)
         self.assertIn("both called 'tiny'", r.stderr)
+
+    # ------------------------------------------------------------------ MVS back-ends
+    def test_MvsRegistry(self):
+        listed = "builtin, colmap-fusion, colmap-sparse, external:DIR"
+        self.assertEqual(", ".join(mvs_backends.names()), listed)
+        with self.assertRaises(HarnessError) as e:
+            mvs_backends.resolve("magic")
+        self.assertIn("unknown --mvs 'magic' (registered back-ends: %s)" % listed, str(e.exception))
+        with self.assertRaises(HarnessError) as e:
+            mvs_backends.resolve("external")
+        self.assertIn("external:DIR", str(e.exception))
+        with self.assertRaises(HarnessError):
+            mvs_backends.resolve("builtin:x")
+        # A back-end is one function and one registration line.
+        mvs_backends.register("copy", lambda ctx: mvs_backends.MvsOutput(ctx.render_dir, "x.ply"), "test")
+        try:
+            b, arg = mvs_backends.resolve("copy")
+            out = b.run(mvs_backends.MvsContext(None, jobs.JobSpec("tiny"), {}, "/r"))
+            self.assertEqual((out.step_dir, out.cloud, arg), ("/r", "x.ply", ""))
+            self.assertIn("copy", mvs_backends.names())
+        finally:
+            del mvs_backends.REGISTRY["copy"]
+        # Without COLMAP, a clear error before any job runs.
+        which = mvs_backends.shutil.which
+        mvs_backends.shutil.which = lambda name: None
+        try:
+            for name in ("colmap-fusion", "colmap-sparse"):
+                with self.assertRaises(HarnessError) as e:
+                    mvs_backends.check(name)
+                self.assertIn("`colmap` is not on PATH", str(e.exception))
+            mvs_backends.check("builtin")
+        finally:
+            mvs_backends.shutil.which = which
+        # The command line: the error lists the names, nothing is written.
+        r = self.run_script(["run_benchmark", "tiny", "--mvs", "builtin,magic", "--no-setup", "--run-id", "x"])
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("registered back-ends: %s" % listed, r.stderr)
+        self.assertEqual(os.listdir(self.tmp), [])
+        # A comma list: one job per back-end, its own name; the cluster lines carry each one.
+        r = self.run_script(["run_benchmark", "tiny", "--planners", "offsite,nadir", "--mvs", "builtin,colmap-fusion",
+                             "--stop-after", "plan", "--emit", "parallel", "--no-setup", "--run-id", "m"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        lines = read_text(os.path.join(self.tmp, "m", "jobs.txt")).splitlines()
+        self.assertEqual(len(lines), 4)
+        self.assertEqual(sum("--mvs colmap-fusion" in l for l in lines), 2)
+        self.assertEqual(sum("--mvs builtin" in l for l in lines), 2)
+        specs = cli.build_specs(cli_args(["tiny", "--mvs", "builtin,colmap-fusion"]))
+        self.assertEqual([s.config for s in specs], ["detailed-e00-s0", "detailed-e00-s0-colmap-fusion"] * 3)
+        self.assertEqual(len(set(s.setting for s in specs)), 1)
+
+    def test_FusionMinViews(self):
+        for bad in ("0", "11", "x", "2.5"):
+            for cmd in (["run_benchmark", "tiny", "--planners", "offsite"], ["ablate", "budget", "tiny"]):
+                r = self.run_script(cmd + ["--fusion-min-views", bad, "--no-setup", "--run-id", "fv"])
+                self.assertEqual(r.returncode, 1, (bad, cmd, r.stderr))
+                self.assertIn("error: --fusion-min-views %s: " % bad, r.stderr)
+                self.assertIn("2 to 10", r.stderr)
+                self.assertEqual(os.listdir(self.tmp), [], (bad, cmd))  # nothing written
+        r = self.run_script(["run_benchmark", "tiny", "--mvs", "colmap-sparse", "--fusion-min-views", "2",
+                             "--no-setup"])
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("applies to the built-in MVS back-ends", r.stderr)
+        # In the job's name, the MVS options and the step key; absent, the key is the one
+        # earlier runs cached under.
+        preset = presets.preset("quick")
+        calls = []
+
+        class FakeRunner:
+            def step(self, kind, args_fn, key, reads=(), **kw):
+                calls.append((kind, key, args_fn(self.out)))
+                return "/cache/%s-%d" % (kind, len(calls))
+
+        fr = FakeRunner()
+        fr.out = os.path.join(self.tmp, "out")
+        os.makedirs(fr.out)
+        for n in (0, 2, 3):
+            spec = jobs.JobSpec("tiny", preset="quick", fusion_min_views=n)
+            out = mvs_backends.run(fr, spec, preset, "/render")
+            self.assertEqual(out.cloud, "/cache/mvs-%d/fused.ply" % len(calls))
+        keys = [k for _, k, _ in calls]
+        self.assertEqual(keys[0]["options"], {"write_workspace": False})
+        self.assertEqual(keys[1]["options"], {"write_workspace": False, "fusion": {"min_views": 2}})
+        self.assertEqual(keys[2]["options"]["fusion"], {"min_views": 3})
+        args = calls[2][2]
+        opt = read_json(args[args.index("--options") + 1])
+        self.assertEqual(opt["fusion"]["min_views"], 3)
+        self.assertEqual(jobs.JobSpec("tiny", fusion_min_views=2).config, "detailed-e00-s0-fv2")
+        self.assertEqual(jobs.JobSpec("tiny", fusion_min_views=2).recon_path, "builtin (fusion min_views 2)")
+        self.assertEqual(jobs.JobSpec("tiny").config, "detailed-e00-s0")
+        # colmap-fusion: the workspace variant is a step of its own (write_workspace in its key).
+        if shutil.which("colmap"):
+            calls.clear()
+            out = mvs_backends.run(fr, jobs.JobSpec("tiny", mvs="colmap-fusion", fusion_min_views=2), preset, "/r")
+            self.assertEqual([c[0] for c in calls], ["mvs", "colmap-fusion"])
+            self.assertEqual(calls[0][1]["options"], {"write_workspace": True, "fusion": {"min_views": 2}})
+            self.assertIn("COLMAP", calls[1][1]["colmap_version"])
+            self.assertEqual(calls[1][2][:2], ["stereo_fusion", "--workspace_path"])
+            self.assertTrue(out.cloud.endswith("/colmap_fused.ply"))
+            self.assertEqual(list(out.extra_steps), ["mvs-workspace"])
+        # Two values: jobs side by side.
+        specs = cli.build_specs(cli_args(["tiny", "--planners", "offsite", "--fusion-min-views", "2,3"]))
+        self.assertEqual([s.config for s in specs], ["detailed-e00-s0-fv2", "detailed-e00-s0-fv3"])
+
+    def test_RankingTable(self):
+        run = os.path.join(self.tmp, "rank")
+        comp = {  # path -> planner -> completeness per threshold
+            ("builtin", 0): {"offsite": [0.5, 0.8, 0.9], "oblique": [0.6, 0.7, 0.95], "nadir": [0.3, 0.5, 0.6]},
+            ("builtin", 2): {"offsite": [0.55, 0.85, 0.92], "oblique": [0.65, 0.75, 0.96], "nadir": [0.35, 0.5, 0.6]},
+            ("colmap-fusion", 0): {"offsite": [0.7, 0.8, 0.9], "oblique": [0.6, 0.7, 0.95], "nadir": [0.3, 0.5, 0.6]},
+        }
+        for (mvs, fv), planners in comp.items():
+            for planner, c in planners.items():
+                fake_job(run, jobs.JobSpec("tiny", planner=planner, preset="quick", mvs=mvs, fusion_min_views=fv),
+                         100, c)
+        fake_job(run, jobs.JobSpec("tiny", planner="min-only", preset="quick"), 90, [0.1, 0.2, 0.3])  # builtin only
+        fake_job(run, jobs.JobSpec("tiny", planner="offsite", seed=1, preset="quick"), 90, [0.1, 0.2, 0.3])
+        r = self.run_script(["collect", run, "--no-history"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        out = read_json(os.path.join(run, "summary.json"))
+        self.assertEqual(len(out["rankings"]), 1)  # seed 1 has one path only
+        g = out["rankings"][0]
+        self.assertEqual(g["setting"], "detailed-e00-s0")
+        self.assertEqual(g["paths"], ["builtin", "builtin (fusion min_views 2)", "colmap-fusion"])
+        self.assertEqual(g["planners"], ["nadir", "oblique", "offsite"])
+        self.assertEqual(g["left_out"], ["min-only"])
+        self.assertEqual(g["orders"]["builtin"], ["oblique > offsite > nadir", "offsite > oblique > nadir",
+                                                  "oblique > offsite > nadir"])
+        self.assertEqual(g["orders"]["colmap-fusion"][0], "offsite > oblique > nadir")
+        self.assertEqual(g["same_per_threshold"], [False, True, True])
+        self.assertFalse(g["same"])
+        md = read_text(os.path.join(run, "summary.md"))
+        self.assertIn("| Path | Comp <0.2 m | Comp <0.5 m | Comp <0.75 m |", md)
+        self.assertIn("| colmap-fusion | offsite > oblique > nadir | offsite > oblique > nadir | "
+                      "oblique > offsite > nadir |", md)
+        self.assertIn("| **order** | **differs** | **same** | **same** |", md)
+        self.assertIn("tiny, detailed-e00-s0: the order differs between paths", md)
+        self.assertIn("differs", read_text(os.path.join(run, "report.html")))
+        # Ties are one rank; one path alone gives no table.
+        self.assertEqual(summary.order_text(summary._order([("a", 0.5), ("b", 0.5), ("c", 0.7)])), "c > a = b")
+        rows = [summary.job_row(os.path.join(run, "tiny", d)) for d in ("offsite-detailed-e00-s0", "nadir-detailed-e00-s0")]
+        self.assertEqual(summary.rankings(rows), [])
+        # Several runs' folders collected into one summary.
+        other = os.path.join(self.tmp, "other")
+        fake_job(other, jobs.JobSpec("tiny", planner="offsite", seed=1, preset="quick", mvs="colmap-fusion"),
+                 90, [0.2, 0.3, 0.4])
+        fake_job(other, jobs.JobSpec("tiny", planner="nadir", seed=1, preset="quick", mvs="colmap-fusion"),
+                 90, [0.1, 0.35, 0.5])
+        fake_job(other, jobs.JobSpec("tiny", planner="nadir", seed=1, preset="quick"), 90, [0.2, 0.4, 0.1])
+        both = os.path.join(self.tmp, "both")
+        r = self.run_script(["collect", run, other, "--out", both, "--no-history"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        out = read_json(os.path.join(both, "summary.json"))
+        self.assertEqual(len(out["rows"]), 14)
+        s1 = [g for g in out["rankings"] if g["setting"] == "detailed-e00-s1"]
+        self.assertEqual(len(s1), 1)
+        self.assertEqual(s1[0]["orders"]["builtin"], ["nadir > offsite", "nadir > offsite", "offsite > nadir"])
+        self.assertEqual(s1[0]["same_per_threshold"], [False, True, False])
+
+    def test_CoverageColumns(self):
+        run = os.path.join(self.tmp, "cov")
+        shares = {"seen_1": 0.95, "seen_2": 0.9, "seen_3": 0.8, "parallax_5_60": 0.85, "h_gt": 0.7}
+        cov = {"format_version": 1, "samples": 1000, "shares": shares, "area_shares": shares,
+               "classes": {c: {"samples": 250, "shares": shares} for c in ("ground", "roof", "wall_low", "wall_high")},
+               "cells": {"observable_reconstructed": 0.8, "observable_missed": 0.1, "unobservable_reconstructed": 0.04,
+                         "unobservable_missed": 0.06},
+               "cells_by_class": {}, "threshold_m": 0.5}
+        classes = {"roof": {"samples": 300, "completeness": [0.5, 0.9, 0.95], "error_90_m": 0.1},
+                   "wall_low": {"samples": 300, "completeness": [0.2, 0.4, 0.6]}}
+        fake_job(run, jobs.JobSpec("tiny", planner="offsite", preset="quick"), 99, [0.6, 0.8, 0.9], coverage=cov,
+                 classes=classes)
+        fake_job(run, jobs.JobSpec("tiny", planner="nadir", preset="quick"), 204, [0.5, 0.7, 0.8])  # an older cache
+        r = self.run_script(["collect", run, "--no-history"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = {r["planner"]: r for r in read_json(os.path.join(run, "summary.json"))["rows"]}
+        self.assertEqual(rows["offsite"]["coverage"]["seen_2"], 0.9)
+        self.assertEqual(rows["offsite"]["coverage"]["unobservable_missed"], 0.06)
+        self.assertEqual(rows["offsite"]["class_completeness"], {"roof": 0.9, "wall_low": 0.4})
+        self.assertEqual(rows["offsite"]["coverage_detail"]["classes"]["roof"]["samples"], 250)
+        self.assertIsNone(rows["nadir"]["coverage"])
+        self.assertEqual(rows["nadir"]["class_completeness"], {})
+        md = read_text(os.path.join(run, "summary.md"))
+        self.assertIn("## Coverage", md)
+        self.assertIn("| Seen >=2 views (%) | Parallax pair 5-60 deg (%) | h_GT (%) |", md)
+        self.assertIn("Comp roof <0.5 m (%) | Comp wall_low <0.5 m (%) |", md)
+        self.assertIn("| 90.00 | 85.00 | 70.00 | 80.00 | 10.00 | 4.00 | 6.00 | 90.00 | 40.00 |", md)
+        self.assertIn("| - | - | - | - | - | - | - | - | - |", md)
+        html = read_text(os.path.join(run, "report.html"))
+        self.assertIn("Seen &gt;=2 views (%)", html)
+        # Without any coverage: no section, no error.
+        bare = os.path.join(self.tmp, "bare")
+        fake_job(bare, jobs.JobSpec("tiny", planner="nadir", preset="quick"), 204, [0.5, 0.7, 0.8])
+        r = self.run_script(["collect", bare, "--no-history"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertNotIn("## Coverage", read_text(os.path.join(bare, "summary.md")))
+
+    def test_CoverageStep(self):
+        # The coverage step's wiring, with a stand-in `offsite coverage` (the real binary for
+        # everything else) and a cloud from outside (--mvs external:DIR: no MVS to wait for):
+        # what it is given, where its output goes, what the summary shows of it.
+        fake_build = os.path.join(self.tmp, "fake-build")
+        os.makedirs(fake_build)
+        script = os.path.join(fake_build, "coverage.py")
+        with open(script, "w") as f:
+            f.write(FAKE_COVERAGE)
+        with open(os.path.join(fake_build, "offsite"), "w") as f:
+            f.write('#!/bin/bash\nif [ "$1" = coverage ]; then exec /usr/bin/python3 %s "$@"; fi\nexec %s "$@"\n'
+                    % (script, os.path.join(BUILD, "offsite")))
+        os.chmod(os.path.join(fake_build, "offsite"), 0o755)
+        ext = os.path.join(self.tmp, "ext")
+        os.makedirs(ext)
+        write_ground_cloud(os.path.join(ext, "fused.ply"))
+        env = dict(env_for(self.tmp), OFFSITE_BUILD_DIR=fake_build)
+        args = [os.path.join(SCRIPTS, "run_benchmark"), "tiny", "--planners", "offsite", "--views", "20", "--preset",
+                "quick", "--mvs", "external:" + ext, "--no-setup", "--no-history", "--run-id", "cov"]
+        r = subprocess.run(args, env=env, capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr[-4000:])
+        run = os.path.join(self.tmp, "cov")
+        (row,) = read_json(os.path.join(run, "summary.json"))["rows"]
+        job = os.path.join(run, row["job"])
+        cov = read_json(os.path.join(job, "coverage", "coverage.json"))
+        given = cov["given"]  # what the stand-in was called with
+        self.assertEqual(given["scene"], "tiny")
+        for flag, step in (("plan", "plan"), ("--render-dir", "render"), ("--evaluation", "evaluate")):
+            self.assertEqual(os.path.realpath(given[flag]), os.path.realpath(os.path.join(job, step)), flag)
+        self.assertEqual(given["seen"], ["views.json", "images.txt", "metrics.json"])
+        self.assertEqual(row["coverage"]["seen_2"], 0.75)
+        self.assertEqual(row["coverage"]["observable_missed"], 0.2)
+        self.assertEqual(read_json(os.path.join(job, "coverage", "step.json"))["kind"], "coverage")
+        md = read_text(os.path.join(run, "summary.md"))
+        self.assertIn("## Coverage", md)
+        self.assertIn("| tiny | offsite | detailed-e00-s0-v20-external | 75.00 | 60.00 | 50.00 | 30.00 | 20.00 |", md)
+        # --no-coverage: no step, no link, no section.
+        r = subprocess.run(args + ["--no-coverage"], env=env, capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr[-4000:])
+        self.assertFalse(os.path.lexists(os.path.join(job, "coverage")))
+        (row,) = read_json(os.path.join(run, "summary.json"))["rows"]
+        self.assertIsNone(row["coverage"])
+        self.assertNotIn("## Coverage", read_text(os.path.join(run, "summary.md")))
+
+    # ------------------------------------------------------------------ the budget ablation
+    def test_BudgetSettings(self):
+        off = ablate.budget_settings("offsite", 99)
+        self.assertEqual([s["views"] for s in off], [59, 79, 99, 124, 149])
+        obl = ablate.budget_settings("oblique")
+        self.assertEqual([json.loads(s["planner_options"]) for s in obl], [
+            {"oblique": {"forward_overlap": f, "side_overlap": sd}}
+            for f, sd in ((0.6, 0.5), (0.7, 0.6), (0.8, 0.7), (0.85, 0.8))])
+        nad = ablate.budget_settings("nadir")
+        self.assertEqual([json.loads(s["planner_options"])["nadir"]["side_overlap"] for s in nad], [0.7, 0.8, 0.85])
+        self.assertEqual(len(ablate.budget_settings("offsite", 3)), 4)  # 0.6 x 3 and 0.8 x 3 both round to 2
+        for bad in (("offsite", None), ("candidates", None)):
+            with self.assertRaises(HarnessError):
+                ablate.budget_settings(*bad)
+        spec = jobs.JobSpec("tiny", planner="oblique", planner_options=obl[0]["planner_options"])
+        self.assertEqual(spec.config, "detailed-e00-s0-f60s50")
+        # The table and the plot from made-up step outputs (coverage on some jobs only).
+        run = os.path.join(self.tmp, "budget")
+        budget, rows = {}, []
+        shares = {"seen_1": 0.9, "seen_2": 0.8, "seen_3": 0.7, "parallax_5_60": 0.75, "h_gt": 0.6}
+        for family, sts in (("offsite", off), ("oblique", obl), ("nadir", nad)):
+            for k, st in enumerate(sts):
+                spec = jobs.JobSpec("tiny", planner=family, preset="quick", views=st.get("views", 0),
+                                    planner_options=st.get("planner_options", ""))
+                n = st.get("views") or 100 * (k + 1)
+                cov = {"shares": dict(shares, seen_2=0.5 + 0.1 * k)} if family != "nadir" else None
+                job = fake_job(run, spec, n, [0.3 + 0.05 * k, 0.5 + 0.05 * k, 0.6 + 0.05 * k], err90=0.1 - 0.01 * k,
+                               coverage=cov)
+                rows.append(summary.job_row(job))
+                budget[spec.name] = dict(st, planner=family, order=k, own_views=99 if family == "offsite" else None)
+        meta = {"preset": presets.preset("quick"), "revision": "test", "failed": []}
+        with contextlib.redirect_stdout(io.StringIO()):  # it prints the table, as the command does
+            ablate.write_budget(run, rows, meta, ["tiny"], budget)
+        md = read_text(os.path.join(run, "ablation.md"))
+        self.assertIn("| Planner | Setting | Images | Comp <0.2 m (%) | Comp <0.5 m (%) | Comp <0.75 m (%) | "
+                      "Err 90% (m) | Seen >=2 views (%) | Parallax pair (%) | h_GT (%) |", md)
+        self.assertIn("| offsite | 1.25 x 99 views | 124 | 45.00 | 65.00 | 75.00 | 0.070 | 80.00 | 75.00 | 60.00 |", md)
+        self.assertIn("| oblique | overlap 85/80 % | 400 | 45.00 | 65.00 | 75.00 | 0.070 | 80.00 |", md)
+        self.assertIn("| nadir | overlap 70/70 % | 100 | 30.00 | 50.00 | 60.00 | 0.100 | - | - | - |", md)
+        out = read_json(os.path.join(run, "ablation.json"))
+        self.assertEqual(len(out["groups"]), 12)
+        self.assertEqual([g["planner"] for g in out["groups"]], ["offsite"] * 5 + ["oblique"] * 4 + ["nadir"] * 3)
+        self.assertEqual(out["groups"][5]["overlaps"], [0.6, 0.5])
+        with open(os.path.join(run, "budget.png"), "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+    def test_BudgetPlan(self):
+        # The whole ablation planned (no MVS): offsite's budgets from its own count, the
+        # grids' overlaps passed to the planner; more overlap, more images.
+        r = self.run_script(["ablate", "budget", "tiny", "--preset", "quick", "--stop-after", "plan", "--no-setup",
+                             "--no-history", "--run-id", "b"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        out = read_json(os.path.join(self.tmp, "b", "ablation.json"))
+        fam = {}
+        for g in out["groups"]:
+            fam.setdefault(g["planner"], []).append(g)
+        self.assertEqual({k: len(v) for k, v in fam.items()}, {"offsite": 5, "oblique": 4, "nadir": 3})
+        own = fam["offsite"][0]["own_views"]
+        self.assertGreater(own, 20)
+        for g in fam["offsite"]:
+            self.assertEqual(g["images"], g["views_requested"], g)
+        self.assertEqual(fam["offsite"][2]["images"], own)
+        for k in ("oblique", "nadir"):
+            images = [g["images"] for g in fam[k]]
+            self.assertEqual(images, sorted(set(images)), (k, images))
+        # The overlaps reached the planner.
+        job = os.path.join(self.tmp, "b", fam["nadir"][0]["job"])
+        self.assertEqual(read_json(os.path.join(job, "plan", "planner_options.json")),
+                         {"nadir": {"forward_overlap": 0.7, "side_overlap": 0.7}})
+        self.assertTrue(os.path.exists(os.path.join(self.tmp, "b", "budget.png")))
+        # --planners restricts (and reuses the cache).
+        r = self.run_script(["ablate", "budget", "tiny", "--preset", "quick", "--stop-after", "plan", "--no-setup",
+                             "--no-history", "--run-id", "b2", "--planners", "nadir"])
+        self.assertEqual(r.returncode, 0, r.stderr[-3000:])
+        out = read_json(os.path.join(self.tmp, "b2", "ablation.json"))
+        self.assertEqual([g["planner"] for g in out["groups"]], ["nadir"] * 3)
+        self.assertIn("0 failed", r.stderr)
+        r = self.run_script(["ablate", "budget", "tiny", "--planners", "candidates", "--no-setup"])
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("not a budget planner family", r.stderr)
+
+    # ------------------------------------------------------------------ a real second path
+    @unittest.skipIf(shutil.which("colmap") is None, "colmap is not installed: colmap-fusion needs COLMAP")
+    def test_ColmapFusion(self):
+        # The built-in maps fused by COLMAP next to the built-in fusion, on one plan and one
+        # render (40 views of tiny at the quick preset: two MVS runs, minutes on 2 cores).
+        r = self.run_script(["run_benchmark", "tiny", "--preset", "quick", "--no-setup", "--planners", "offsite",
+                             "--views", "40", "--mvs", "builtin,colmap-fusion", "--run-id", "cf", "--no-history"])
+        self.assertEqual(r.returncode, 0, r.stderr[-4000:])
+        run = os.path.join(self.tmp, "cf")
+        out = read_json(os.path.join(run, "summary.json"))
+        rows = {r["mvs"]: r for r in out["rows"]}
+        self.assertEqual(set(rows), {"builtin", "colmap-fusion"})
+        th = out["meta"]["preset"]["thresholds_m"]
+        for name, row in rows.items():
+            self.assertEqual(row["status"], "done", name)
+            self.assertEqual(row["views"], 40)
+            self.assertLess(row["err90"], 3 * th[-1], name)
+            self.assertGreater(row["completeness"][-1], 0.2, name)
+        # One setting under two paths: what the ranking table groups (one planner: no table).
+        self.assertEqual(rows["builtin"]["setting"], rows["colmap-fusion"]["setting"])
+        self.assertEqual(out["rankings"], [])
+        job = os.path.join(run, rows["colmap-fusion"]["job"])
+        self.assertTrue(job.endswith("offsite-detailed-e00-s0-v40-colmap-fusion"), job)
+        self.assertGreater(os.path.getsize(os.path.join(job, "mvs", "colmap_fused.ply")), 10000)
+        metrics = read_json(os.path.join(job, "evaluate", "metrics.json"))
+        self.assertTrue(metrics["reconstruction"]["path"].endswith("colmap_fused.ply"))
+        step = read_json(os.path.join(job, "mvs", "step.json"))
+        self.assertIn("COLMAP 3", step["colmap"]["version"])
+        self.assertEqual(step["command"][1], "stereo_fusion")
+        mvs = read_json(os.path.join(job, "mvs", "mvs.json"))
+        self.assertGreater(mvs["counts"]["fused_points"], 1000)
+        self.assertTrue(os.listdir(os.path.join(job, "mvs-workspace", "stereo", "depth_maps")))
+        # One proxy, plan and render for both jobs.
+        cache = os.listdir(os.path.join(self.tmp, "cache"))
+        self.assertEqual(sum(d.startswith("render-") for d in cache), 1)
+        self.assertEqual(sum(d.startswith("mvs-") for d in cache), 2)  # with and without the workspace
+        self.assertIn("| tiny | offsite | detailed-e00-s0-v40-colmap-fusion | colmap-fusion |",
+                      read_text(os.path.join(run, "summary.md")))
+        if offsite_has("coverage"):  # the coverage step, when the binary has it
+            for row in rows.values():
+                self.assertIsNotNone(row["coverage"], row["job"])
+                self.assertTrue(0 <= row["coverage"]["seen_2"] <= 1)
+                cov = os.path.join(run, row["job"], "coverage")
+                self.assertTrue(os.path.exists(os.path.join(cov, "coverage.json")))
+            self.assertIn("## Coverage", read_text(os.path.join(run, "summary.md")))
+        else:
+            self.assertIn("no `coverage` command", " ".join(out["meta"]["notes"]))
+
+
+# A stand-in for `offsite coverage <scene> <plan-dir> --out DIR --render-dir DIR --evaluation
+# DIR`: checks that it was given the folders it reads and writes a coverage.json with fixed
+# figures and what it was given.
+FAKE_COVERAGE = r"""
+import json, os, sys
+a = sys.argv[2:]
+if "--help" in a:
+    print("offsite coverage (test stand-in)")
+    sys.exit(0)
+opt = {a[i]: a[i + 1] for i in range(2, len(a) - 1, 2)}
+given = dict(scene=a[0], plan=a[1], **opt)
+files = [os.path.join(a[1], "views.json"), os.path.join(opt["--render-dir"], "sparse", "images.txt"),
+         os.path.join(opt["--evaluation"], "metrics.json")]
+given["seen"] = [os.path.basename(f) for f in files if os.path.exists(f)]
+shares = {"seen_1": 0.9, "seen_2": 0.75, "seen_3": 0.6, "parallax_5_60": 0.6, "h_gt": 0.5}
+cells = {"observable_reconstructed": 0.3, "observable_missed": 0.2, "unobservable_reconstructed": 0.1,
+         "unobservable_missed": 0.4}
+os.makedirs(opt["--out"], exist_ok=True)
+with open(os.path.join(opt["--out"], "coverage.json"), "w") as f:
+    json.dump({"format_version": 1, "samples": 100, "shares": shares, "area_shares": shares, "classes": {},
+               "cells": cells, "cells_by_class": {}, "threshold_m": 0.5, "given": given}, f)
+"""
+
+
+def write_ground_cloud(path, n=120, half=60.0):
+    """A binary PLY of n x n points on tiny's ground (z = 0) over its region of interest."""
+    import struct
+    pts = [(-half + (i + 0.5) * 2 * half / n, -half + (j + 0.5) * 2 * half / n, 0.0) for i in range(n) for j in range(n)]
+    with open(path, "wb") as f:
+        f.write(("ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+                 "property float z\nend_header\n" % len(pts)).encode())
+        f.write(b"".join(struct.pack("<3f", *p) for p in pts))
+
+
+def cli_args(argv):
+    """run_benchmark's parsed arguments (without running anything)."""
+    return cli.parser().parse_args(argv)
 
 
 if __name__ == "__main__":
