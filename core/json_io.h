@@ -3,6 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <limits>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -33,12 +35,16 @@ class StrictJson {
   bool Has(const std::string& key) const { return j_.contains(key); }
   const Json& Raw(const std::string& key);  // marks the key used; throws if absent
 
+  // An integral field takes only a whole JSON number inside its type's range: 2.5 for a
+  // count or -1 for a seed is an error, never truncated or wrapped.
   template <typename T>
   bool Get(const std::string& key, T* out) {
     if (!j_.contains(key)) return false;
     used_.insert(key);
+    const Json& v = j_.at(key);
+    if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) CheckInteger<T>(key, v);
     try {
-      *out = j_.at(key).get<T>();
+      *out = v.get<T>();
     } catch (const nlohmann::json::exception& e) {
       throw Error(fmt::format("{}: key \"{}\" has the wrong type: {}", context_, key, e.what()));
     }
@@ -57,6 +63,23 @@ class StrictJson {
   const std::string& context() const { return context_; }
 
  private:
+  template <typename T>
+  void CheckInteger(const std::string& key, const Json& v) const {
+    const auto fail = [&](const char* why) {
+      throw Error(fmt::format("{}: key \"{}\" is {}: {}", context_, key, v.dump(), why));
+    };
+    if (!v.is_number_integer()) fail("not a whole number");
+    if (v.is_number_unsigned()) {
+      if (v.get<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<T>::max())) fail("too large");
+    } else {
+      const int64_t x = v.get<int64_t>();
+      if (std::is_unsigned_v<T> && x < 0) fail("must not be negative");
+      if (std::is_signed_v<T> && (x < static_cast<int64_t>(std::numeric_limits<T>::min()) ||
+                                  x > static_cast<int64_t>(std::numeric_limits<T>::max())))
+        fail("out of range");
+    }
+  }
+
   const Json& j_;
   std::string context_;
   std::set<std::string> used_;

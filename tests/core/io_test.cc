@@ -55,6 +55,31 @@ TEST(Json, UnknownKeysAndWrongTypesAreErrors) {
   EXPECT_THROW(CameraOptions::FromJson(Json::parse(R"({"focal_mm": -1})"), "x"), Error);
 }
 
+TEST(Json, IntegersAreWholeAndInRange) {
+  const auto read = [](const char* text, auto value) {
+    const Json j = Json::parse(text);
+    StrictJson r(j, "o.json");
+    r.Get("n", &value);
+    return value;
+  };
+  EXPECT_EQ(read(R"({"n": 7})", int{0}), 7);
+  EXPECT_EQ(read(R"({"n": -7})", int{0}), -7);
+  EXPECT_EQ(read(R"({"n": 18446744073709551615})", uint64_t{0}), 18446744073709551615ull);
+  EXPECT_DOUBLE_EQ(read(R"({"n": 2})", double{0}), 2.0);  // a whole number is a double too
+  // Truncated, wrapped or clipped before: each is an error naming the file and the key.
+  for (const char* bad : {R"({"n": 2.5})", R"({"n": 3.0})", R"({"n": 3000000000})",
+                          R"({"n": -3000000000})", R"({"n": true})"}) {
+    try {
+      read(bad, int{0});
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("o.json: key \"n\""), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(read(R"({"n": -1})", uint64_t{0}), Error);
+  EXPECT_THROW(read(R"({"n": 256})", uint8_t{0}), Error);
+}
+
 TEST(Ply, PointCloudAndMeshRoundTrip) {
   const std::string dir = TempDir("ply");
   PointCloud c;
