@@ -1,7 +1,6 @@
 #include "render/png_writer.h"
 
 #include <immintrin.h>
-#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <zlib.h>
 
@@ -12,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace offsite {
 
@@ -368,9 +368,9 @@ void PutU32At(uint8_t* p, uint32_t v) {
 void EncodePngFast(const ImageRgb8& image, int strip_rows, std::string* out) {
   const int num_strips = (image.height + strip_rows - 1) / strip_rows;
   std::vector<FastStrip> strips(num_strips);
-  tbb::parallel_for(tbb::blocked_range<int>(0, num_strips), [&](const tbb::blocked_range<int>& r) {
+  ParallelFor(static_cast<size_t>(num_strips), 0, 1, [&](size_t begin, size_t end) {
     std::vector<uint8_t> row_buf;
-    for (int s = r.begin(); s < r.end(); ++s) {
+    for (int s = static_cast<int>(begin); s < static_cast<int>(end); ++s) {
       strips[s].y0 = s * strip_rows;
       strips[s].y1 = std::min(image.height, strips[s].y0 + strip_rows);
       PlanStrip(image, s + 1 == num_strips, &row_buf, &strips[s]);
@@ -403,9 +403,9 @@ void EncodePngFast(const ImageRgb8& image, int strip_rows, std::string* out) {
   // Each strip writes its chunk but for the length: the bit writer's slack (up to 7 bytes
   // past the data) may fall on its own CRC and the next chunk's length, never further, so
   // the lengths are written after all strips.
-  tbb::parallel_for(tbb::blocked_range<int>(0, num_strips), [&](const tbb::blocked_range<int>& r) {
+  ParallelFor(static_cast<size_t>(num_strips), 0, 1, [&](size_t begin, size_t end) {
     std::vector<uint8_t> row_buf;
-    for (int s = r.begin(); s < r.end(); ++s) {
+    for (int s = static_cast<int>(begin); s < static_cast<int>(end); ++s) {
       uint8_t* c = base + offset[s];
       const size_t data_bytes = offset[s + 1] - offset[s] - 12;
       std::memcpy(c + 4, "IDAT", 4);
