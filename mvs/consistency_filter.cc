@@ -1,12 +1,10 @@
 #include "mvs/consistency_filter.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <atomic>
 #include <cmath>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace offsite {
 
@@ -36,9 +34,9 @@ void FilterDepthMap(const DepthView& ref, const std::vector<DepthView>& others,
   const double cos_max = std::cos(o.max_normal_error_deg * 3.14159265358979323846 / 180.0);
   const double max_reproj_sq = o.max_reproj_error_px * o.max_reproj_error_px;
   std::atomic<size_t> input{0}, kept{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
+  ParallelFor(static_cast<size_t>(h), 0, 8, [&](size_t begin, size_t end) {
     size_t in = 0, kp = 0;
-    for (int y = rows.begin(); y < rows.end(); ++y)
+    for (int y = static_cast<int>(begin); y < static_cast<int>(end); ++y)
       for (int x = 0; x < w; ++x) {
         const float d = ref.depth->At(x, y);
         if (!(d > 0)) continue;

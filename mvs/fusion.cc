@@ -1,12 +1,10 @@
 #include "mvs/fusion.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/stopwatch.h"
 
 namespace offsite {
@@ -89,8 +87,8 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
     for (int y0 = 0; y0 < h; y0 += band_rows) {
       const int y1 = std::min(h, y0 + band_rows);
       // Phase 1 (parallel, read-only): the claims each reference pixel would make.
-      tbb::parallel_for(tbb::blocked_range<int>(y0, y1, step), [&](const tbb::blocked_range<int>& rows) {
-        for (int y = rows.begin(); y < rows.end(); ++y) {
+      const auto claim_rows = [&](size_t begin, size_t end) {
+        for (int y = y0 + static_cast<int>(begin); y < y0 + static_cast<int>(end); ++y) {
           if ((y - y0) % step) continue;
           std::vector<Claim>& out = row_claims[(y - y0) / step];
           std::vector<int>& start = row_start[(y - y0) / step];
@@ -136,7 +134,8 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
           }
           start[row_pixels] = static_cast<int>(out.size());
         }
-      });
+      };
+      ParallelFor(static_cast<size_t>(y1 - y0), 0, static_cast<size_t>(step), claim_rows);
       // Phase 2 (in pixel order): accept claims on pixels nobody took yet.
       for (int y = y0; y < y1; y += step)
         for (int x = 0; x < w; x += step) {

@@ -1,8 +1,5 @@
 #include "mvs/synthetic_render.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -10,6 +7,7 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "core/json_io.h"
+#include "core/parallel.h"
 #include "core/random.h"
 #include "core/ray_caster.h"
 
@@ -129,8 +127,8 @@ ColmapModel WriteSyntheticRender(const std::string& dir, const SyntheticRenderOp
     const Eigen::Vector3d origin = world_from_cam.translation();
     ImageRgb8 img(cam.width, cam.height);
     ImageF32 depth(cam.width, cam.height, 1, 0.f);
-    tbb::parallel_for(tbb::blocked_range<int>(0, cam.height, 8), [&](const tbb::blocked_range<int>& rows) {
-      for (int y = rows.begin(); y < rows.end(); ++y)
+    ParallelFor(static_cast<size_t>(cam.height), 0, 8, [&](size_t begin, size_t end) {
+      for (int y = static_cast<int>(begin); y < static_cast<int>(end); ++y)
         for (int x = 0; x < cam.width; ++x) {
           Eigen::Vector3d sum = Eigen::Vector3d::Zero();
           for (int sy = 0; sy < ss; ++sy)
