@@ -32,7 +32,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-
 struct ViewData {
   ImageRgb8 rgb;
   GreyPyramid pyramid;
@@ -79,6 +78,402 @@ std::optional<DepthAccuracy> SumAccuracy(const std::vector<MvsImageReport>& imag
       total->Add(*(im.*field));
     }
   return total;
+}
+
+// What the stages of one run share: the dataset, the options and the output folder, and
+// the caches (bounded by cache_mb) of the views' images and of each stage's maps.
+struct MvsRun {
+  MvsRun(const MvsDataset& dataset, const MvsOptions& options, const std::string& out,
+         bool ground_truth, int views_in_flight)
+      : d(dataset),
+        o(options),
+        out_dir(out),
+        check_ground_truth(ground_truth),
+        in_flight(views_in_flight),
+        levels(PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match)),
+        k_src(o.view_selection.num_sources),
+        raw_normals(o.patch_match.geometric_view_hypotheses),
+        images(CacheBytes(2), [this](int i) { return LoadView(i); },
+               [](const ViewData& v) { return v.Bytes(); }),
+        raw(CacheBytes(4), WorkspaceLoader("photometric", raw_normals), MapBytes),
+        // The filtered maps are read back (for fusion) from the workspace's arrays when it
+        // is written, else from the PFM outputs, so that nothing is written twice.
+        filtered(CacheBytes(4),
+                 o.write_workspace ? WorkspaceLoader("geometric", true)
+                                   : LruCache<Maps>::Loader([this](int i) { return LoadPfms(i); }),
+                 MapBytes),
+        refined(CacheBytes(4), WorkspaceLoader("refined", true), MapBytes) {}
+  MvsRun(const MvsRun&) = delete;  // the caches' loaders hold `this`
+  MvsRun& operator=(const MvsRun&) = delete;
+
+  const MvsDataset& d;
+  const MvsOptions& o;
+  const std::string& out_dir;
+  const bool check_ground_truth;  // compare with the render's depth/ (measurement only)
+  const int in_flight;            // views estimated side by side
+  const int levels;               // PatchMatch pyramid levels
+  const int k_src;                // PatchMatch sources per view
+  // The geometric pass reads its sources' photometric depths, and their normals only to
+  // splat view hypotheses: without those the cache holds depths alone (a quarter of the
+  // bytes, so four times the views).
+  const bool raw_normals;
+  LruCache<ViewData> images;
+  LruCache<Maps> raw;       // the photometric maps
+  LruCache<Maps> filtered;  // after the consistency filter
+  LruCache<Maps> refined;   // the geometric pass's maps
+
+  // The filter's outputs: depth/ and normal/ PFMs (kind: depth or normal).
+  std::string PfmPath(const char* kind, const MvsView& v) const {
+    return out_dir + "/" + kind + "/" + v.stem + ".pfm";
+  }
+
+  // A stage's maps of view i: written into the workspace under `kind` and cached (the
+  // normals only when `with_normals`).
+  void Store(const char* kind, int i, const DepthNormalMap& m, LruCache<Maps>* cache,
+             bool with_normals) const {
+    WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], kind), m.depth);
+    WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], kind), m.normal);
+    auto maps = std::make_shared<Maps>();
+    maps->depth = m.depth;
+    if (with_normals) maps->normal = m.normal;
+    cache->Put(i, maps);
+  }
+
+  // Against the rendered depth, when there is one (measurement only); summed over the
+  // images in order once a stage is done (SumAccuracy).
+  void Measure(int i, const ImageF32& depth, const ImageRgb8& rgb,
+               std::optional<DepthAccuracy>* image) const {
+    if (!check_ground_truth) return;
+    if (auto gt = LoadGroundTruthDepth(d, d.views[i]))
+      *image = CompareDepth(depth, *gt, rgb, DepthAccuracyOptions());
+  }
+
+  StereoView RefView(const ViewData& ref, int i) const {
+    return {&ref.pyramid, d.camera, d.views[i].cam_from_world};
+  }
+
+  // The PatchMatch sources of view i under `selection` (the first k_src, or its tiles'
+  // pool), their images held.
+  std::vector<StereoView> SourceViews(const ViewSelection& selection, int i,
+                                      std::vector<std::shared_ptr<const ViewData>>* held) {
+    std::vector<StereoView> sv;
+    const auto& srcs = selection.sources[i];
+    const int count = PatchMatchSourceCount(selection, i, k_src);
+    for (int s = 0; s < count; ++s) {
+      held->push_back(images.Get(srcs[s].view));
+      sv.push_back({&held->back()->pyramid, d.camera, d.views[srcs[s].view].cam_from_world});
+    }
+    return sv;
+  }
+
+  // Intermediate maps go as soon as the next stage is done with them (unless asked to
+  // stay): they take 24 MB per 1500 x 1000 image per stage.
+  void RemoveMaps(const char* kind) const {
+    if (o.keep_photometric) return;
+    for (const MvsView& v : d.views) {
+      std::error_code ec;
+      fs::remove(WorkspaceDepthMapPath(out_dir, v, kind), ec);
+      fs::remove(WorkspaceNormalMapPath(out_dir, v, kind), ec);
+      fs::remove(WorkspaceCostMapPath(out_dir, v, kind), ec);
+    }
+    std::error_code ec;
+    fs::remove(out_dir + "/stereo/cost_maps", ec);  // only when empty
+  }
+
+ private:
+  size_t CacheBytes(int fraction) const {
+    return (static_cast<size_t>(o.cache_mb) << 20) / fraction;
+  }
+  static size_t MapBytes(const Maps& m) { return m.Bytes(); }
+  std::shared_ptr<const ViewData> LoadView(int i) const {
+    auto v = std::make_shared<ViewData>();
+    v->rgb = LoadViewImage(d, d.views[i]);
+    v->pyramid = MakeGreyPyramid(v->rgb, levels);
+    return v;
+  }
+  // The workspace's maps of a stage (type), with the normals when `normals`.
+  LruCache<Maps>::Loader WorkspaceLoader(const char* type, bool normals) const {
+    return [this, type, normals](int i) {
+      auto m = std::make_shared<Maps>();
+      m->depth = ReadColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], type));
+      if (normals) m->normal = ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], type));
+      return std::shared_ptr<const Maps>(std::move(m));
+    };
+  }
+  std::shared_ptr<const Maps> LoadPfms(int i) const {
+    auto m = std::make_shared<Maps>();
+    m->depth = ReadPfm(PfmPath("depth", d.views[i]));
+    m->normal = ReadPfm(PfmPath("normal", d.views[i]));
+    return m;
+  }
+};
+
+// The sources and depth ranges of every view from the poses; throws when no view has one.
+ViewSelection SelectSources(const MvsDataset& d, const MvsOptions& o, MvsResult* res) {
+  const SourceReselectionOptions& ro = o.reselection;
+  ViewSelection sel =
+      SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m,
+                  std::max(o.filter.num_check_views, ro.enabled ? ro.num_candidates : 0));
+  res->depth_range_source = sel.depth_range_source;
+  res->views_without_sources = sel.views_without_sources;
+  const int n = static_cast<int>(d.views.size());
+  OFFSITE_REQUIRE(sel.views_without_sources < n,
+                  "{}: no view shares enough of its scene, with parallax, with another view: "
+                  "nothing to match (check the poses or give depth_min_m/depth_max_m)",
+                  res->render_dir);
+  spdlog::info("mvs: {} views at {}x{}, depth range from {}, {} without sources", n,
+               d.camera.width, d.camera.height, sel.depth_range_source, sel.views_without_sources);
+  return sel;
+}
+
+void MakeOutputFolders(const std::string& out_dir, const MvsOptions& o) {
+  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps"})
+    MakeDirectories(out_dir + "/" + sub);
+  if (o.patch_match.geometric_iterations > 0) MakeDirectories(out_dir + "/stereo/cost_maps");
+}
+
+// Per view its report's name and the sources and depth range chosen from the poses.
+void StartReports(const MvsDataset& d, const ViewSelection& sel, int k_src, MvsResult* res) {
+  const int n = static_cast<int>(d.views.size());
+  res->images.resize(n);
+  for (int i = 0; i < n; ++i) {
+    MvsImageReport& rep = res->images[i];
+    rep.name = d.views[i].name;
+    rep.pose_depth_min_m = sel.depth_min_m[i];
+    rep.pose_depth_max_m = sel.depth_max_m[i];
+    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < k_src; ++s)
+      rep.pose_sources.push_back(d.views[sel.sources[i][s].view].name);
+  }
+}
+
+// A quick first pass (pose-selected sources, coarse levels only), then the sources and
+// depth ranges chosen again from its maps.
+ViewSelection ReselectFromFirstPass(MvsRun& run, const ViewSelection& sel, MvsResult* res) {
+  const MvsDataset& d = run.d;
+  const MvsOptions& o = run.o;
+  const int n = static_cast<int>(d.views.size());
+  Stopwatch t;
+  const int first_level = std::min(o.reselection.first_pass_level, run.levels - 1);
+  std::vector<ImageF32> first(n);
+  Progress progress("mvs first pass", n);
+  ForEachView(n, run.in_flight, [&](int i) {
+    if (sel.sources[i].empty() || sel.depth_max_m[i] <= 0) {
+      progress.Add();
+      return;
+    }
+    const auto ref = run.images.Get(i);
+    std::vector<std::shared_ptr<const ViewData>> held;
+    const std::vector<StereoView> sv = run.SourceViews(sel, i, &held);
+    first[i] = RunPatchMatch(run.RefView(*ref, i), sv, sel.depth_min_m[i], sel.depth_max_m[i],
+                             o.patch_match, static_cast<uint64_t>(d.views[i].image_id),
+                             &res->images[i].first_pass, first_level)
+                   .depth;
+    progress.Add();
+  });
+  res->first_pass_s = t.Lap();
+  ViewSelection again =
+      ReselectViews(d, sel, first, o.reselection, run.k_src, o.filter.num_check_views,
+                    &res->reselection);
+  res->reselection_s = t.Lap();
+  res->views_without_sources = again.views_without_sources;
+  const ReselectionStats& r = res->reselection;
+  spdlog::info("mvs: sources chosen again from the first pass: {} views reselected, {} kept "
+               "their pose choice, {} of {} first-pass points agree with a candidate, {} "
+               "sources changed",
+               r.views_reselected, r.views_kept, r.agreeing, r.probes, r.sources_changed);
+  return again;
+}
+
+// Photometric depth and normal maps of every view with sources, into the workspace and the
+// raw cache (with their costs for the geometric pass). Returns which views have one.
+std::vector<char> EstimatePhotometric(MvsRun& run, const ViewSelection& sel, MvsResult* res) {
+  const MvsDataset& d = run.d;
+  const MvsOptions& o = run.o;
+  const int n = static_cast<int>(d.views.size());
+  std::vector<char> has_depth(n, 0);
+  Progress progress("mvs depth maps", n);
+  ForEachView(n, run.in_flight, [&](int i) {
+    MvsImageReport& rep = res->images[i];
+    rep.depth_min_m = sel.depth_min_m[i];
+    rep.depth_max_m = sel.depth_max_m[i];
+    const auto& srcs = sel.sources[i];
+    if (srcs.empty() || sel.depth_max_m[i] <= 0) {
+      spdlog::warn("mvs: {} has no source view; no depth map", rep.name);
+      progress.Add();
+      return;
+    }
+    const auto ref = run.images.Get(i);
+    std::vector<std::shared_ptr<const ViewData>> held;
+    const std::vector<StereoView> sv = run.SourceViews(sel, i, &held);
+    size_t ws = ref->Bytes();
+    for (size_t s = 0; s < held.size(); ++s) {
+      rep.sources.push_back(d.views[srcs[s].view].name);
+      ws += held[s]->Bytes();
+    }
+    const DepthNormalMap m = RunPatchMatch(
+        run.RefView(*ref, i), sv, sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
+        static_cast<uint64_t>(d.views[i].image_id), &rep.patch_match, 0, TilesOf(sel, i));
+    // State of the finest and next level plus the output maps.
+    rep.working_set_bytes = ws + m.Bytes() + m.Bytes() / 4 * 2;
+    run.Store("photometric", i, m, &run.raw, run.raw_normals);
+    // Its costs let the geometric pass keep settled pixels without evaluating them again.
+    if (o.patch_match.geometric_iterations > 0)
+      WriteColmapArray(WorkspaceCostMapPath(run.out_dir, d.views[i], "photometric"), m.cost);
+    has_depth[i] = 1;
+    run.Measure(i, m.depth, ref->rgb, &rep.raw_accuracy);
+    spdlog::debug("mvs: {} {:.2f}s, {} of {} px estimated", rep.name, rep.patch_match.time_s,
+                  rep.patch_match.estimated, rep.patch_match.pixels);
+    progress.Add();
+  });
+  for (const MvsImageReport& rep : res->images) {
+    res->pixels += rep.patch_match.pixels;
+    res->pixels_estimated += rep.patch_match.estimated;
+  }
+  res->raw_accuracy = SumAccuracy(res->images, &MvsImageReport::raw_accuracy);
+  return has_depth;
+}
+
+// The geometric pass: each map refined against its sources' photometric maps, into the
+// workspace and the refined cache; the photometric maps then go.
+void EstimateGeometric(MvsRun& run, const ViewSelection& sel, const std::vector<char>& has_depth,
+                       MvsResult* res) {
+  const MvsDataset& d = run.d;
+  const int n = static_cast<int>(d.views.size());
+  Progress progress("mvs geometric pass", n);
+  ForEachView(n, run.in_flight, [&](int i) {
+    if (!has_depth[i]) {
+      progress.Add();
+      return;
+    }
+    MvsImageReport& rep = res->images[i];
+    const auto& srcs = sel.sources[i];
+    const auto ref = run.images.Get(i);
+    const auto mine = run.raw.Get(i);
+    const ImageF32 own_normal =
+        run.raw_normals
+            ? ImageF32()
+            : ReadColmapArray(WorkspaceNormalMapPath(run.out_dir, d.views[i], "photometric"));
+    const ImageF32 own_cost =
+        ReadColmapArray(WorkspaceCostMapPath(run.out_dir, d.views[i], "photometric"));
+    std::vector<std::shared_ptr<const ViewData>> held;
+    std::vector<std::shared_ptr<const Maps>> held_maps;
+    const std::vector<StereoView> sv = run.SourceViews(sel, i, &held);
+    std::vector<const ImageF32*> sd, sn;
+    for (size_t s = 0; s < sv.size(); ++s) {
+      const int v = srcs[s].view;
+      held_maps.push_back(has_depth[v] ? run.raw.Get(v) : nullptr);
+      sd.push_back(has_depth[v] ? &held_maps.back()->depth : nullptr);
+      if (run.raw_normals) sn.push_back(has_depth[v] ? &held_maps.back()->normal : nullptr);
+    }
+    const DepthNormalMap m = RunPatchMatchGeometric(
+        run.RefView(*ref, i), sv, sd, sn, mine->depth,
+        run.raw_normals ? mine->normal : own_normal, sel.depth_min_m[i], sel.depth_max_m[i],
+        run.o.patch_match, static_cast<uint64_t>(d.views[i].image_id), &rep.geometric,
+        TilesOf(sel, i), &own_cost);
+    run.Store("refined", i, m, &run.refined, true);
+    run.Measure(i, m.depth, ref->rgb, &rep.geometric_accuracy);
+    progress.Add();
+  });
+  res->geometric_accuracy = SumAccuracy(res->images, &MvsImageReport::geometric_accuracy);
+  run.raw.Clear();
+  run.RemoveMaps("photometric");
+}
+
+// Per view the views its map is checked against (and fused with): its first
+// num_check_views sources that have a map.
+std::vector<std::vector<int>> CheckViews(const ViewSelection& sel,
+                                         const std::vector<char>& has_depth,
+                                         int num_check_views) {
+  std::vector<std::vector<int>> check(sel.sources.size());
+  for (size_t i = 0; i < check.size(); ++i)
+    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < num_check_views; ++s)
+      if (has_depth[sel.sources[i][s].view]) check[i].push_back(sel.sources[i][s].view);
+  return check;
+}
+
+// Geometric consistency filtering of the last stage's maps (refined with the geometric
+// pass, else photometric) into the depth/ and normal/ PFMs (and the workspace's geometric
+// maps) and the filtered cache; the unfiltered maps then go.
+void FilterMaps(MvsRun& run, const std::vector<char>& has_depth,
+                const std::vector<std::vector<int>>& check, bool geometric, MvsResult* res) {
+  const MvsDataset& d = run.d;
+  const MvsOptions& o = run.o;
+  const int n = static_cast<int>(d.views.size());
+  LruCache<Maps>& stage = geometric ? run.refined : run.raw;
+  Progress progress("mvs filter", n);
+  ForEachView(n, run.in_flight, [&](int i) {
+    if (!has_depth[i]) {
+      progress.Add();
+      return;
+    }
+    const Stopwatch t_img;
+    const auto mine = stage.Get(i);
+    std::vector<std::shared_ptr<const Maps>> held;
+    std::vector<DepthView> others;
+    for (int j : check[i]) {
+      held.push_back(stage.Get(j));
+      others.push_back(
+          {&held.back()->depth, &held.back()->normal, d.camera, d.views[j].cam_from_world});
+    }
+    const DepthView me{&mine->depth, &mine->normal, d.camera, d.views[i].cam_from_world};
+    auto out = std::make_shared<Maps>();
+    MvsImageReport& rep = res->images[i];
+    FilterDepthMap(me, others, o.filter, &out->depth, &out->normal, &rep.filter);
+    const MvsView& v = d.views[i];
+    WritePfm(run.PfmPath("depth", v), out->depth);
+    WritePfm(run.PfmPath("normal", v), out->normal);
+    if (o.write_workspace) {  // the same maps in COLMAP's dense layout
+      WriteColmapArray(WorkspaceDepthMapPath(run.out_dir, v, "geometric"), out->depth);
+      WriteColmapArray(WorkspaceNormalMapPath(run.out_dir, v, "geometric"), out->normal);
+    }
+    run.Measure(i, out->depth, run.images.Get(i)->rgb, &rep.filtered_accuracy);
+    run.filtered.Put(i, out);
+    rep.filter_time_s = t_img.ElapsedS();
+    progress.Add();
+  });
+  for (const MvsImageReport& rep : res->images) res->pixels_kept += rep.filter.kept;
+  res->filtered_accuracy = SumAccuracy(res->images, &MvsImageReport::filtered_accuracy);
+  run.raw.Clear();
+  run.refined.Clear();
+  run.RemoveMaps(geometric ? "refined" : "photometric");
+}
+
+// The filtered maps fused (each view with the views it was checked against, both ways)
+// into fused.ply.
+FusionResult FuseMaps(MvsRun& run, const std::vector<char>& has_depth,
+                      const std::vector<std::vector<int>>& check, MvsResult* res) {
+  const MvsDataset& d = run.d;
+  const int n = static_cast<int>(d.views.size());
+  std::vector<std::vector<int>> neighbours(n);
+  for (int i = 0; i < n; ++i)
+    for (int j : check[i]) {
+      neighbours[i].push_back(j);
+      neighbours[j].push_back(i);
+    }
+  FusionResult fused;
+  {
+    Progress progress("mvs fusion", n);
+    fused = FuseDepthMaps(
+        n, neighbours,
+        [&](int i) {
+          FusionView fv;
+          fv.camera = d.camera;
+          fv.cam_from_world = d.views[i].cam_from_world;
+          if (!has_depth[i]) return fv;
+          const auto m = run.filtered.Get(i);
+          fv.depth = std::shared_ptr<const ImageF32>(m, &m->depth);
+          fv.normal = std::shared_ptr<const ImageF32>(m, &m->normal);
+          const auto img = run.images.Get(i);
+          fv.color = std::shared_ptr<const ImageRgb8>(img, &img->rgb);
+          return fv;
+        },
+        run.o.fusion, [&](int) { progress.Add(); });
+  }
+  res->fused_points = fused.cloud.size();
+  res->fusion_clusters = fused.clusters;
+  res->fusion_dropped_few_views = fused.dropped_few_views;
+  WritePointCloudPly(run.out_dir + "/fused.ply", fused.cloud);
+  return fused;
 }
 
 }  // namespace
@@ -183,342 +578,41 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   res.out_dir = out_dir;
   res.options = o;
   res.threads = threads;
-  const int in_flight = o.views_in_flight > 0 ? o.views_in_flight : threads;
-  res.views_in_flight = in_flight;
+  res.views_in_flight = o.views_in_flight > 0 ? o.views_in_flight : threads;
   res.uses_avx2 = WindowCostUsesAvx2();
 
   // Inputs first: nothing is written before they pass.
   const MvsDataset d = ReadMvsDataset(render_dir, o.max_image_size_px);
-  const int n = static_cast<int>(d.views.size());
-  res.num_views = n;
+  res.num_views = static_cast<int>(d.views.size());
   res.width = d.camera.width;
   res.height = d.camera.height;
   Stopwatch t;
-  const SourceReselectionOptions& ro = o.reselection;
-  ViewSelection sel = SelectViews(d, o.view_selection, o.depth_min_m, o.depth_max_m,
-                                  std::max(o.filter.num_check_views, ro.enabled ? ro.num_candidates : 0));
+  ViewSelection sel = SelectSources(d, o, &res);
   res.view_selection_s = t.ElapsedS();
-  res.depth_range_source = sel.depth_range_source;
-  res.views_without_sources = sel.views_without_sources;
-  OFFSITE_REQUIRE(sel.views_without_sources < n,
-                  "{}: no view shares enough of its scene, with parallax, with another view: "
-                  "nothing to match (check the poses or give depth_min_m/depth_max_m)",
-                  render_dir);
-  spdlog::info("mvs: {} views at {}x{}, depth range from {}, {} without sources", n,
-               d.camera.width, d.camera.height, sel.depth_range_source, sel.views_without_sources);
 
-  for (const char* sub : {"depth", "normal", "stereo/depth_maps", "stereo/normal_maps"})
-    MakeDirectories(out_dir + "/" + sub);
-  if (o.patch_match.geometric_iterations > 0) MakeDirectories(out_dir + "/stereo/cost_maps");
-  const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
-  const size_t cache_bytes = static_cast<size_t>(o.cache_mb) << 20;
-  LruCache<ViewData> images(
-      cache_bytes / 2,
-      [&](int i) {
-        auto v = std::make_shared<ViewData>();
-        v->rgb = LoadViewImage(d, d.views[i]);
-        v->pyramid = MakeGreyPyramid(v->rgb, levels);
-        return std::shared_ptr<const ViewData>(std::move(v));
-      },
-      [](const ViewData& v) { return v.Bytes(); });
-  // The geometric pass reads its sources' photometric depths, and their normals only to
-  // splat view hypotheses: without those the cache holds depths alone (a quarter of the
-  // bytes, so four times the views).
-  const bool raw_normals = o.patch_match.geometric_view_hypotheses;
-  auto map_loader = [&](const char* type, bool normals) {
-    return [&d, &out_dir, type, normals](int i) {
-      auto m = std::make_shared<Maps>();
-      m->depth = ReadColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], type));
-      if (normals) m->normal = ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], type));
-      return std::shared_ptr<const Maps>(std::move(m));
-    };
-  };
-  auto map_bytes = [](const Maps& m) { return m.Bytes(); };
-  LruCache<Maps> raw(cache_bytes / 4, map_loader("photometric", raw_normals), map_bytes);
-  // The filtered maps are read back (for fusion) from the workspace's arrays when it is
-  // written, else from the PFM outputs, so that nothing is written twice.
-  const auto pfm_path = [&out_dir](const char* kind, const MvsView& v) {
-    return out_dir + "/" + kind + "/" + v.stem + ".pfm";  // kind: depth or normal
-  };
-  auto pfm_loader = [&d, &pfm_path](int i) {
-    auto m = std::make_shared<Maps>();
-    m->depth = ReadPfm(pfm_path("depth", d.views[i]));
-    m->normal = ReadPfm(pfm_path("normal", d.views[i]));
-    return std::shared_ptr<const Maps>(std::move(m));
-  };
-  LruCache<Maps> filtered(cache_bytes / 4,
-                          o.write_workspace ? LruCache<Maps>::Loader(map_loader("geometric", true))
-                                            : LruCache<Maps>::Loader(pfm_loader),
-                          map_bytes);
-  LruCache<Maps> refined(cache_bytes / 4, map_loader("refined", true), map_bytes);
-  // A stage's maps of view i: written into the workspace under `kind` and cached (the
-  // normals only when `with_normals`).
-  auto store = [&](const char* kind, int i, const DepthNormalMap& m, LruCache<Maps>* cache,
-                   bool with_normals) {
-    WriteColmapArray(WorkspaceDepthMapPath(out_dir, d.views[i], kind), m.depth);
-    WriteColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], kind), m.normal);
-    auto maps = std::make_shared<Maps>();
-    maps->depth = m.depth;
-    if (with_normals) maps->normal = m.normal;
-    cache->Put(i, maps);
-  };
-  // Against the rendered depth, when there is one (measurement only); summed over the
-  // images in order once a stage is done (SumAccuracy).
-  auto measure = [&](int i, const ImageF32& depth, const ImageRgb8& rgb,
-                     std::optional<DepthAccuracy>* image) {
-    if (!check_ground_truth) return;
-    if (auto gt = LoadGroundTruthDepth(d, d.views[i]))
-      *image = CompareDepth(depth, *gt, rgb, DepthAccuracyOptions());
-  };
+  MakeOutputFolders(out_dir, o);
+  MvsRun run(d, o, out_dir, check_ground_truth, res.views_in_flight);
+  StartReports(d, sel, run.k_src, &res);
+  if (o.reselection.enabled) sel = ReselectFromFirstPass(run, sel, &res);
 
-  // The PatchMatch sources of view i under `selection` (the first k_src, or its tiles'
-  // pool), their images held.
-  const int k_src = o.view_selection.num_sources;
-  auto source_views = [&](const ViewSelection& selection, int i,
-                          std::vector<std::shared_ptr<const ViewData>>* held) {
-    std::vector<StereoView> sv;
-    const auto& srcs = selection.sources[i];
-    const int count = PatchMatchSourceCount(selection, i, k_src);
-    for (int s = 0; s < count; ++s) {
-      held->push_back(images.Get(srcs[s].view));
-      sv.push_back({&held->back()->pyramid, d.camera, d.views[srcs[s].view].cam_from_world});
-    }
-    return sv;
-  };
-  res.images.resize(n);
-  for (int i = 0; i < n; ++i) {
-    MvsImageReport& rep = res.images[i];
-    rep.name = d.views[i].name;
-    rep.pose_depth_min_m = sel.depth_min_m[i];
-    rep.pose_depth_max_m = sel.depth_max_m[i];
-    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < k_src; ++s)
-      rep.pose_sources.push_back(d.views[sel.sources[i][s].view].name);
-  }
-
-  // 0. A quick first pass (pose-selected sources, coarse levels only), then the sources and
-  // depth ranges chosen again from its maps.
   t.Restart();
-  if (ro.enabled) {
-    const int first_level = std::min(ro.first_pass_level, levels - 1);
-    std::vector<ImageF32> first(n);
-    Progress progress("mvs first pass", n);
-    ForEachView(n, in_flight, [&](int i) {
-      if (sel.sources[i].empty() || sel.depth_max_m[i] <= 0) {
-        progress.Add();
-        return;
-      }
-      const auto ref = images.Get(i);
-      std::vector<std::shared_ptr<const ViewData>> held;
-      const std::vector<StereoView> sv = source_views(sel, i, &held);
-      const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
-      first[i] = RunPatchMatch(rv, sv, sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
-                               static_cast<uint64_t>(d.views[i].image_id),
-                               &res.images[i].first_pass, first_level)
-                     .depth;
-      progress.Add();
-    });
-    res.first_pass_s = t.ElapsedS();
-    t.Restart();
-    sel = ReselectViews(d, sel, first, ro, k_src, o.filter.num_check_views, &res.reselection);
-    res.reselection_s = t.ElapsedS();
-    res.views_without_sources = sel.views_without_sources;
-    spdlog::info("mvs: sources chosen again from the first pass: {} views reselected, {} kept "
-                 "their pose choice, {} of {} first-pass points agree with a candidate, {} "
-                 "sources changed",
-                 res.reselection.views_reselected, res.reselection.views_kept,
-                 res.reselection.agreeing, res.reselection.probes, res.reselection.sources_changed);
-  }
-
-  // 1. Depth and normal maps.
-  std::vector<char> has_depth(n, 0);
-  t.Restart();
-  {
-    Progress progress("mvs depth maps", n);
-    ForEachView(n, in_flight, [&](int i) {
-      MvsImageReport& rep = res.images[i];
-      rep.depth_min_m = sel.depth_min_m[i];
-      rep.depth_max_m = sel.depth_max_m[i];
-      const auto& srcs = sel.sources[i];
-      if (srcs.empty() || sel.depth_max_m[i] <= 0) {
-        spdlog::warn("mvs: {} has no source view; no depth map", rep.name);
-        progress.Add();
-        return;
-      }
-      const auto ref = images.Get(i);
-      std::vector<std::shared_ptr<const ViewData>> held;
-      const std::vector<StereoView> sv = source_views(sel, i, &held);
-      size_t ws = ref->Bytes();
-      for (size_t s = 0; s < held.size(); ++s) {
-        rep.sources.push_back(d.views[srcs[s].view].name);
-        ws += held[s]->Bytes();
-      }
-      const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
-      const DepthNormalMap m = RunPatchMatch(rv, sv, sel.depth_min_m[i], sel.depth_max_m[i],
-                                             o.patch_match, static_cast<uint64_t>(d.views[i].image_id),
-                                             &rep.patch_match, 0, TilesOf(sel, i));
-      // State of the finest and next level plus the output maps.
-      rep.working_set_bytes = ws + m.Bytes() + m.Bytes() / 4 * 2;
-      store("photometric", i, m, &raw, raw_normals);
-      // Its costs let the geometric pass keep settled pixels without evaluating them again.
-      if (o.patch_match.geometric_iterations > 0)
-        WriteColmapArray(WorkspaceCostMapPath(out_dir, d.views[i], "photometric"), m.cost);
-      has_depth[i] = 1;
-      measure(i, m.depth, ref->rgb, &rep.raw_accuracy);
-      spdlog::debug("mvs: {} {:.2f}s, {} of {} px estimated", rep.name, rep.patch_match.time_s,
-                    rep.patch_match.estimated, rep.patch_match.pixels);
-      progress.Add();
-    });
-  }
-  for (const MvsImageReport& rep : res.images) {
-    res.pixels += rep.patch_match.pixels;
-    res.pixels_estimated += rep.patch_match.estimated;
-  }
-  res.raw_accuracy = SumAccuracy(res.images, &MvsImageReport::raw_accuracy);
-  res.patch_match_s = t.ElapsedS();
-
-  // Intermediate maps go as soon as the next stage is done with them (unless asked to stay):
-  // they take 24 MB per 1500 x 1000 image per stage.
-  auto remove_maps = [&](const char* kind) {
-    if (o.keep_photometric) return;
-    for (const MvsView& v : d.views) {
-      std::error_code ec;
-      fs::remove(WorkspaceDepthMapPath(out_dir, v, kind), ec);
-      fs::remove(WorkspaceNormalMapPath(out_dir, v, kind), ec);
-      fs::remove(WorkspaceCostMapPath(out_dir, v, kind), ec);
-    }
-    std::error_code ec;
-    fs::remove(out_dir + "/stereo/cost_maps", ec);  // only when empty
-  };
-
-  // 1b. The geometric pass: each map refined against its sources' photometric maps.
+  const std::vector<char> has_depth = EstimatePhotometric(run, sel, &res);
+  res.patch_match_s = t.Lap();
   const bool geometric = o.patch_match.geometric_iterations > 0;
-  t.Restart();
-  if (geometric) {
-    Progress progress("mvs geometric pass", n);
-    ForEachView(n, in_flight, [&](int i) {
-      if (!has_depth[i]) {
-        progress.Add();
-        return;
-      }
-      MvsImageReport& rep = res.images[i];
-      const auto& srcs = sel.sources[i];
-      const auto ref = images.Get(i);
-      const auto mine = raw.Get(i);
-      const ImageF32 own_normal =
-          raw_normals ? ImageF32()
-                      : ReadColmapArray(WorkspaceNormalMapPath(out_dir, d.views[i], "photometric"));
-      const ImageF32 own_cost = ReadColmapArray(WorkspaceCostMapPath(out_dir, d.views[i], "photometric"));
-      std::vector<std::shared_ptr<const ViewData>> held;
-      std::vector<std::shared_ptr<const Maps>> held_maps;
-      const std::vector<StereoView> sv = source_views(sel, i, &held);
-      std::vector<const ImageF32*> sd, sn;
-      for (size_t s = 0; s < sv.size(); ++s) {
-        const int v = srcs[s].view;
-        held_maps.push_back(has_depth[v] ? raw.Get(v) : nullptr);
-        sd.push_back(has_depth[v] ? &held_maps.back()->depth : nullptr);
-        if (raw_normals) sn.push_back(has_depth[v] ? &held_maps.back()->normal : nullptr);
-      }
-      const StereoView rv{&ref->pyramid, d.camera, d.views[i].cam_from_world};
-      const DepthNormalMap m = RunPatchMatchGeometric(
-          rv, sv, sd, sn, mine->depth, raw_normals ? mine->normal : own_normal,
-          sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
-          static_cast<uint64_t>(d.views[i].image_id), &rep.geometric, TilesOf(sel, i), &own_cost);
-      store("refined", i, m, &refined, true);
-      measure(i, m.depth, ref->rgb, &rep.geometric_accuracy);
-      progress.Add();
-    });
-    res.geometric_accuracy = SumAccuracy(res.images, &MvsImageReport::geometric_accuracy);
-    raw.Clear();
-    remove_maps("photometric");
-  }
-  res.geometric_s = t.ElapsedS();
-  LruCache<Maps>& stage = geometric ? refined : raw;
-
-  // 2. Geometric consistency filtering.
-  t.Restart();
-  std::vector<std::vector<int>> check(n);
-  for (int i = 0; i < n; ++i)
-    for (size_t s = 0; s < sel.sources[i].size() && static_cast<int>(s) < o.filter.num_check_views; ++s)
-      if (has_depth[sel.sources[i][s].view]) check[i].push_back(sel.sources[i][s].view);
-  {
-    Progress progress("mvs filter", n);
-    ForEachView(n, in_flight, [&](int i) {
-      if (!has_depth[i]) {
-        progress.Add();
-        return;
-      }
-      const Stopwatch t_img;
-      const auto mine = stage.Get(i);
-      std::vector<std::shared_ptr<const Maps>> held;
-      std::vector<DepthView> others;
-      for (int j : check[i]) {
-        held.push_back(stage.Get(j));
-        others.push_back({&held.back()->depth, &held.back()->normal, d.camera, d.views[j].cam_from_world});
-      }
-      const DepthView me{&mine->depth, &mine->normal, d.camera, d.views[i].cam_from_world};
-      auto out = std::make_shared<Maps>();
-      MvsImageReport& rep = res.images[i];
-      FilterDepthMap(me, others, o.filter, &out->depth, &out->normal, &rep.filter);
-      const MvsView& v = d.views[i];
-      WritePfm(pfm_path("depth", v), out->depth);
-      WritePfm(pfm_path("normal", v), out->normal);
-      if (o.write_workspace) {  // the same maps in COLMAP's dense layout
-        WriteColmapArray(WorkspaceDepthMapPath(out_dir, v, "geometric"), out->depth);
-        WriteColmapArray(WorkspaceNormalMapPath(out_dir, v, "geometric"), out->normal);
-      }
-      measure(i, out->depth, images.Get(i)->rgb, &rep.filtered_accuracy);
-      filtered.Put(i, out);
-      rep.filter_time_s = t_img.ElapsedS();
-      progress.Add();
-    });
-  }
-  for (const MvsImageReport& rep : res.images) res.pixels_kept += rep.filter.kept;
-  res.filtered_accuracy = SumAccuracy(res.images, &MvsImageReport::filtered_accuracy);
-  raw.Clear();
-  refined.Clear();
-  remove_maps(geometric ? "refined" : "photometric");
-  res.filter_s = t.ElapsedS();
-
-  // 3. Fusion.
-  t.Restart();
-  std::vector<std::vector<int>> neighbours(n);
-  for (int i = 0; i < n; ++i)
-    for (int j : check[i]) {
-      neighbours[i].push_back(j);
-      neighbours[j].push_back(i);
-    }
-  FusionResult fused;
-  {
-    Progress progress("mvs fusion", n);
-    fused = FuseDepthMaps(
-        n, neighbours,
-        [&](int i) {
-          FusionView fv;
-          fv.camera = d.camera;
-          fv.cam_from_world = d.views[i].cam_from_world;
-          if (!has_depth[i]) return fv;
-          const auto m = filtered.Get(i);
-          fv.depth = std::shared_ptr<const ImageF32>(m, &m->depth);
-          fv.normal = std::shared_ptr<const ImageF32>(m, &m->normal);
-          const auto img = images.Get(i);
-          fv.color = std::shared_ptr<const ImageRgb8>(img, &img->rgb);
-          return fv;
-        },
-        o.fusion, [&](int) { progress.Add(); });
-  }
-  res.fused_points = fused.cloud.size();
-  res.fusion_clusters = fused.clusters;
-  res.fusion_dropped_few_views = fused.dropped_few_views;
-  WritePointCloudPly(out_dir + "/fused.ply", fused.cloud);
-  res.fusion_s = t.ElapsedS();
-
-  // 4. The COLMAP workspace; the unfiltered maps go unless asked to stay.
-  t.Restart();
+  if (geometric) EstimateGeometric(run, sel, has_depth, &res);
+  res.geometric_s = t.Lap();
+  const std::vector<std::vector<int>> check =
+      CheckViews(sel, has_depth, o.filter.num_check_views);
+  FilterMaps(run, has_depth, check, geometric, &res);
+  res.filter_s = t.Lap();
+  const FusionResult fused = FuseMaps(run, has_depth, check, &res);
+  res.fusion_s = t.Lap();
   if (o.write_workspace) {
-    WriteColmapWorkspace(out_dir, d, sel, k_src, has_depth, fused.cloud, fused.tracks);
+    WriteColmapWorkspace(out_dir, d, sel, run.k_src, has_depth, fused.cloud, fused.tracks);
     res.sparse_points_written = fused.tracks.size();
   }
-  res.write_s = t.ElapsedS();
+  res.write_s = t.Lap();
+
   res.total_s = t_total.ElapsedS();
   res.cpu_s = ProcessCpuSeconds() - cpu0;
   res.peak_rss_mb = static_cast<double>(PeakRssBytes()) / (1024.0 * 1024.0);
