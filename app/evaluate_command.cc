@@ -128,9 +128,7 @@ int Run(int argc, char** argv) {
   result.timings.read_s = read_s;
 
   EvaluationSources sources;
-  sources.scene = !scene.config.path.empty()        ? scene.config.path
-                  : !scene.config.mesh_path.empty() ? scene.config.mesh_path
-                                                    : "generator:" + scene.config.generator;
+  sources.scene = SceneSource(scene.config);
   sources.transform_file = transform_file;
   const Stopwatch t1;
   WriteEvaluationOutputs(out_dir, result, o, sources);

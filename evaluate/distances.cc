@@ -56,8 +56,10 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
 std::vector<double> SurfaceDistances(const RayCaster& surface,
                                      const std::vector<Eigen::Vector3d>& queries,
                                      double max_distance_m, double first_radius_m, int threads,
-                                     const std::string& progress_label) {
+                                     const std::string& progress_label,
+                                     std::vector<int32_t>* closest_triangles) {
   std::vector<double> out(queries.size(), kInf);
+  if (closest_triangles) closest_triangles->assign(queries.size(), -1);
   const double limit = max_distance_m > 0 ? max_distance_m : kInf;
   const double r0 = std::min(limit, first_radius_m > 0 ? first_radius_m : limit);
   Progress progress(progress_label, queries.size());
@@ -68,6 +70,7 @@ std::vector<double> SurfaceDistances(const RayCaster& surface,
         const ClosestPoint c = surface.Closest(queries[i], r);
         if (c.triangle >= 0) {
           out[i] = c.distance;
+          if (closest_triangles) (*closest_triangles)[i] = c.triangle;
           break;
         }
         if (r >= limit) break;  // nothing within the search limit: no neighbour

@@ -16,11 +16,13 @@ namespace offsite {
 // Distance from every query to the closest point of `surface`, metres. With
 // max_distance_m > 0 a query farther than that gets +inf ("no neighbour"). Searches
 // start within first_radius_m and widen by 8x until a surface is found (exact at each
-// step: a hit within the radius is the true closest point).
+// step: a hit within the radius is the true closest point). With `closest_triangles`, the
+// index of the closest triangle of each query is stored there too (-1: no neighbour).
 std::vector<double> SurfaceDistances(const RayCaster& surface,
                                      const std::vector<Eigen::Vector3d>& queries,
                                      double max_distance_m, double first_radius_m, int threads,
-                                     const std::string& progress_label);
+                                     const std::string& progress_label,
+                                     std::vector<int32_t>* closest_triangles = nullptr);
 
 // An exact nearest-neighbour index over a point set (which must outlive the index).
 class PointIndex {

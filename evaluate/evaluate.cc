@@ -68,6 +68,46 @@ TriangleMesh ToMesh(const std::vector<Eigen::Vector3d>& vertices,
   return m;
 }
 
+// Completeness per class of the ground-truth samples, and Error per class of the closest
+// ground-truth triangle (at the error point's height).
+void ClassifyFigures(const Scene& scene, const EvaluateOptions& o, EvaluationResult* r) {
+  r->wall_low_band_m = o.wall_low_band_m;
+  const auto by_class = IndicesByClass(r->gt_classes);
+  std::vector<SurfaceClass> error_classes;
+  error_classes.reserve(r->error_points.size());
+  std::vector<size_t> classed;
+  const TriangleMesh& mesh = scene.mesh;
+  const bool labelled = mesh.triangle_labels.size() == mesh.triangles.size();
+  for (size_t i = 0; i < r->error_points.size(); ++i) {
+    const int32_t t = r->error_triangles[i];
+    if (t < 0) {
+      ++r->error_points_unclassed;
+      continue;
+    }
+    classed.push_back(i);
+    const SurfaceLabel label = labelled ? mesh.triangle_labels[t] : SurfaceLabel::kUnknown;
+    error_classes.push_back(ClassifySurface(label, r->error_points[i].z(), scene.config.ground_z_m,
+                                            o.wall_low_band_m));
+  }
+  const auto error_by_class = IndicesByClass(error_classes);
+  std::vector<double> d;
+  for (int c = 0; c < kNumSurfaceClasses; ++c) {
+    ClassFigures& f = r->classes[c];
+    d.clear();
+    for (size_t i : by_class[c]) d.push_back(r->completeness_m[i]);
+    const DistanceSummary comp = SummarizeDistances(d, {}, o.thresholds_m);
+    f.gt_samples = d.size();
+    f.gt_area_m2 = static_cast<double>(d.size()) * r->gt_spacing_m * r->gt_spacing_m;
+    f.completeness = comp.share;
+    f.completeness_mean_m = comp.mean_m;
+    d.clear();
+    for (size_t k : error_by_class[c]) d.push_back(r->error_m[classed[k]]);
+    const DistanceSummary err = SummarizeDistances(d, {90}, {});
+    f.error_points = d.size();
+    f.error_90_m = err.percentiles_m[0];
+  }
+}
+
 }  // namespace
 
 EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const EvaluateOptions& o) {
@@ -95,10 +135,12 @@ EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const Evaluate
   const Roi& roi = scene.roi;
 
   // Ground-truth sampling budget (decided first: a reconstructed mesh uses it as well).
-  r.gt_candidate_area_m2 = CandidateArea(scene.mesh, &roi);
-  r.gt_spacing_requested_m = o.gt_spacing_m > 0 ? o.gt_spacing_m : o.MinThreshold() / 4;
-  r.gt_spacing_m = ResolveSpacing(r.gt_candidate_area_m2, r.gt_spacing_requested_m,
-                                  o.max_gt_samples, &r.gt_spacing_capped);
+  const GtSamplingOptions gt_sampling = o.GtSampling();
+  const GtSpacing gt_spacing = ResolveGtSpacing(scene, gt_sampling);
+  r.gt_candidate_area_m2 = gt_spacing.candidate_area_m2;
+  r.gt_spacing_requested_m = gt_spacing.requested_m;
+  r.gt_spacing_m = gt_spacing.spacing_m;
+  r.gt_spacing_capped = gt_spacing.capped;
 
   // 1. The reconstruction in the local frame; a mesh is sampled; then the ROI crop.
   ToLocalFrame(scene, o, &rec.points, threads);
@@ -146,18 +188,18 @@ EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const Evaluate
   {
     RayCaster gt(scene.mesh);
     r.error_m = SurfaceDistances(gt, r.error_points, o.max_distance_m, first_radius, threads,
-                                 "evaluate: error");
+                                 "evaluate: error", &r.error_triangles);
   }
   r.timings.error_s = lap.Lap();
 
   // 3. Ground-truth samples inside the ROI.
   {
-    SurfaceSamples s = SampleSurface(scene.mesh, r.gt_spacing_m, Random::Derive(o.seed, 1), &roi,
-                                     threads);
-    r.gt_area_m2 = s.total_area_m2;
-    r.gt_samples = std::move(s.points);
-    r.gt_samples_outside_roi = s.outside_roi;
-    r.gt_triangles_outside_roi = s.skipped_triangles;
+    GtSamples s = SampleGroundTruth(scene, gt_spacing, gt_sampling, threads);
+    r.gt_area_m2 = s.samples.total_area_m2;
+    r.gt_samples = std::move(s.samples.points);
+    r.gt_classes = std::move(s.classes);
+    r.gt_samples_outside_roi = s.samples.outside_roi;
+    r.gt_triangles_outside_roi = s.samples.skipped_triangles;
   }
   OFFSITE_REQUIRE(!r.gt_samples.empty(),
                   "evaluate: scene '{}' has no ground-truth surface inside its region of interest "
@@ -196,6 +238,7 @@ EvaluationResult Evaluate(const Scene& scene, Reconstruction rec, const Evaluate
     r.completeness_standard_error.push_back(std::sqrt(q * (1 - q) / n));
   }
   r.average_distance_m = 0.5 * (r.error.mean_m + r.completeness.mean_m);
+  ClassifyFigures(scene, o, &r);
   r.timings.stats_s = lap.Lap();
   r.timings.total_s = total.ElapsedS();
   spdlog::info("evaluate: {} points scored ({} cropped outside the ROI), {} ground-truth samples "

@@ -14,6 +14,8 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@
 #include "core/scene.h"
 #include "evaluate/distance_stats.h"
 #include "evaluate/evaluate_options.h"
+#include "evaluate/ground_truth_samples.h"
 #include "evaluate/reconstruction_io.h"
 
 namespace offsite {
@@ -35,6 +38,18 @@ struct EvaluationTimings {
   double completeness_s = 0;  // completeness queries
   double stats_s = 0;         // percentiles and shares
   double total_s = 0;
+};
+
+// The figures of one surface class (evaluate/ground_truth_samples.h).
+struct ClassFigures {
+  size_t gt_samples = 0;               // ground-truth samples of the class
+  double gt_area_m2 = 0;               // gt_samples * spacing^2
+  std::vector<double> completeness;    // per threshold: share within it (NaN: no samples)
+  double completeness_mean_m = std::numeric_limits<double>::quiet_NaN();  // finite ones
+  // Error points classed by the label of their closest ground-truth triangle and their
+  // height (points without a neighbour within max_distance_m are unclassed).
+  size_t error_points = 0;
+  double error_90_m = std::numeric_limits<double>::quiet_NaN();  // 90th percentile
 };
 
 struct EvaluationResult {
@@ -60,6 +75,7 @@ struct EvaluationResult {
   size_t cropped_outside_roi = 0;     // reconstructed points (or mesh samples) cropped
   std::vector<Eigen::Vector3d> error_points;  // the evaluated points, local frame
   std::vector<double> error_m;                // their distances (+inf: no neighbour)
+  std::vector<int32_t> error_triangles;       // their closest ground-truth triangle (-1: none)
   DistanceSummary error;
 
   // Completeness: ground truth -> reconstruction.
@@ -69,6 +85,7 @@ struct EvaluationResult {
   size_t gt_samples_outside_roi = 0;  // drawn on triangles meeting the ROI box, then dropped
   size_t gt_triangles_outside_roi = 0;  // never sampled
   std::vector<Eigen::Vector3d> gt_samples;  // local frame
+  std::vector<SurfaceClass> gt_classes;     // their classes
   std::vector<double> completeness_m;       // their distances (+inf: no neighbour)
   DistanceSummary completeness;
   // Binomial standard error of each completeness share from the finite sample count.
@@ -81,6 +98,11 @@ struct EvaluationResult {
   std::vector<double> precision, recall, fscore;
   // Mean over both directions: (mean error + mean completeness distance) / 2, metres.
   double average_distance_m = 0;
+
+  // Per surface class (indexed by SurfaceClass); error points that could not be classed.
+  std::array<ClassFigures, kNumSurfaceClasses> classes;
+  size_t error_points_unclassed = 0;
+  double wall_low_band_m = 0;  // metres, the class rule's band
 
   EvaluationTimings timings;
 };

@@ -50,20 +50,12 @@ bool EvaluateOptions::Check() const {
   if (image_size_px < 64 || image_size_px > 16384) return false;
   if (threads < 0) return false;
   if (transform && !transform->allFinite()) return false;
+  if (!std::isfinite(wall_low_band_m) || wall_low_band_m < 0) return false;
   return true;
 }
 
 Json EvaluateOptionsToJson(const EvaluateOptions& o) {
-  Json j;
-  j["thresholds_m"] = o.thresholds_m;
-  j["gsd_m"] = o.gsd_m;
-  j["gsd_factors"] = o.gsd_factors;
-  j["percentiles"] = o.percentiles;
-  j["gt_spacing_m"] = o.gt_spacing_m;
-  j["max_gt_samples"] = o.max_gt_samples;
-  j["mesh_spacing_m"] = o.mesh_spacing_m;
-  j["max_distance_m"] = o.max_distance_m;
-  j["frame"] = o.frame;
+  Json j = WriteFields(o);
   if (o.transform) {
     Json rows = Json::array();
     for (int r = 0; r < 4; ++r)
@@ -73,28 +65,17 @@ Json EvaluateOptionsToJson(const EvaluateOptions& o) {
   } else {
     j["transform"] = nullptr;
   }
-  j["color_max_m"] = o.color_max_m;
-  j["image_size_px"] = o.image_size_px;
-  j["threads"] = o.threads;
-  j["seed"] = o.seed;
   return j;
 }
 
 EvaluateOptions EvaluateOptionsFromJson(const Json& j, const std::string& context,
                                         const EvaluateOptions& defaults) {
-  EvaluateOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("thresholds_m", &o.thresholds_m);
-  r.Get("gsd_m", &o.gsd_m);
-  r.Get("gsd_factors", &o.gsd_factors);
-  r.Get("percentiles", &o.percentiles);
-  r.Get("gt_spacing_m", &o.gt_spacing_m);
-  r.Get("max_gt_samples", &o.max_gt_samples);
-  r.Get("mesh_spacing_m", &o.mesh_spacing_m);
-  r.Get("max_distance_m", &o.max_distance_m);
-  r.Get("frame", &o.frame);
-  if (r.Has("transform")) {
-    const Json& t = r.Raw("transform");
+  OFFSITE_REQUIRE(j.is_object(), "{}: expected a JSON object", context);
+  Json fields = j;
+  fields.erase("transform");
+  EvaluateOptions o = ReadFields(fields, context, defaults);
+  if (j.contains("transform")) {
+    const Json& t = j.at("transform");
     if (t.is_null()) {
       o.transform.reset();
     } else {
@@ -115,11 +96,6 @@ EvaluateOptions EvaluateOptionsFromJson(const Json& j, const std::string& contex
       o.transform = m;
     }
   }
-  r.Get("color_max_m", &o.color_max_m);
-  r.Get("image_size_px", &o.image_size_px);
-  r.Get("threads", &o.threads);
-  r.Get("seed", &o.seed);
-  r.Finish();
   if (!o.gsd_factors.empty() && o.gsd_m > 0) {
     o.thresholds_m.clear();
     for (double k : o.gsd_factors) o.thresholds_m.push_back(k * o.gsd_m);
@@ -128,7 +104,7 @@ EvaluateOptions EvaluateOptionsFromJson(const Json& j, const std::string& contex
                   "{}: impossible evaluation options (thresholds and percentiles must be "
                   "positive and ascending, percentiles <= 100, gsd_factors need gsd_m > 0, "
                   "frame \"local\" or \"input\", spacings >= 0, max_gt_samples >= 1, "
-                  "image_size_px in [64, 16384], threads >= 0)",
+                  "image_size_px in [64, 16384], threads >= 0, wall_low_band_m >= 0)",
                   context);
   return o;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/json_io.h"
+#include "evaluate/ground_truth_samples.h"
 
 namespace offsite {
 
@@ -46,8 +47,34 @@ struct EvaluateOptions {
   int image_size_px = 1600;  // long side of error.png / completeness.png, pixels
   int threads = 0;           // worker threads, 0 = all cores
   uint64_t seed = 1;         // ground-truth and mesh sampling seed
+  // Walls and windows lower than this above the scene's ground height are the class
+  // wall_low, the rest wall_high (evaluate/ground_truth_samples.h), metres.
+  double wall_low_band_m = 10;
 
+  // The JSON keys, each once (core/json_io.h), but for "transform": a 4 x 4 matrix or null,
+  // read and written by EvaluateOptionsFromJson / EvaluateOptionsToJson themselves.
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("thresholds_m", s.thresholds_m);
+    v("gsd_m", s.gsd_m);
+    v("gsd_factors", s.gsd_factors);
+    v("percentiles", s.percentiles);
+    v("gt_spacing_m", s.gt_spacing_m);
+    v("max_gt_samples", s.max_gt_samples);
+    v("mesh_spacing_m", s.mesh_spacing_m);
+    v("max_distance_m", s.max_distance_m);
+    v("frame", s.frame);
+    v("color_max_m", s.color_max_m);
+    v("image_size_px", s.image_size_px);
+    v("threads", s.threads);
+    v("seed", s.seed);
+    v("wall_low_band_m", s.wall_low_band_m);
+  }
   bool Check() const;
+  // What decides the ground-truth samples (shared with `offsite coverage`).
+  GtSamplingOptions GtSampling() const {
+    return {gt_spacing_m, MinThreshold(), max_gt_samples, seed, wall_low_band_m};
+  }
   double MinThreshold() const { return thresholds_m.front(); }
   double MaxThreshold() const { return thresholds_m.back(); }
   double ColorMax() const { return color_max_m > 0 ? color_max_m : MaxThreshold(); }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 
 #include "core/error.h"
@@ -68,24 +69,18 @@ ImageRgb8 ToImage(const cv::Mat& bgr) {
   return out;
 }
 
-}  // namespace
+struct MapCanvas {
+  cv::Mat img;
+  int margin, title_h, w, h;  // the map occupies (margin, title_h) .. + (w, h)
+};
 
-void DistanceColor(double d, double color_max_m, uint8_t rgb[3]) {
-  if (std::isinf(d)) {
-    rgb[0] = 255;
-    rgb[1] = 0;
-    rgb[2] = 255;
-    return;
-  }
-  Colormap(d / color_max_m, rgb);
-}
-
-ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
-                         const std::vector<double>& values, const Roi& extent, double color_max_m,
-                         const std::vector<double>& thresholds_m, const std::string& title,
-                         const std::string& value_label, int long_side_px) {
-  OFFSITE_CHECK(points.size() == values.size(), "points and values differ in size");
-  OFFSITE_CHECK(extent.valid() && color_max_m > 0, "bad picture extent or colour scale");
+// The map part of a top-down picture: the canvas with the splatted, hill-shaded points
+// (coloured by colour_of(i, rgb)), its frame, the title and the scale bar; the legend panel
+// right of the map is left to the caller.
+MapCanvas DrawMapCanvas(const std::vector<Eigen::Vector3d>& points,
+                        const std::function<void(size_t, uint8_t[3])>& colour_of,
+                        const Roi& extent, const std::string& title, int long_side_px) {
+  OFFSITE_CHECK(extent.valid(), "bad picture extent");
   const Eigen::Vector2d size = extent.max - extent.min;
   const double px_per_m = long_side_px / std::max(size.x(), size.y());
   const int w = std::max(1, static_cast<int>(std::lround(size.x() * px_per_m)));
@@ -145,7 +140,7 @@ ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
       const int64_t i = who[k];
       if (i < 0) continue;
       uint8_t rgb[3];
-      DistanceColor(values[i], color_max_m, rgb);
+      colour_of(static_cast<size_t>(i), rgb);
       const float z = top[k];
       const double dz_east = (height(x + 1, y, z) - height(x - 1, y, z)) * px_per_m / 2;
       const double dz_north = (height(x, y - 1, z) - height(x, y + 1, z)) * px_per_m / 2;
@@ -164,6 +159,32 @@ ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
   cv::line(img, cv::Point(margin, by), cv::Point(margin + bar_px, by), kText, 2);
   Text(img, fmt::format("{} m   (north up, orthographic from above)", Metres(bar_m)),
        cv::Point(margin + bar_px + 8, by + 5), 0.45);
+  return {img, margin, title_h, w, h};
+}
+
+}  // namespace
+
+void DistanceColor(double d, double color_max_m, uint8_t rgb[3]) {
+  if (std::isinf(d)) {
+    rgb[0] = 255;
+    rgb[1] = 0;
+    rgb[2] = 255;
+    return;
+  }
+  Colormap(d / color_max_m, rgb);
+}
+
+ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
+                         const std::vector<double>& values, const Roi& extent, double color_max_m,
+                         const std::vector<double>& thresholds_m, const std::string& title,
+                         const std::string& value_label, int long_side_px) {
+  OFFSITE_CHECK(points.size() == values.size(), "points and values differ in size");
+  OFFSITE_CHECK(extent.valid() && color_max_m > 0, "bad picture extent or colour scale");
+  MapCanvas canvas = DrawMapCanvas(
+      points, [&](size_t i, uint8_t rgb[3]) { DistanceColor(values[i], color_max_m, rgb); },
+      extent, title, long_side_px);
+  cv::Mat& img = canvas.img;
+  const int margin = canvas.margin, title_h = canvas.title_h, w = canvas.w, h = canvas.h;
   // Colour bar with ticks at 0, the thresholds and the top of the scale.
   const int bx = margin + w + 30, bw = 22;
   const int bar_top = title_h + 30, bar_h = std::max(100, std::min(h - 60, 420));
@@ -191,6 +212,36 @@ ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
     const int y = bar_top + bar_h + 20;
     cv::rectangle(img, cv::Rect(bx, y, bw, 14), cv::Scalar(255, 0, 255), cv::FILLED);
     Text(img, fmt::format("no neighbour ({})", no_neighbour), cv::Point(bx + bw + 10, y + 12), 0.45);
+  }
+  return ToImage(img);
+}
+
+ImageRgb8 DrawTopDownCategoryMap(const std::vector<Eigen::Vector3d>& points,
+                                 const std::vector<uint8_t>& category,
+                                 const std::vector<MapCategory>& categories, const Roi& extent,
+                                 const std::string& title, const std::string& legend_title,
+                                 int long_side_px) {
+  OFFSITE_CHECK(points.size() == category.size(), "points and categories differ in size");
+  std::vector<size_t> counts(categories.size(), 0);
+  for (uint8_t c : category) {
+    OFFSITE_CHECK(c < categories.size(), "category {} out of range", c);
+    ++counts[c];
+  }
+  MapCanvas canvas = DrawMapCanvas(
+      points,
+      [&](size_t i, uint8_t rgb[3]) {
+        for (int k = 0; k < 3; ++k) rgb[k] = categories[category[i]].rgb[k];
+      },
+      extent, title, long_side_px);
+  cv::Mat& img = canvas.img;
+  const int bx = canvas.margin + canvas.w + 30, bw = 22;
+  Text(img, legend_title, cv::Point(bx, canvas.title_h + 14), 0.5);
+  for (size_t c = 0; c < categories.size(); ++c) {
+    const int y = canvas.title_h + 30 + 24 * static_cast<int>(c);
+    cv::rectangle(img, cv::Rect(bx, y, bw, 16), Bgr(categories[c].rgb), cv::FILLED);
+    cv::rectangle(img, cv::Rect(bx - 1, y - 1, bw + 2, 18), cv::Scalar(120, 120, 120));
+    Text(img, fmt::format("{} ({})", categories[c].label, counts[c]),
+         cv::Point(bx + bw + 10, y + 13), 0.45);
   }
   return ToImage(img);
 }

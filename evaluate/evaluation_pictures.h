@@ -28,6 +28,21 @@ ImageRgb8 DrawTopDownMap(const std::vector<Eigen::Vector3d>& points,
                          const std::string& title, const std::string& value_label,
                          int long_side_px);
 
+// A category of DrawTopDownCategoryMap: its colour and legend text.
+struct MapCategory {
+  std::string label;
+  uint8_t rgb[3];
+};
+
+// DrawTopDownMap with a category per point (an index into `categories`) instead of a value,
+// and a legend of colour swatches, each with its label and point count, instead of the
+// colour bar.
+ImageRgb8 DrawTopDownCategoryMap(const std::vector<Eigen::Vector3d>& points,
+                                 const std::vector<uint8_t>& category,
+                                 const std::vector<MapCategory>& categories, const Roi& extent,
+                                 const std::string& title, const std::string& legend_title,
+                                 int long_side_px);
+
 // Cumulative distributions (percent of points below a distance) of both directions, with
 // the thresholds marked and the shares at each threshold written beside the curves.
 ImageRgb8 DrawCdfPlot(const std::vector<double>& error_m,

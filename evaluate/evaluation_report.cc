@@ -181,6 +181,22 @@ Json EvaluationMetricsJson(const EvaluationResult& r, const EvaluateOptions& o,
                   {"recall", Num(r.recall[k])},
                   {"fscore", Num(r.fscore[k])}});
   j["tanks_and_temples"] = tt;
+  Json classes = Json::object();
+  for (SurfaceClass c : AllSurfaceClasses()) {
+    const ClassFigures& f = r.classes[static_cast<int>(c)];
+    classes[SurfaceClassName(c)] = {{"samples", f.gt_samples},
+                                    {"area_m2", f.gt_area_m2},
+                                    {"completeness", NumArray(f.completeness)},
+                                    {"completeness_mean_m", Num(f.completeness_mean_m)},
+                                    {"error_points", f.error_points},
+                                    {"error_90_m", Num(f.error_90_m)}};
+  }
+  j["classes"] = classes;
+  j["class_rule"] =
+      "ground-truth samples: " + SurfaceClassRule(r.wall_low_band_m) +
+      ". Error points: the class of their closest ground-truth triangle at the point's own "
+      "height; points without a neighbour are unclassed. area_m2 = samples * gt_spacing_m^2";
+  j["error_points_unclassed"] = r.error_points_unclassed;
   j["average_distance_m"] = Num(r.average_distance_m);
   j["average_distance_rule"] = "(mean error + mean completeness distance) / 2";
   j["color_scale"] = ColorScaleJson(o.ColorMax());

@@ -52,6 +52,7 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, double spacing_m, uint64_
   OFFSITE_CHECK(spacing_m > 0 && std::isfinite(spacing_m), "sampling spacing must be > 0");
   const double density = 1.0 / (spacing_m * spacing_m);
   const size_t nt = mesh.triangles.size();
+  OFFSITE_CHECK(nt < UINT32_MAX, "too many triangles to sample ({})", nt);
   SurfaceSamples out;
   out.spacing_m = spacing_m;
   // Pass 1: per-triangle counts (0 for triangles missing the ROI); 2 = fully inside.
@@ -79,6 +80,7 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, double spacing_m, uint64_
   }
   // Pass 2: positions (the same stream continues after the count draw).
   std::vector<Eigen::Vector3d> drawn(offsets[nt]);
+  std::vector<uint32_t> drawn_on(offsets[nt]);
   std::vector<uint8_t> keep(roi ? drawn.size() : 0, 1);
   ParallelFor(nt, threads, 1024, [&](size_t b, size_t e) {
     for (size_t t = b; t < e; ++t) {
@@ -97,20 +99,27 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, double spacing_m, uint64_
           v = 1 - v;
         }
         drawn[i] = a + u * ab + v * ac;
+        drawn_on[i] = static_cast<uint32_t>(t);
         if (roi && inside_flag[t] == 1) keep[i] = roi->Contains(drawn[i].head<2>());
       }
     }
   });
   if (!roi) {
     out.points = std::move(drawn);
+    out.triangles = std::move(drawn_on);
     return out;
   }
   size_t kept = 0;
   for (size_t i = 0; i < drawn.size(); ++i)
-    if (keep[i]) drawn[kept++] = drawn[i];
+    if (keep[i]) {
+      drawn[kept] = drawn[i];
+      drawn_on[kept++] = drawn_on[i];
+    }
   out.outside_roi = drawn.size() - kept;
   drawn.resize(kept);
+  drawn_on.resize(kept);
   out.points = std::move(drawn);
+  out.triangles = std::move(drawn_on);
   return out;
 }
 

@@ -13,6 +13,7 @@ namespace offsite {
 
 struct SurfaceSamples {
   std::vector<Eigen::Vector3d> points;
+  std::vector<uint32_t> triangles;  // per point: the index of the triangle it was drawn on
   double spacing_m = 0;           // mean spacing used: 1 / sqrt(density), metres
   double candidate_area_m2 = 0;   // area of the triangles whose xy box meets the ROI, m^2
   double total_area_m2 = 0;       // area of the whole mesh, m^2

@@ -108,6 +108,10 @@ Scene LoadScene(const SceneConfig& config) {
 
 Scene LoadScene(const std::string& name_or_path) { return LoadScene(ResolveScene(name_or_path)); }
 
+std::string SceneSource(const SceneConfig& c) {
+  return !c.path.empty() ? c.path : !c.mesh_path.empty() ? c.mesh_path : "generator:" + c.generator;
+}
+
 std::vector<std::string> GeneratorNames() { return ProceduralGeneratorNames(); }
 
 }  // namespace offsite

@@ -20,6 +20,10 @@ SceneConfig ResolveScene(const std::string& name_or_path);
 Scene LoadScene(const SceneConfig& config);
 Scene LoadScene(const std::string& name_or_path);
 
+// What a loaded scene came from, for reports: its scene.json, else its mesh file, else
+// "generator:<name>".
+std::string SceneSource(const SceneConfig& config);
+
 // Reads any assimp-supported mesh file as triangles (no transform applied beyond the
 // file's own node transforms). Throws naming the file on failure.
 TriangleMesh ReadMeshFile(const std::string& path);
