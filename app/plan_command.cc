@@ -15,6 +15,7 @@
 #include "core/proxy.h"
 #include "planner/plan_output.h"
 #include "planner/planner.h"
+#include "planner/planner_registry.h"
 #include "proxy/height_noise.h"
 #include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
@@ -44,8 +45,9 @@ int Run(int argc, char** argv) {
   auto* o_noise = app.add_option("--height-noise", height_noise,
                                  "E_r of Eq. 10: building heights perturbed with N(0, H E_r), "
                                  "seeded by --seed (default 0)");
-  app.add_option("--planner", planner, "offsite | min-only | oblique | nadir | candidates (default offsite)");
-  app.add_option("--views", views, "view budget N: exactly N views (offsite, min-only; default: none)");
+  app.add_option("--planner", planner, PlannerNames(" | ") + " (default offsite)");
+  app.add_option("--views", views, "view budget N: exactly N views (" + ViewBudgetPlannerNames() +
+                 "; default: none)");
   auto* o_seed = app.add_option("--seed", seed, "seed of sampling, TSP kicks and height noise (default: "
                                 "the scene's planner.seed, else 1)");
   app.add_option("--threads", threads, "worker threads (default: every core)");
@@ -72,7 +74,7 @@ int Run(int argc, char** argv) {
   if (threads >= 0) options.threads = threads;
   if (view_distance > 0) options.view_distance_m = view_distance;
   OFFSITE_REQUIRE(options.Check(), "plan: invalid planner options");
-  const PlannerMethod method = ParsePlannerMethod(planner);
+  const std::string method = FindPlanner(planner).name;
   NoFlyOptions nofly = config.nofly;
   if (nofly_radius >= 0) nofly.radius_m = nofly_radius;
   if (min_altitude >= 0) nofly.min_altitude_m = min_altitude;
@@ -127,7 +129,7 @@ int Run(int argc, char** argv) {
   WriteProxyJson(out_dir + "/proxy.json", proxy);
   files.push_back("proxy.json");
 
-  Json summary{{"planner", PlannerMethodName(method)},
+  Json summary{{"planner", method},
                {"scene", config.name},
                {"out", out_dir},
                {"seed", options.seed},

@@ -98,10 +98,11 @@ int main(int argc, char** argv) {
     std::vector<double> totals;
     PlanResult last;
     for (int k = 0; k < runs; ++k) {
-      last = RunPlanner(ny.proxy, ny.config.camera, nofly, PlannerMethod::kOffsite, ny.options);
+      last = RunPlanner(ny.proxy, ny.config.camera, nofly, "offsite", ny.options);
       totals.push_back(last.total_time_s);
       for (const auto& [n, t] : last.timings_s) stage_times[n].push_back(t);
     }
+    const MaxiMinResult& maximin = last.Own<MaxiMinResult>();
     std::printf("\n[1] full plan (samples to tour), median of %d runs: %.2f s (min %.2f, max %.2f); target < 10 s\n",
                 runs, Median(totals), *std::min_element(totals.begin(), totals.end()),
                 *std::max_element(totals.begin(), totals.end()));
@@ -123,17 +124,17 @@ int main(int argc, char** argv) {
     stage_table.AddRow({"total", Rounded(Median(totals), 3)});
     std::printf("    samples %zu, candidates %zu (dropped %zu), views %zu (step 1: %zu), q values %zu\n",
                 last.sampling.samples.size(), last.candidates.views.size(), last.candidates.dropped,
-                last.views.size(), last.maximin.step1.views, last.q_values);
-    const double gain = last.maximin.step2.H / last.maximin.step1.H - 1.0;
+                last.views.size(), maximin.step1.views, last.q_values);
+    const double gain = maximin.step2.H / maximin.step1.H - 1.0;
     std::printf("[2] step 2 raises H from %.2f to %.2f at %zu views: %+.1f%% (target >= 20%%; paper 34%%); "
                 "%d sweeps, %zu swaps, stop: %s, k = %d\n",
-                last.maximin.step1.H, last.maximin.step2.H, last.views.size(), 100 * gain,
-                last.maximin.step2_sweeps, last.maximin.step2_swaps, last.maximin.step2_stop.c_str(),
+                maximin.step1.H, maximin.step2.H, last.views.size(), 100 * gain,
+                maximin.step2_sweeps, maximin.step2_swaps, maximin.step2_stop.c_str(),
                 ny.options.maximin.support_set_size);
     std::printf("    %zu of %zu views see a weak sample (h(s, V) < t_h; its floor h(s, V) pins every view "
                 "seeing it), %zu of %zu positive-gain swaps refused by a floor (%zu by a weak sample's)\n",
-                last.maximin.step2_frozen_views, last.views.size(), last.maximin.step2_blocked_by_floor,
-                last.maximin.step2_positive, last.maximin.step2_blocked_by_weak_floor);
+                maximin.step2_frozen_views, last.views.size(), maximin.step2_blocked_by_floor,
+                maximin.step2_positive, maximin.step2_blocked_by_weak_floor);
     BenchTable& figures = bench.AddTable(
         fmt::format("{}: the plan (the last of the {} runs)", scene_name, runs),
         {"figure", "value"},
@@ -143,19 +144,19 @@ int main(int argc, char** argv) {
         {"candidates", last.candidates.views.size()},
         {"candidates dropped", last.candidates.dropped},
         {"views", last.views.size()},
-        {"views after step 1", last.maximin.step1.views},
+        {"views after step 1", maximin.step1.views},
         {"q values", last.q_values},
-        {"H after step 1", Rounded(last.maximin.step1.H, 2)},
-        {"H after step 2", Rounded(last.maximin.step2.H, 2)},
+        {"H after step 1", Rounded(maximin.step1.H, 2)},
+        {"H after step 2", Rounded(maximin.step2.H, 2)},
         {"step 2's gain in H (%)", Rounded(100 * gain, 1)},
-        {"step 2 sweeps", last.maximin.step2_sweeps},
-        {"step 2 swaps", last.maximin.step2_swaps},
-        {"step 2 stop", last.maximin.step2_stop},
+        {"step 2 sweeps", maximin.step2_sweeps},
+        {"step 2 swaps", maximin.step2_swaps},
+        {"step 2 stop", maximin.step2_stop},
         {"support set size k", ny.options.maximin.support_set_size},
-        {"views seeing a weak sample", last.maximin.step2_frozen_views},
-        {"positive-gain swaps", last.maximin.step2_positive},
-        {"swaps refused by a floor", last.maximin.step2_blocked_by_floor},
-        {"swaps refused by a weak sample's floor", last.maximin.step2_blocked_by_weak_floor},
+        {"views seeing a weak sample", maximin.step2_frozen_views},
+        {"positive-gain swaps", maximin.step2_positive},
+        {"swaps refused by a floor", maximin.step2_blocked_by_floor},
+        {"swaps refused by a weak sample's floor", maximin.step2_blocked_by_weak_floor},
         {"tour cost", Rounded(last.tour.tour_cost, 1)},
         {"Held-Karp lower bound", Rounded(last.tour.lower_bound, 1)},
         {"tour gap (%)", Rounded(100 * last.tour.gap, 2)},
@@ -180,11 +181,12 @@ int main(int argc, char** argv) {
         PlannerOptions o = ny.options;
         o.seed = seed;
         o.maximin.step2_search = search;
-        const PlanResult p = RunPlanner(ny.proxy, ny.config.camera, nofly, PlannerMethod::kOffsite, o);
-        const double g = p.maximin.step2.H / p.maximin.step1.H - 1.0;
+        const PlanResult plan = RunPlanner(ny.proxy, ny.config.camera, nofly, "offsite", o);
+        const MaxiMinResult& p = plan.Own<MaxiMinResult>();
+        const double g = p.step2.H / p.step1.H - 1.0;
         if (std::string(search) == "seed") {
-          std::printf(" %8.1f", p.maximin.step1.H);
-          table_row.push_back(Rounded(p.maximin.step1.H, 1));
+          std::printf(" %8.1f", p.step1.H);
+          table_row.push_back(Rounded(p.step1.H, 1));
         }
         std::printf(" %14.1f%%", 100 * g);
         row[std::string("gain_") + search] = g;
@@ -206,9 +208,9 @@ int main(int argc, char** argv) {
                        {"samples", last.sampling.samples.size()},
                        {"candidates", last.candidates.views.size()},
                        {"views", last.views.size()},
-                       {"step1_views", last.maximin.step1.views},
-                       {"H_step1", last.maximin.step1.H},
-                       {"H_step2", last.maximin.step2.H},
+                       {"step1_views", maximin.step1.views},
+                       {"H_step1", maximin.step1.H},
+                       {"H_step2", maximin.step2.H},
                        {"step2_gain", gain},
                        {"tour_cost", last.tour.tour_cost},
                        {"lower_bound", last.tour.lower_bound},
@@ -226,7 +228,7 @@ int main(int argc, char** argv) {
     for (uint64_t seed = 1; seed <= 4; ++seed) {
       Proxy noisy = ny.proxy;
       ApplyHeightNoise(&noisy, 0.15, seed);
-      const PlanResult r = RunPlanner(noisy, ny.config.camera, nofly, PlannerMethod::kOffsite, ny.options);
+      const PlanResult r = RunPlanner(noisy, ny.config.camera, nofly, "offsite", ny.options);
       const double change = static_cast<double>(r.views.size()) / last.views.size() - 1.0;
       mean_change += change / 4;
       std::printf("    seed %llu: %zu views (%+.1f%%), path %.0f m\n", static_cast<unsigned long long>(seed),
@@ -248,16 +250,15 @@ int main(int argc, char** argv) {
     BenchTable& planner_table = bench.AddTable(
         fmt::format("{}: every planner", scene_name),
         {"planner", "views", "path (m)", "H", "flight (s)", "time (s)"});
-    for (PlannerMethod m : {PlannerMethod::kOffsite, PlannerMethod::kMinOnly, PlannerMethod::kOblique,
-                            PlannerMethod::kNadir, PlannerMethod::kCandidates}) {
+    for (const char* m : {"offsite", "min-only", "oblique", "nadir", "candidates"}) {
       const PlanResult r = RunPlanner(ny.proxy, ny.config.camera, nofly, m, ny.options);
-      std::printf("    %-11s %7zu %10.1f %10.1f %9.0f %8.2f\n", PlannerMethodName(m), r.views.size(),
+      std::printf("    %-11s %7zu %10.1f %10.1f %9.0f %8.2f\n", m, r.views.size(),
                   r.tour.length_m, r.final_figures.H, r.flight_time.total_s, r.total_time_s);
-      planners.push_back({{"planner", PlannerMethodName(m)}, {"views", r.views.size()},
+      planners.push_back({{"planner", m}, {"views", r.views.size()},
                           {"path_length_m", r.tour.length_m}, {"H", r.final_figures.H},
                           {"flight_time_s", r.flight_time.total_s}, {"time_s", r.total_time_s},
                           {"gap", r.tour.gap}});
-      planner_table.AddRow({PlannerMethodName(m), r.views.size(), Rounded(r.tour.length_m, 1),
+      planner_table.AddRow({m, r.views.size(), Rounded(r.tour.length_m, 1),
                             Rounded(r.final_figures.H, 1), Rounded(r.flight_time.total_s, 0),
                             Rounded(r.total_time_s, 2)});
     }
@@ -275,7 +276,7 @@ int main(int argc, char** argv) {
       for (double f : {1.25, 1.0, 0.75}) {
         PlannerOptions o = ny.options;
         o.view_distance_m *= f;
-        const PlanResult r = RunPlanner(ny.proxy, ny.config.camera, nofly, PlannerMethod::kOffsite, o);
+        const PlanResult r = RunPlanner(ny.proxy, ny.config.camera, nofly, "offsite", o);
         const double pre = Stage(r, "sampling") + Stage(r, "candidates") + Stage(r, "visibility");
         std::printf("    d_GSD %.1f m: %zu samples, %zu candidates, %zu views: total %.2f s "
                     "(visibility %.2f, MaxiMin %.2f, tour %.2f)\n",
@@ -313,11 +314,12 @@ int main(int argc, char** argv) {
       Json out;
       try {
         const LoadedScene uk = Load(large_name);
-        const PlanResult r = RunPlanner(uk.proxy, uk.config.camera, uk.config.nofly, PlannerMethod::kOffsite, uk.options);
+        const PlanResult r = RunPlanner(uk.proxy, uk.config.camera, uk.config.nofly, "offsite", uk.options);
+        const MaxiMinResult& maximin = r.Own<MaxiMinResult>();
         out = {{"buildings", uk.proxy.buildings.size()}, {"proxy_s", uk.proxy_time_s},
                {"samples", r.sampling.samples.size()}, {"candidates", r.candidates.views.size()},
                {"views", r.views.size()}, {"path_length_m", r.tour.length_m}, {"gap", r.tour.gap},
-               {"total_s", r.total_time_s}, {"step2_gain", r.maximin.step2.H / r.maximin.step1.H - 1}};
+               {"total_s", r.total_time_s}, {"step2_gain", maximin.step2.H / maximin.step1.H - 1}};
       } catch (const Error& e) {
         out = {{"skipped", e.what()}};
       }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "planner/planner_registry.h"
 
 namespace offsite {
 
@@ -105,6 +106,30 @@ GridPlan PlanGrid(const Proxy& proxy, const CameraOptions& camera_options, const
   }
   plan.passes = static_cast<int>(passes.size());
   return plan;
+}
+
+// The baselines as registered planners: the grid's views, measured on the samples.
+namespace {
+
+ViewSelection PlanGridBaseline(const PlanInputs& in, PlanContext& shared, const char* name,
+                               const GridOptions& options) {
+  GridPlan grid = PlanGrid(in.proxy, in.camera, in.nofly, shared.zone(), options);
+  shared.Stage("grid");
+  OFFSITE_REQUIRE(!grid.views.empty(), "planner: the {} grid has no views", name);
+  ViewSelection s = shared.MeasureViews(grid.views);
+  s.own.sections["grid"] = grid.ToJson();
+  s.own.figures = std::move(grid);
+  return s;
+}
+
+}  // namespace
+
+ViewSelection PlanOblique(const PlanInputs& in, PlanContext& shared) {
+  return PlanGridBaseline(in, shared, "oblique", in.options.oblique);
+}
+
+ViewSelection PlanNadir(const PlanInputs& in, PlanContext& shared) {
+  return PlanGridBaseline(in, shared, "nadir", in.options.nadir);
 }
 
 }  // namespace offsite

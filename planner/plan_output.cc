@@ -16,7 +16,7 @@ std::vector<std::string> WritePlanOutputs(const std::string& dir, const PlanResu
                                           const Json& context) {
   MakeDirectories(dir);
   std::vector<std::string> files;
-  const std::string method = PlannerMethodName(r.method);
+  const std::string& method = r.planner;
 
   // views.json and path.json carry nothing that changes between runs of the same seed.
   WriteViewsJson(dir + "/views.json", r.views,

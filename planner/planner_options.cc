@@ -6,26 +6,6 @@
 
 namespace offsite {
 
-PlannerMethod ParsePlannerMethod(const std::string& name) {
-  if (name == "offsite") return PlannerMethod::kOffsite;
-  if (name == "min-only") return PlannerMethod::kMinOnly;
-  if (name == "oblique") return PlannerMethod::kOblique;
-  if (name == "nadir") return PlannerMethod::kNadir;
-  if (name == "candidates") return PlannerMethod::kCandidates;
-  throw Error(fmt::format("unknown planner \"{}\" (offsite, min-only, oblique, nadir, candidates)", name));
-}
-
-const char* PlannerMethodName(PlannerMethod m) {
-  switch (m) {
-    case PlannerMethod::kOffsite: return "offsite";
-    case PlannerMethod::kMinOnly: return "min-only";
-    case PlannerMethod::kOblique: return "oblique";
-    case PlannerMethod::kNadir: return "nadir";
-    case PlannerMethod::kCandidates: return "candidates";
-  }
-  return "?";
-}
-
 GridOptions NadirGridDefaults() {
   GridOptions g;
   g.forward_overlap = 0.8;

@@ -23,10 +23,6 @@
 
 namespace offsite {
 
-enum class PlannerMethod { kOffsite, kMinOnly, kOblique, kNadir, kCandidates };
-PlannerMethod ParsePlannerMethod(const std::string& name);  // throws on unknown names
-const char* PlannerMethodName(PlannerMethod m);
-
 // The nadir baseline's defaults: 80% forward and side overlap, nadir only.
 GridOptions NadirGridDefaults();
 

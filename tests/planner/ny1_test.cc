@@ -35,7 +35,7 @@ TEST(NY1, EveryViewAndLegOutsideTheNoFlyZone) {
   std::string why;
   if (!LoadNY1(&ny, &why)) GTEST_SKIP() << "NY-1 is not available: " << why;
   const auto& [config, built, options] = ny;
-  const PlanResult r = RunPlanner(built.proxy, config.camera, config.nofly, PlannerMethod::kOffsite, options);
+  const PlanResult r = RunPlanner(built.proxy, config.camera, config.nofly, "offsite", options);
   ASSERT_GT(r.views.size(), 50u);
   SafetyOptions fine;
   fine.sample_step_m = 0.1;
@@ -57,13 +57,13 @@ TEST(NY1, UnderA120MetreCeilingEveryViewAndLegStaysBelowIt) {
   std::string why;
   if (!LoadNY1(&ny, &why)) GTEST_SKIP() << "NY-1 is not available: " << why;
   const auto& [config, built, options] = ny;
-  const PlanResult free = RunPlanner(built.proxy, config.camera, config.nofly, PlannerMethod::kOffsite, options);
+  const PlanResult free = RunPlanner(built.proxy, config.camera, config.nofly, "offsite", options);
   double free_top = -1e300;
   for (const auto& v : free.views) free_top = std::max(free_top, v.position.z() - built.proxy.ground_z_m);
   ASSERT_GT(free_top, 120.0) << "NY-1's plan no longer exceeds 120 m: this test checks nothing";
   NoFlyOptions nofly = config.nofly;
   nofly.max_altitude_m = 120;
-  const PlanResult r = RunPlanner(built.proxy, config.camera, nofly, PlannerMethod::kOffsite, options);
+  const PlanResult r = RunPlanner(built.proxy, config.camera, nofly, "offsite", options);
   ASSERT_GT(r.views.size(), 50u);
   for (const auto& v : r.views) EXPECT_LE(v.position.z() - built.proxy.ground_z_m, 120.0) << v.id;
   for (const auto& leg : r.tour.path.legs)

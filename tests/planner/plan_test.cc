@@ -10,6 +10,7 @@
 #include "core/atomic_file.h"
 #include "core/flight_safety.h"
 #include "planner/plan_output.h"
+#include "planner/planner_registry.h"
 #include "test_scenes.h"
 #include "tests/test_dirs.h"
 
@@ -34,11 +35,11 @@ std::string TempDir(const std::string& name) { return testing_dirs::TestPath("pl
 TEST(Plan, EveryPlannerGivesASafeTour) {
   const Proxy proxy = testing::SmallTown();
   const NoFlyOptions nf = TownNoFly();
-  std::map<PlannerMethod, StepFigures> figures;
-  for (PlannerMethod m : {PlannerMethod::kOffsite, PlannerMethod::kMinOnly, PlannerMethod::kOblique,
-                          PlannerMethod::kNadir, PlannerMethod::kCandidates}) {
+  std::map<std::string, StepFigures> figures;
+  for (const PlannerEntry& e : Planners()) {
+    const std::string m = e.name;
     const PlanResult r = RunPlanner(proxy, CameraOptions(), nf, m, TownOptions());
-    SCOPED_TRACE(PlannerMethodName(m));
+    SCOPED_TRACE(m);
     ASSERT_FALSE(r.views.empty());
     EXPECT_EQ(r.tour.path.order.size(), r.views.size());
     EXPECT_TRUE(r.safety.ok());
@@ -48,25 +49,28 @@ TEST(Plan, EveryPlannerGivesASafeTour) {
     EXPECT_TRUE(r.tour.bound_computed);
     EXPECT_LE(r.tour.lower_bound, r.tour.tour_cost + 1e-6);
     EXPECT_GT(r.flight_time.total_s, 0);
-    if (m == PlannerMethod::kOffsite || m == PlannerMethod::kMinOnly) {
+    if (m == "offsite" || m == "min-only") {
       EXPECT_LT(r.views.size(), r.candidates.views.size());
-      EXPECT_EQ(r.maximin.step2.below_floor, 0u);
+      EXPECT_EQ(r.Own<MaxiMinResult>().step2.below_floor, 0u);
+      EXPECT_THROW(r.Own<GridPlan>(), Error);
     }
-    if (m == PlannerMethod::kOblique) {
-      EXPECT_EQ(r.grid.passes, 5);
+    if (m == "oblique") {
+      EXPECT_EQ(r.Own<GridPlan>().passes, 5);
     }
-    if (m == PlannerMethod::kNadir) {
-      EXPECT_EQ(r.grid.passes, 1);
+    if (m == "nadir") {
+      EXPECT_EQ(r.Own<GridPlan>().passes, 1);
     }
-    if (m == PlannerMethod::kCandidates) {
+    if (m == "candidates") {
       EXPECT_EQ(r.views.size(), r.candidates.views.size());
     }
     figures[m] = r.final_figures;
   }
+  for (const char* m : {"offsite", "min-only", "oblique", "nadir", "candidates"})
+    EXPECT_EQ(figures.count(m), 1u) << m;
   // Step 2 keeps the view count of step 1 and raises H; all candidates bound both.
-  EXPECT_EQ(figures[PlannerMethod::kOffsite].views, figures[PlannerMethod::kMinOnly].views);
-  EXPECT_GE(figures[PlannerMethod::kOffsite].H, figures[PlannerMethod::kMinOnly].H);
-  EXPECT_GE(figures[PlannerMethod::kCandidates].H, figures[PlannerMethod::kOffsite].H);
+  EXPECT_EQ(figures["offsite"].views, figures["min-only"].views);
+  EXPECT_GE(figures["offsite"].H, figures["min-only"].H);
+  EXPECT_GE(figures["candidates"].H, figures["offsite"].H);
 }
 
 TEST(Plan, SameSeedSameBytes) {
@@ -74,11 +78,11 @@ TEST(Plan, SameSeedSameBytes) {
   PlannerOptions o = TownOptions();
   o.threads = 1;
   const std::string a = TempDir("a"), b = TempDir("b"), c = TempDir("c");
-  WritePlanOutputs(a, RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Json::object());
+  WritePlanOutputs(a, RunPlanner(proxy, CameraOptions(), TownNoFly(), "offsite", o), Json::object());
   o.threads = 2;
-  WritePlanOutputs(b, RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Json::object());
+  WritePlanOutputs(b, RunPlanner(proxy, CameraOptions(), TownNoFly(), "offsite", o), Json::object());
   o.seed = 4;
-  WritePlanOutputs(c, RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Json::object());
+  WritePlanOutputs(c, RunPlanner(proxy, CameraOptions(), TownNoFly(), "offsite", o), Json::object());
   for (const char* f : {"views.json", "path.json", "samples.ply", "views.ply"})
     EXPECT_EQ(ReadFileToString(a + "/" + f), ReadFileToString(b + "/" + f)) << f;
   EXPECT_NE(ReadFileToString(a + "/views.json"), ReadFileToString(c + "/views.json"));
@@ -92,19 +96,31 @@ TEST(Plan, SameSeedSameBytes) {
   for (const auto& d : {a, b, c}) std::filesystem::remove_all(d);
 }
 
+TEST(Plan, AnUnknownPlannerListsTheRegisteredOnes) {
+  try {
+    FindPlanner("lkh");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("\"lkh\""), std::string::npos) << what;
+    for (const PlannerEntry& p : Planners()) EXPECT_NE(what.find(p.name), std::string::npos) << what;
+  }
+}
+
 TEST(Plan, RejectsImpossibleInput) {
   const Proxy proxy = testing::SmallTown();
   PlannerOptions o = TownOptions();
   o.view_budget = 100000;
-  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, o), Error);
+  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), "offsite", o), Error);
   o.view_budget = 10;
-  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), PlannerMethod::kOblique, o), Error);
+  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), "oblique", o), Error);
   EXPECT_THROW(PlannerOptions::FromJson(Json{{"view_distance_m", 30}, {"bogus", 1}}, "test"), Error);
   EXPECT_THROW(PlannerOptions::FromJson(Json{{"maximin", {{"support_set_size", 0}}}}, "test"), Error);
-  EXPECT_THROW(ParsePlannerMethod("lkh"), Error);
+  EXPECT_THROW(FindPlanner("lkh"), Error);
+  EXPECT_THROW(RunPlanner(proxy, CameraOptions(), TownNoFly(), "lkh", TownOptions()), Error);
   Proxy no_roi = proxy;
   no_roi.roi = Roi();
-  EXPECT_THROW(RunPlanner(no_roi, CameraOptions(), TownNoFly(), PlannerMethod::kOffsite, TownOptions()), Error);
+  EXPECT_THROW(RunPlanner(no_roi, CameraOptions(), TownNoFly(), "offsite", TownOptions()), Error);
 }
 
 }  // namespace

@@ -1,0 +1,58 @@
+#include "planner/planner_registry.h"
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace offsite {
+
+// The planners themselves (planner/<name>_planner.cc).
+ViewSelection PlanOffsite(const PlanInputs& in, PlanContext& shared);
+ViewSelection PlanMinOnly(const PlanInputs& in, PlanContext& shared);
+ViewSelection PlanOblique(const PlanInputs& in, PlanContext& shared);
+ViewSelection PlanNadir(const PlanInputs& in, PlanContext& shared);
+ViewSelection PlanCandidates(const PlanInputs& in, PlanContext& shared);
+
+namespace {
+
+std::string JoinNames(bool view_budget_only, const std::string& separator,
+                      const std::string& last_separator) {
+  std::vector<std::string> names;
+  for (const PlannerEntry& e : Planners())
+    if (!view_budget_only || e.takes_view_budget) names.push_back(e.name);
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == names.size() ? last_separator : separator) + names[i];
+  return s;
+}
+
+}  // namespace
+
+const std::vector<PlannerEntry>& Planners() {
+  // An explicit table (static registration would be dropped from a static library).
+  static const std::vector<PlannerEntry> kPlanners = {
+      {"offsite", PlanOffsite, true, "the paper's method: MaxiMin steps 1 and 2 over the candidates"},
+      {"min-only", PlanMinOnly, true, "MaxiMin without step 2 (the ablation of Table 5)"},
+      {"oblique", PlanOblique, false, "nadir grid and four oblique grids at one altitude"},
+      {"nadir", PlanNadir, false, "one nadir grid at one altitude"},
+      {"candidates", PlanCandidates, false, "every candidate view, no selection"},
+  };
+  return kPlanners;
+}
+
+const PlannerEntry& FindPlanner(const std::string& name) {
+  for (const PlannerEntry& e : Planners())
+    if (name == e.name) return e;
+  throw Error(fmt::format("unknown planner \"{}\" ({})", name, PlannerNames()));
+}
+
+std::string PlannerNames(const std::string& separator) {
+  return JoinNames(false, separator, separator);
+}
+
+std::string ViewBudgetPlannerNames(const std::string& separator,
+                                   const std::string& last_separator) {
+  return JoinNames(true, separator, last_separator);
+}
+
+}  // namespace offsite
