@@ -45,6 +45,17 @@ void StrictJson::Finish() const {
   if (!unknown.empty()) throw Error(fmt::format("{}: unknown key(s) {}", context_, unknown));
 }
 
+void JsonField<std::optional<double>>::Read(StrictJson& r, const char* key,
+                                            std::optional<double>* field) {
+  const Json& v = r.Raw(key);
+  if (v.is_null()) {
+    field->reset();
+  } else {
+    OFFSITE_REQUIRE(v.is_number(), "{}: key \"{}\" must be a number or null", r.context(), key);
+    *field = v.get<double>();
+  }
+}
+
 Json Provenance(int format_version) {
   return Json{{"format_version", format_version}, {"offsite_revision", GitRevision()}};
 }

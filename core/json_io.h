@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -95,6 +96,26 @@ class StrictJson {
 // and read and write themselves with ReadFields / WriteFields. A member that is itself an
 // options struct (a static FromJson(json, context, defaults) and a ToJson()) goes through
 // those, so its own checks and messages apply, with the context "context: key".
+//
+// A member of another type (an optional, an Eigen vector) names how it is read and written
+// with a JsonField specialisation, beside the type:
+//
+//   template <> struct JsonField<T> {
+//     static void Read(StrictJson& r, const char* key, T* field);  // when r.Has(key)
+//     static Json Write(const T& field);
+//   };
+template <class T>
+struct JsonField {};
+
+// std::optional<double>: a number, or null for unset.
+template <>
+struct JsonField<std::optional<double>> {
+  static void Read(StrictJson& r, const char* key, std::optional<double>* field);
+  static Json Write(const std::optional<double>& field) {
+    return field ? Json(*field) : Json(nullptr);
+  }
+};
+
 namespace json_fields_detail {
 template <class T, class = void>
 struct IsOptions : std::false_type {};
@@ -102,6 +123,11 @@ template <class T>
 struct IsOptions<T, std::void_t<decltype(T::FromJson(std::declval<const Json&>(), std::string(),
                                                      std::declval<const T&>())),
                                 decltype(std::declval<const T&>().ToJson())>> : std::true_type {};
+template <class T, class = void>
+struct HasJsonField : std::false_type {};
+template <class T>
+struct HasJsonField<T, std::void_t<decltype(JsonField<T>::Write(std::declval<const T&>()))>>
+    : std::true_type {};
 }  // namespace json_fields_detail
 
 // `defaults` with every key of `j` that T::Fields names read over it; any other key is an
@@ -112,7 +138,9 @@ T ReadFields(const Json& j, const std::string& context, const T& defaults) {
   StrictJson r(j, context);
   T::Fields(o, [&](const char* key, auto& field) {
     using F = std::decay_t<decltype(field)>;
-    if constexpr (json_fields_detail::IsOptions<F>::value) {
+    if constexpr (json_fields_detail::HasJsonField<F>::value) {
+      if (r.Has(key)) JsonField<F>::Read(r, key, &field);
+    } else if constexpr (json_fields_detail::IsOptions<F>::value) {
       if (r.Has(key)) field = F::FromJson(r.Raw(key), context + ": " + key, field);
     } else {
       r.Get(key, &field);
@@ -138,7 +166,9 @@ Json WriteFields(const T& o) {
   Json j = Json::object();
   T::Fields(o, [&](const char* key, const auto& field) {
     using F = std::decay_t<decltype(field)>;
-    if constexpr (json_fields_detail::IsOptions<F>::value) {
+    if constexpr (json_fields_detail::HasJsonField<F>::value) {
+      j[key] = JsonField<F>::Write(field);
+    } else if constexpr (json_fields_detail::IsOptions<F>::value) {
       j[key] = field.ToJson();
     } else {
       j[key] = field;

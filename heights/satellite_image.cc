@@ -46,46 +46,12 @@ bool SatelliteImageOptions::Check() const {
 
 SatelliteImageOptions SatelliteImageOptions::FromJson(const Json& j, const std::string& context,
                                                       const SatelliteImageOptions& defaults) {
-  SatelliteImageOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("sun_azimuth_deg", &o.sun_azimuth_deg);
-  r.Get("sun_elevation_deg", &o.sun_elevation_deg);
-  r.Get("gsd_m", &o.gsd_m);
-  r.Get("margin_m", &o.margin_m);
-  r.Get("supersampling", &o.supersampling);
-  r.Get("sun_irradiance", &o.sun_irradiance);
-  r.Get("sky_irradiance", &o.sky_irradiance);
-  std::vector<double> rgb;
-  if (r.Get("sun_rgb", &rgb)) {
-    OFFSITE_REQUIRE(rgb.size() == 3, "{}: sun_rgb needs 3 numbers", context);
-    o.sun_rgb = Eigen::Vector3d(rgb[0], rgb[1], rgb[2]);
-  }
-  if (r.Get("sky_rgb", &rgb)) {
-    OFFSITE_REQUIRE(rgb.size() == 3, "{}: sky_rgb needs 3 numbers", context);
-    o.sky_rgb = Eigen::Vector3d(rgb[0], rgb[1], rgb[2]);
-  }
-  r.Get("noise_sigma", &o.noise_sigma);
-  r.Get("seed", &o.seed);
-  r.Get("threads", &o.threads);
-  r.Finish();
+  const SatelliteImageOptions o = ReadFields(j, context, defaults);
   OFFSITE_REQUIRE(o.Check(), "{}: invalid satellite image options", context);
   return o;
 }
 
-Json SatelliteImageOptions::ToJson() const {
-  return Json{{"sun_azimuth_deg", sun_azimuth_deg},
-              {"sun_elevation_deg", sun_elevation_deg},
-              {"gsd_m", gsd_m},
-              {"margin_m", margin_m},
-              {"supersampling", supersampling},
-              {"sun_irradiance", sun_irradiance},
-              {"sky_irradiance", sky_irradiance},
-              {"sun_rgb", {sun_rgb.x(), sun_rgb.y(), sun_rgb.z()}},
-              {"sky_rgb", {sky_rgb.x(), sky_rgb.y(), sky_rgb.z()}},
-              {"noise_sigma", noise_sigma},
-              {"seed", seed},
-              {"threads", threads}};
-}
+Json SatelliteImageOptions::ToJson() const { return WriteFields(*this); }
 
 Json SatelliteImage::SummaryJson() const {
   return Json{{"width_px", image.width},

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/image.h"
+#include "core/json_eigen.h"
 #include "core/json_io.h"
 #include "core/mesh.h"
 #include "core/polygon.h"
@@ -32,6 +33,22 @@ struct SatelliteImageOptions {
   uint64_t seed = 1;               // noise seed
   int threads = 0;                 // worker threads; 0 = hardware concurrency
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("sun_azimuth_deg", s.sun_azimuth_deg);
+    v("sun_elevation_deg", s.sun_elevation_deg);
+    v("gsd_m", s.gsd_m);
+    v("margin_m", s.margin_m);
+    v("supersampling", s.supersampling);
+    v("sun_irradiance", s.sun_irradiance);
+    v("sky_irradiance", s.sky_irradiance);
+    v("sun_rgb", s.sun_rgb);  // [r, g, b]
+    v("sky_rgb", s.sky_rgb);
+    v("noise_sigma", s.noise_sigma);
+    v("seed", s.seed);
+    v("threads", s.threads);
+  }
   bool Check() const;
   static SatelliteImageOptions FromJson(const Json& j, const std::string& context,
                                         const SatelliteImageOptions& defaults);

@@ -30,32 +30,7 @@ bool GeoJsonOptions::Check() const {
 GeoJsonOptions GeoJsonOptions::FromJson(const Json& j, const std::string& context,
                                         const GeoJsonOptions& defaults) {
   OFFSITE_REQUIRE(j.is_object(), "{}: GeoJSON options must be a JSON object", context);
-  GeoJsonOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("crs", &o.crs);
-  if (r.Has("origin")) {
-    const Json& v = r.Raw("origin");
-    if (v.is_null()) {
-      o.origin.reset();
-    } else {
-      OFFSITE_REQUIRE(v.is_array() && v.size() == 2 && v[0].is_number() && v[1].is_number(),
-                      "{}: \"origin\" must be [x, y] or null", context);
-      o.origin = Vec2(v[0].get<double>(), v[1].get<double>());
-    }
-  }
-  r.Get("height_property", &o.height_property);
-  r.Get("levels_property", &o.levels_property);
-  r.Get("storey_height_m", &o.storey_height_m);
-  r.Get("default_height_m", &o.default_height_m);
-  r.Get("confidence_property", &o.confidence_property);
-  r.Get("min_area_m2", &o.min_area_m2);
-  r.Get("detail", &o.detail);
-  r.Get("height_noise", &o.height_noise);
-  r.Get("seed", &o.seed);
-  r.Get("roi_margin_m", &o.roi_margin_m);
-  r.Get("ground_z_m", &o.ground_z_m);
-  r.Get("cell_m", &o.cell_m);
-  r.Finish();
+  const GeoJsonOptions o = ReadFields(j, context, defaults);
   OFFSITE_REQUIRE(o.Check(),
                   "{}: invalid GeoJSON options {} (detail must be footprints|bbox|hull; storey "
                   "height and cell size > 0; areas, margins and noise >= 0)",
@@ -63,23 +38,7 @@ GeoJsonOptions GeoJsonOptions::FromJson(const Json& j, const std::string& contex
   return o;
 }
 
-Json GeoJsonOptions::ToJson() const {
-  Json j{{"crs", crs},
-         {"height_property", height_property},
-         {"levels_property", levels_property},
-         {"storey_height_m", storey_height_m},
-         {"default_height_m", default_height_m},
-         {"confidence_property", confidence_property},
-         {"min_area_m2", min_area_m2},
-         {"detail", detail},
-         {"height_noise", height_noise},
-         {"seed", seed},
-         {"roi_margin_m", roi_margin_m},
-         {"ground_z_m", ground_z_m},
-         {"cell_m", cell_m}};
-  j["origin"] = origin ? Json::array({origin->x(), origin->y()}) : Json(nullptr);
-  return j;
-}
+Json GeoJsonOptions::ToJson() const { return WriteFields(*this); }
 
 // ------------------------------------------------------------------ frame
 

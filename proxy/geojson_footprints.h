@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/json_eigen.h"
 #include "core/json_io.h"
 #include "core/polygon.h"
 #include "proxy/proxy_builder.h"
@@ -35,6 +36,24 @@ struct GeoJsonOptions {
   double ground_z_m = 0.0;                    // metres, local frame
   double cell_m = 0.5;                        // metres per cell of the picture's height map
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("crs", s.crs);
+    v("origin", s.origin);  // [x, y], or null for the centre of the data
+    v("height_property", s.height_property);
+    v("levels_property", s.levels_property);
+    v("storey_height_m", s.storey_height_m);
+    v("default_height_m", s.default_height_m);
+    v("confidence_property", s.confidence_property);
+    v("min_area_m2", s.min_area_m2);
+    v("detail", s.detail);
+    v("height_noise", s.height_noise);
+    v("seed", s.seed);
+    v("roi_margin_m", s.roi_margin_m);
+    v("ground_z_m", s.ground_z_m);
+    v("cell_m", s.cell_m);
+  }
   bool Check() const;
   static GeoJsonOptions FromJson(const Json& j, const std::string& context,
                                  const GeoJsonOptions& defaults);

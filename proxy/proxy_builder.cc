@@ -34,37 +34,7 @@ bool ProxyOptions::Check() const {
 ProxyOptions ProxyOptions::FromJson(const Json& j, const std::string& context,
                                     const ProxyOptions& defaults) {
   OFFSITE_REQUIRE(j.is_object(), "{}: proxy options must be a JSON object", context);
-  ProxyOptions o = defaults;
-  StrictJson r(j, context);
-  r.Get("detail", &o.detail);
-  r.Get("cell_m", &o.cell_m);
-  r.Get("min_height_m", &o.min_height_m);
-  r.Get("min_area_m2", &o.min_area_m2);
-  r.Get("height_percentile", &o.height_percentile);
-  r.Get("simplify_tolerance_m", &o.simplify_tolerance_m);
-  r.Get("open_cells", &o.open_cells);
-  r.Get("min_hole_area_m2", &o.min_hole_area_m2);
-  r.Get("split_layers", &o.split_layers);
-  r.Get("max_layers", &o.max_layers);
-  r.Get("layer_min_step_m", &o.layer_min_step_m);
-  r.Get("layer_min_area_m2", &o.layer_min_area_m2);
-  r.Get("split_by_building_id", &o.split_by_building_id);
-  if (r.Has("ground_z_m")) {
-    const Json& g = r.Raw("ground_z_m");
-    if (g.is_null()) {
-      o.ground_z_m.reset();
-    } else {
-      OFFSITE_REQUIRE(g.is_number(), "{}: key \"ground_z_m\" must be a number or null", context);
-      o.ground_z_m = g.get<double>();
-    }
-  }
-  r.Get("ground", &o.ground);
-  r.Get("raster_margin_m", &o.raster_margin_m);
-  r.Get("skip_vegetation", &o.skip_vegetation);
-  r.Get("height_noise", &o.height_noise);
-  r.Get("seed", &o.seed);
-  r.Get("threads", &o.threads);
-  r.Finish();
+  const ProxyOptions o = ReadFields(j, context, defaults);
   OFFSITE_REQUIRE(o.Check(),
                   "{}: invalid proxy options {} (detail must be bbox|hull|detailed, ground "
                   "auto|terrain|plane; sizes, areas "
@@ -74,29 +44,7 @@ ProxyOptions ProxyOptions::FromJson(const Json& j, const std::string& context,
   return o;
 }
 
-Json ProxyOptions::ToJson() const {
-  Json j{{"detail", detail},
-         {"cell_m", cell_m},
-         {"min_height_m", min_height_m},
-         {"min_area_m2", min_area_m2},
-         {"height_percentile", height_percentile},
-         {"simplify_tolerance_m", simplify_tolerance_m},
-         {"open_cells", open_cells},
-         {"min_hole_area_m2", min_hole_area_m2},
-         {"split_layers", split_layers},
-         {"max_layers", max_layers},
-         {"layer_min_step_m", layer_min_step_m},
-         {"layer_min_area_m2", layer_min_area_m2},
-         {"split_by_building_id", split_by_building_id},
-         {"ground", ground},
-         {"raster_margin_m", raster_margin_m},
-         {"skip_vegetation", skip_vegetation},
-         {"height_noise", height_noise},
-         {"seed", seed},
-         {"threads", threads}};
-  j["ground_z_m"] = ground_z_m ? Json(*ground_z_m) : Json(nullptr);
-  return j;
-}
+Json ProxyOptions::ToJson() const { return WriteFields(*this); }
 
 Json ProxyBuildResult::SummaryJson() const {
   Json j;

@@ -42,6 +42,30 @@ struct ProxyOptions {
   uint64_t seed = 1;                 // seed of the height noise
   int threads = 0;                   // worker threads; 0 = hardware concurrency
 
+  // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("detail", s.detail);
+    v("cell_m", s.cell_m);
+    v("min_height_m", s.min_height_m);
+    v("min_area_m2", s.min_area_m2);
+    v("height_percentile", s.height_percentile);
+    v("simplify_tolerance_m", s.simplify_tolerance_m);
+    v("open_cells", s.open_cells);
+    v("min_hole_area_m2", s.min_hole_area_m2);
+    v("split_layers", s.split_layers);
+    v("max_layers", s.max_layers);
+    v("layer_min_step_m", s.layer_min_step_m);
+    v("layer_min_area_m2", s.layer_min_area_m2);
+    v("split_by_building_id", s.split_by_building_id);
+    v("ground_z_m", s.ground_z_m);  // a number, or null for the scene's
+    v("ground", s.ground);
+    v("raster_margin_m", s.raster_margin_m);
+    v("skip_vegetation", s.skip_vegetation);
+    v("height_noise", s.height_noise);
+    v("seed", s.seed);
+    v("threads", s.threads);
+  }
   bool Check() const;
   double SimplifyTolerance() const { return simplify_tolerance_m < 0 ? cell_m : simplify_tolerance_m; }
   // Reads `j` (an object; unknown keys are errors naming `context`) over `defaults`.

@@ -7,6 +7,7 @@
 #include "core/camera.h"
 #include "core/colmap_io.h"
 #include "core/image.h"
+#include "core/json_eigen.h"
 #include "core/json_io.h"
 #include "core/plan_io.h"
 #include "core/ply_io.h"
@@ -167,6 +168,39 @@ TEST(ColmapIo, PosesRoundTripAsCamFromWorld) {
   const Eigen::Vector3d p(3, 4, 5);
   EXPECT_NEAR((b.images[0].CamFromWorld() * p - world_from_cam.inverse() * p).norm(), 0, 1e-9);
   EXPECT_DOUBLE_EQ(b.camera.fx, 5000);
+}
+
+// A Fields() member of a JsonField type: an optional number and Eigen vectors.
+struct CodecOptions {
+  std::optional<double> z_m;
+  Eigen::Vector3d rgb = Eigen::Vector3d(1, 2, 3);
+  std::optional<Eigen::Vector2d> origin;
+  template <class S, class V>
+  static void Fields(S& s, V&& v) {
+    v("z_m", s.z_m);
+    v("rgb", s.rgb);
+    v("origin", s.origin);
+  }
+};
+
+TEST(Json, FieldsOfOptionalsAndVectors) {
+  const Json defaults = WriteFields(CodecOptions());
+  EXPECT_EQ(defaults, Json::parse(R"({"z_m": null, "rgb": [1, 2, 3], "origin": null})"));
+  const CodecOptions o = ReadFields(
+      Json::parse(R"({"z_m": 2.5, "rgb": [0, 0.5, 1], "origin": [3, 4]})"), "x", CodecOptions());
+  EXPECT_EQ(o.z_m, 2.5);
+  EXPECT_EQ(o.rgb, Eigen::Vector3d(0, 0.5, 1));
+  ASSERT_TRUE(o.origin.has_value());
+  EXPECT_EQ(*o.origin, Eigen::Vector2d(3, 4));
+  EXPECT_EQ(ReadFields(WriteFields(o), "x", CodecOptions()).origin, o.origin);
+  const CodecOptions unset = ReadFields(Json::parse(R"({"z_m": null, "origin": null})"), "x", o);
+  EXPECT_FALSE(unset.z_m.has_value());
+  EXPECT_FALSE(unset.origin.has_value());
+  EXPECT_EQ(unset.rgb, o.rgb);
+  for (const char* bad : {R"({"z_m": "a"})", R"({"z_m": true})", R"({"rgb": [1, 2]})",
+                          R"({"rgb": 1})", R"({"origin": [1]})", R"({"origin": ["a", 1]})",
+                          R"({"zm": 1})"})
+    EXPECT_THROW(ReadFields(Json::parse(bad), "x", CodecOptions()), Error) << bad;
 }
 
 TEST(Image, FloatMapsRoundTrip) {
