@@ -114,4 +114,29 @@ ColmapModel ReadColmapTextModel(const std::string& dir) {
   return m;
 }
 
+std::vector<ColmapPoint3D> ReadColmapPoints3D(const std::string& path) {
+  std::vector<ColmapPoint3D> points;
+  std::istringstream in(ReadFileToString(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    ColmapPoint3D p;
+    if (!(ls >> p.id >> p.position.x() >> p.position.y() >> p.position.z() >> p.rgb.x() >>
+          p.rgb.y() >> p.rgb.z() >> p.error_px) ||
+        !p.position.allFinite())
+      ThrowFileError(path, "bad point line '" + line.substr(0, 80) + "'");
+    int image_id = 0, point2d = 0;
+    bool paired = true;
+    while (paired && ls >> image_id) {
+      paired = static_cast<bool>(ls >> point2d);
+      if (paired) p.track.push_back({image_id, point2d});
+    }
+    if (!paired || !ls.eof())
+      ThrowFileError(path, "bad track in point line '" + line.substr(0, 80) + "'");
+    points.push_back(std::move(p));
+  }
+  return points;
+}
+
 }  // namespace offsite

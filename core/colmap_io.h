@@ -3,7 +3,9 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/camera.h"
@@ -31,5 +33,18 @@ struct ColmapModel {
 void WriteColmapTextModel(const std::string& dir, const ColmapModel& model);
 // Reads the same; PINHOLE, SIMPLE_PINHOLE cameras only (one camera). Throws naming the file.
 ColmapModel ReadColmapTextModel(const std::string& dir);
+
+// One row of points3D.txt: POINT3D_ID X Y Z R G B ERROR TRACK[] as (IMAGE_ID, POINT2D_IDX).
+struct ColmapPoint3D {
+  int64_t id = 0;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Vector3i rgb = Eigen::Vector3i::Zero();  // 0..255
+  double error_px = 0;                             // mean reprojection error
+  std::vector<std::pair<int, int>> track;          // (image id, index of the 2D point)
+};
+
+// Reads points3D.txt (comment lines start with '#'). Throws naming the file on a row that
+// lacks a field, has a non-finite position or an unpaired track entry.
+std::vector<ColmapPoint3D> ReadColmapPoints3D(const std::string& path);
 
 }  // namespace offsite

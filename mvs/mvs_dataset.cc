@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sstream>
 
 #include <spdlog/spdlog.h>
 
@@ -129,21 +128,11 @@ std::optional<Eigen::AlignedBox3d> ReadRenderBounds(const std::string& path) {
   return std::nullopt;
 }
 
-// points3D.txt rows "ID X Y Z R G B ERROR TRACK..."; only the positions are used.
+// The positions of points3D.txt (none when there is no file).
 std::vector<Eigen::Vector3d> ReadSparsePoints(const std::string& path) {
   std::vector<Eigen::Vector3d> points;
   if (!FileExists(path)) return points;
-  std::istringstream in(ReadFileToString(path));
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ls(line);
-    long id;
-    Eigen::Vector3d p;
-    if (!(ls >> id >> p.x() >> p.y() >> p.z()) || !p.allFinite())
-      ThrowFileError(path, "bad point line '" + line.substr(0, 80) + "'");
-    points.push_back(p);
-  }
+  for (const ColmapPoint3D& p : ReadColmapPoints3D(path)) points.push_back(p.position);
   return points;
 }
 

@@ -170,6 +170,36 @@ TEST(ColmapIo, PosesRoundTripAsCamFromWorld) {
   EXPECT_DOUBLE_EQ(b.camera.fx, 5000);
 }
 
+TEST(ColmapIo, Points3DRowsTracksAndBadRows) {
+  const std::string dir = TempDir("colmap_points");
+  // The empty model's points3D.txt has comments only.
+  WriteColmapTextModel(dir, ColmapModel{PinholeCamera::FromOptions(CameraOptions()), {}});
+  EXPECT_TRUE(ReadColmapPoints3D(dir + "/points3D.txt").empty());
+  const std::string path = dir + "/points.txt";
+  auto write = [&](const std::string& text) { std::ofstream(path) << text; };
+  write(
+      "# 3D point list\n"
+      "7 1.5 -2 3.25 10 20 30 0.5 1 4 3 9\n"
+      "\n"
+      "8 0 0 1e3 255 0 0 0\n");
+  const std::vector<ColmapPoint3D> points = ReadColmapPoints3D(path);
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(points[0].id, 7);
+  EXPECT_EQ(points[0].position, Eigen::Vector3d(1.5, -2, 3.25));
+  EXPECT_EQ(points[0].rgb, Eigen::Vector3i(10, 20, 30));
+  EXPECT_DOUBLE_EQ(points[0].error_px, 0.5);
+  ASSERT_EQ(points[0].track.size(), 2u);
+  EXPECT_EQ(points[0].track[1], std::make_pair(3, 9));
+  EXPECT_EQ(points[1].position.z(), 1000);
+  EXPECT_TRUE(points[1].track.empty());
+  for (const char* bad : {"1 0 0\n", "1 0 0 nan 1 2 3 0\n", "1 0 0 0 1 2 3 0 5\n",
+                          "1 0 0 0 1 2 3 0 5 x\n"}) {
+    write(bad);
+    EXPECT_THROW(ReadColmapPoints3D(path), Error) << bad;
+  }
+  EXPECT_THROW(ReadColmapPoints3D(dir + "/none.txt"), Error);
+}
+
 // A Fields() member of a JsonField type: an optional number and Eigen vectors.
 struct CodecOptions {
   std::optional<double> z_m;

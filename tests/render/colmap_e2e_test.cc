@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/colmap_io.h"
@@ -55,30 +54,6 @@ std::map<std::string, std::pair<int, int>> DatabaseImages(const std::string& db_
   }
   sqlite3_finalize(st);
   sqlite3_close(db);
-  return out;
-}
-
-struct Point3D {
-  Eigen::Vector3d x;
-  double error_px = 0;
-  std::vector<int> images;
-};
-
-std::vector<Point3D> ReadPoints3D(const std::string& path) {
-  std::vector<Point3D> out;
-  std::istringstream in(ReadFileToString(path));
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ls(line);
-    long id;
-    int r, g, b;
-    Point3D p;
-    ls >> id >> p.x.x() >> p.x.y() >> p.x.z() >> r >> g >> b >> p.error_px;
-    int image_id, point2d;
-    while (ls >> image_id >> point2d) p.images.push_back(image_id);
-    out.push_back(p);
-  }
   return out;
 }
 
@@ -148,20 +123,21 @@ TEST(ColmapEndToEnd, TriangulatesOnTheGroundTruthWithKnownPoses) {
                               dir, dir),
                   dir + "/model_converter.log"));
 
-  const std::vector<Point3D> points = ReadPoints3D(dir + "/triangulated_txt/points3D.txt");
+  const std::vector<ColmapPoint3D> points =
+      ReadColmapPoints3D(dir + "/triangulated_txt/points3D.txt");
   ASSERT_GT(points.size(), 300u) << "too few triangulated points";
   RayCaster caster(scene.mesh);
   std::vector<double> distance_m, gsd_m;
   double error_sum = 0;
-  for (const Point3D& p : points) {
-    distance_m.push_back(caster.Closest(p.x).distance);
+  for (const ColmapPoint3D& p : points) {
+    distance_m.push_back(caster.Closest(p.position).distance);
     error_sum += p.error_px;
     double depth_sum = 0;
-    for (int id : p.images) {
+    for (const auto& [id, point2d] : p.track) {
       const int i = dataset_index.at(id);
-      depth_sum += (views[i].WorldFromCam().inverse() * p.x).z();
+      depth_sum += (views[i].WorldFromCam().inverse() * p.position).z();
     }
-    gsd_m.push_back(cam.GsdAt(depth_sum / p.images.size()));
+    gsd_m.push_back(cam.GsdAt(depth_sum / p.track.size()));
   }
   const double median_distance = Median(distance_m);
   const double median_gsd = Median(gsd_m);
