@@ -8,7 +8,7 @@
 
 namespace offsite {
 
-// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) as ZIP uses it.
+// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) as ZIP uses it: zlib's crc32.
 uint32_t Crc32(const void* data, size_t size, uint32_t crc = 0);
 
 struct ZipEntry {
