@@ -513,13 +513,15 @@ class HarnessTest(unittest.TestCase):
         md = read_text(os.path.join(run, "summary.md"))
         self.assertIn("## Coverage", md)
         self.assertIn("| tiny | offsite | detailed-e00-s0-v20-external | 75.00 | 60.00 | 50.00 | 30.00 | 20.00 |", md)
-        # --no-coverage: no step, no link, no section.
+        # --no-coverage: no step, no link, no coverage figures (the evaluator's per-class
+        # completeness, from metrics.json, still shows in the section).
         r = subprocess.run(args + ["--no-coverage"], env=env, capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stderr[-4000:])
         self.assertFalse(os.path.lexists(os.path.join(job, "coverage")))
         (row,) = read_json(os.path.join(run, "summary.json"))["rows"]
         self.assertIsNone(row["coverage"])
-        self.assertNotIn("## Coverage", read_text(os.path.join(run, "summary.md")))
+        self.assertIn("| tiny | offsite | detailed-e00-s0-v20-external | - | - | - | - | - | - | - |",
+                      read_text(os.path.join(run, "summary.md")))
 
     # ------------------------------------------------------------------ the budget ablation
     def test_BudgetSettings(self):
