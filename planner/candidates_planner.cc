@@ -3,7 +3,7 @@
 
 namespace offsite {
 
-ViewSelection PlanCandidates(const PlanInputs&, PlanContext& shared) {
+PlannedViews PlanCandidates(const PlanInputs&, PlanContext& shared) {
   return shared.MeasureViews(shared.Candidates().views);
 }
 

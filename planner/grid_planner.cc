@@ -111,12 +111,12 @@ GridPlan PlanGrid(const Proxy& proxy, const CameraOptions& camera_options, const
 // The baselines as registered planners: the grid's views, measured on the samples.
 namespace {
 
-ViewSelection PlanGridBaseline(const PlanInputs& in, PlanContext& shared, const char* name,
+PlannedViews PlanGridBaseline(const PlanInputs& in, PlanContext& shared, const char* name,
                                const GridOptions& options) {
   GridPlan grid = PlanGrid(in.proxy, in.camera, in.nofly, shared.zone(), options);
   shared.Stage("grid");
   OFFSITE_REQUIRE(!grid.views.empty(), "planner: the {} grid has no views", name);
-  ViewSelection s = shared.MeasureViews(grid.views);
+  PlannedViews s = shared.MeasureViews(grid.views);
   s.own.sections["grid"] = grid.ToJson();
   s.own.figures = std::move(grid);
   return s;
@@ -124,11 +124,11 @@ ViewSelection PlanGridBaseline(const PlanInputs& in, PlanContext& shared, const 
 
 }  // namespace
 
-ViewSelection PlanOblique(const PlanInputs& in, PlanContext& shared) {
+PlannedViews PlanOblique(const PlanInputs& in, PlanContext& shared) {
   return PlanGridBaseline(in, shared, "oblique", in.options.oblique);
 }
 
-ViewSelection PlanNadir(const PlanInputs& in, PlanContext& shared) {
+PlannedViews PlanNadir(const PlanInputs& in, PlanContext& shared) {
   return PlanGridBaseline(in, shared, "nadir", in.options.nadir);
 }
 

@@ -11,7 +11,7 @@ namespace offsite {
 
 namespace {
 
-ViewSelection PlanMaxiMin(const PlanInputs& in, PlanContext& shared, bool run_step2) {
+PlannedViews PlanMaxiMin(const PlanInputs& in, PlanContext& shared, bool run_step2) {
   const PlannerOptions& options = in.options;
   const CandidateResult& candidates = shared.Candidates();
   MaxiMinResult mm;
@@ -24,7 +24,7 @@ ViewSelection PlanMaxiMin(const PlanInputs& in, PlanContext& shared, bool run_st
   shared.AddTiming("maximin_budget", mm.budget_time_s);
   shared.AddTiming("maximin_step2", mm.step2_time_s);
   shared.Stage("maximin");
-  ViewSelection s;
+  PlannedViews s;
   for (size_t k = 0; k < mm.selected.size(); ++k) {
     View v = candidates.views[mm.selected[k]];
     const double red = mm.redundancy[k];
@@ -50,11 +50,11 @@ ViewSelection PlanMaxiMin(const PlanInputs& in, PlanContext& shared, bool run_st
 
 }  // namespace
 
-ViewSelection PlanOffsite(const PlanInputs& in, PlanContext& shared) {
+PlannedViews PlanOffsite(const PlanInputs& in, PlanContext& shared) {
   return PlanMaxiMin(in, shared, true);
 }
 
-ViewSelection PlanMinOnly(const PlanInputs& in, PlanContext& shared) {
+PlannedViews PlanMinOnly(const PlanInputs& in, PlanContext& shared) {
   return PlanMaxiMin(in, shared, false);
 }
 

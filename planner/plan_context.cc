@@ -82,7 +82,7 @@ VisibilityModel PlanContext::Visibility(const std::vector<View>& views) {
   return model;
 }
 
-void PlanContext::MeasureAll(const VisibilityModel& model, ViewSelection* s) {
+void PlanContext::MeasureAll(const VisibilityModel& model, PlannedViews* s) {
   OFFSITE_CHECK(model.num_views() == s->views.size(),
                 "planner: {} views measured on a model of {}", s->views.size(), model.num_views());
   const double threshold = result_->threshold;
@@ -97,8 +97,8 @@ void PlanContext::MeasureAll(const VisibilityModel& model, ViewSelection* s) {
   Stage("visibility");
 }
 
-ViewSelection PlanContext::MeasureViews(std::vector<View> views) {
-  ViewSelection s;
+PlannedViews PlanContext::MeasureViews(std::vector<View> views) {
+  PlannedViews s;
   s.views = std::move(views);
   const VisibilityModel model = Visibility(s.views);
   MeasureAll(model, &s);

@@ -50,7 +50,7 @@ struct PlannerPart {
 };
 
 // What a planner returns.
-struct ViewSelection {
+struct PlannedViews {
   std::vector<View> views;          // the plan, ids as in views.json
   std::vector<double> sample_h;     // h(s, U) of the plan, per sample
   std::vector<double> sample_floor; // floor(s), per sample
@@ -84,9 +84,9 @@ class PlanContext {
   // The plan quality of every view of `model` selected: h, floors and figures on the
   // samples, and each view's redundancy (`selection->views` are the model's views; timed
   // with the visibility stage).
-  void MeasureAll(const VisibilityModel& model, ViewSelection* selection);
+  void MeasureAll(const VisibilityModel& model, PlannedViews* selection);
   // Visibility(views), then MeasureAll: a planner that picks its views without the model.
-  ViewSelection MeasureViews(std::vector<View> views);
+  PlannedViews MeasureViews(std::vector<View> views);
 
   // Times the work since the last stage as `name`; records a figure measured elsewhere.
   void Stage(const std::string& name);

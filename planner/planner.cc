@@ -63,7 +63,7 @@ PlanResult RunPlanner(const Proxy& proxy, const CameraOptions& camera_options,
   const PlanInputs in{proxy, camera_options, nofly, options};
 
   PlanContext shared(in, &r);
-  ViewSelection s = planner.plan(in, shared);
+  PlannedViews s = planner.plan(in, shared);
   OFFSITE_CHECK(s.sample_h.size() == r.sampling.samples.size() &&
                     s.sample_floor.size() == r.sampling.samples.size(),
                 "planner {}: h and floors of {} and {} samples, not {}", planner.name,

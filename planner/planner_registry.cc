@@ -7,11 +7,11 @@
 namespace offsite {
 
 // The planners themselves (planner/<name>_planner.cc).
-ViewSelection PlanOffsite(const PlanInputs& in, PlanContext& shared);
-ViewSelection PlanMinOnly(const PlanInputs& in, PlanContext& shared);
-ViewSelection PlanOblique(const PlanInputs& in, PlanContext& shared);
-ViewSelection PlanNadir(const PlanInputs& in, PlanContext& shared);
-ViewSelection PlanCandidates(const PlanInputs& in, PlanContext& shared);
+PlannedViews PlanOffsite(const PlanInputs& in, PlanContext& shared);
+PlannedViews PlanMinOnly(const PlanInputs& in, PlanContext& shared);
+PlannedViews PlanOblique(const PlanInputs& in, PlanContext& shared);
+PlannedViews PlanNadir(const PlanInputs& in, PlanContext& shared);
+PlannedViews PlanCandidates(const PlanInputs& in, PlanContext& shared);
 
 namespace {
 

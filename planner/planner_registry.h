@@ -3,7 +3,7 @@
 // candidate views, visibility, measuring a view set); RunPlanner does everything around it.
 //
 // A new planner is one file, planner/<name>_planner.cc, defining
-//   ViewSelection PlanName(const PlanInputs& inputs, PlanContext& shared);
+//   PlannedViews PlanName(const PlanInputs& inputs, PlanContext& shared);
 // and one entry in the table of planner/planner_registry.cc (an explicit table: static
 // registration would be dropped from a static library).
 #pragma once
@@ -15,7 +15,7 @@
 
 namespace offsite {
 
-using PlannerFn = ViewSelection (*)(const PlanInputs& inputs, PlanContext& shared);
+using PlannerFn = PlannedViews (*)(const PlanInputs& inputs, PlanContext& shared);
 
 struct PlannerEntry {
   const char* name;        // --planner NAME; plan.json, views.json and path.json "planner"
