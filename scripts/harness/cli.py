@@ -128,6 +128,7 @@ def build_specs(args):
 def run_specs(specs, preset, run_dir, n_jobs, record_history=True, run_id=None, runner=None):
     """Runs jobs (in parallel when asked); failed jobs are reported and the others go on."""
     runner = runner or jobs.Runner(preset)
+    mvs_backends.share_workspaces(runner, specs)
     os.makedirs(run_dir, exist_ok=True)
     failed, job_dirs = [], {}
     progress = util.Progress("jobs", len(specs))

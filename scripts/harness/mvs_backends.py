@@ -153,8 +153,22 @@ def offsite_mvs_step(ctx, write_workspace=None):
                                   "options": opts})
 
 
+def workspace_identity(spec):
+    """What makes two jobs' `offsite mvs` runs the same but for write_workspace: a builtin
+    and a colmap-fusion job of one setting and fusion minimum."""
+    return (spec.scene, spec.scene_title, spec.planner, spec.setting, spec.preset, spec.fusion_min_views)
+
+
+def share_workspaces(runner, specs):
+    """Before a run: a builtin job whose colmap-fusion sibling is in the same run writes the
+    COLMAP workspace too, so the two share one `offsite mvs` step (its fused.ply is the
+    builtin job's cloud, its workspace the sibling's input) instead of running it twice."""
+    runner.mvs_workspace = {workspace_identity(s) for s in specs if s.mvs == "colmap-fusion"}
+
+
 def _builtin(ctx):
-    d = offsite_mvs_step(ctx)
+    shared = workspace_identity(ctx.spec) in getattr(ctx.runner, "mvs_workspace", ())
+    d = offsite_mvs_step(ctx, write_workspace=True if shared else None)
     return MvsOutput(d, os.path.join(d, "fused.ply"))
 
 
