@@ -14,7 +14,9 @@ namespace offsite {
 bool MaxiMinOptions::Check() const {
   return support_set_size >= 1 && max_sweeps >= 0 && time_limit_s >= 0 && similarity_eps_m > 0 &&
          support_radius_factor > 0 && floor_tolerance >= 0 && std::isfinite(time_limit_s) &&
-         (step2_search == "seed" || step2_search == "neighbourhood");
+         (step2_search == "seed" || step2_search == "neighbourhood") &&
+         (weak_floor == "all_views" || weak_floor == "best_pair" || weak_floor == "none") &&
+         min_views >= 0;
 }
 
 MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& context,
@@ -22,7 +24,8 @@ MaxiMinOptions MaxiMinOptions::FromJson(const Json& j, const std::string& contex
   return ReadCheckedFields(j, context, defaults,
                            "needs support_set_size >= 1, max_sweeps >= 0, time_limit_s >= 0, "
                            "similarity_eps_m > 0, support_radius_factor > 0, floor_tolerance >= 0,"
-                           " step2_search seed | neighbourhood");
+                           " step2_search seed | neighbourhood, weak_floor all_views | best_pair | none,"
+                           " min_views >= 0");
 }
 
 Json MaxiMinOptions::ToJson() const { return WriteFields(*this); }
@@ -30,11 +33,11 @@ Json MaxiMinOptions::ToJson() const { return WriteFields(*this); }
 Json StepFigures::ToJson() const {
   return Json{{"views", views},     {"H", H},           {"R", R},
               {"min_h", min_h},     {"mean_h", mean_h}, {"samples_below_threshold", below_threshold},
-              {"samples_below_floor", below_floor}};
+              {"samples_below_floor", below_floor}, {"samples_below_min_views", below_min_views}};
 }
 
 StepFigures MeasureStep(const ReconstructabilityState& state, double threshold,
-                        const std::vector<double>& floors, double tolerance) {
+                        const SampleFloors& floors, double tolerance) {
   StepFigures f;
   f.views = state.num_selected();
   const size_t n = state.model().num_samples();
@@ -45,7 +48,8 @@ StepFigures MeasureStep(const ReconstructabilityState& state, double threshold,
     sum += h;
     f.min_h = std::min(f.min_h, h);
     if (h < threshold) ++f.below_threshold;
-    if (!floors.empty() && h < floors[s] - tolerance) ++f.below_floor;
+    if (!floors.h_floor.empty() && h < floors.h_floor[s] - tolerance) ++f.below_floor;
+    if (!floors.view_floor.empty() && state.seen_by(s) < floors.view_floor[s]) ++f.below_min_views;
   }
   f.H = sum;
   f.mean_h = n ? sum / n : 0;
@@ -82,9 +86,33 @@ Json MaxiMinResult::ToJson() const {
                          {"figures", step2.ToJson()}}}};
 }
 
-std::vector<double> SampleFloors(const ReconstructabilityState& all, double threshold) {
-  std::vector<double> f(all.model().num_samples());
-  for (size_t s = 0; s < f.size(); ++s) f[s] = std::min(threshold, all.h(s));
+SampleFloors MakeSampleFloors(const ReconstructabilityState& all, double threshold,
+                              const MaxiMinOptions& options) {
+  const VisibilityModel& m = all.model();
+  SampleFloors f;
+  f.h_floor.resize(m.num_samples());
+  for (size_t s = 0; s < m.num_samples(); ++s) {
+    const double h_all = all.h(s);
+    if (h_all >= threshold) {
+      f.h_floor[s] = threshold;
+    } else if (options.weak_floor == "all_views") {
+      f.h_floor[s] = h_all;
+    } else if (options.weak_floor == "best_pair") {
+      double best = 0;
+      for (uint32_t e = m.SampleBegin(s); e < m.SampleEnd(s); ++e) {
+        const float* row = m.QRow(e);
+        for (uint32_t j = 0; j < m.SampleSize(s); ++j) best = std::max(best, double(row[j]));
+      }
+      f.h_floor[s] = std::min(best, h_all);
+    } else {
+      f.h_floor[s] = 0;
+    }
+  }
+  if (options.min_views > 0) {
+    f.view_floor.resize(m.num_samples());
+    for (size_t s = 0; s < m.num_samples(); ++s)
+      f.view_floor[s] = std::min<uint32_t>(options.min_views, all.seen_by(s));
+  }
   return f;
 }
 
@@ -99,7 +127,7 @@ struct HeapItem {
 
 }  // namespace
 
-Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const std::vector<double>& floors,
+Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const SampleFloors& floors,
                                double tol) {
   const VisibilityModel& m = state->model();
   Step1Counts c;
@@ -121,7 +149,8 @@ Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const std::vector
     bool removable = true;
     for (const uint32_t* it = m.ViewEntriesBegin(top.v); it != m.ViewEntriesEnd(top.v); ++it) {
       const uint32_t s = m.EntrySample(*it);
-      if (state->h(s) - state->contrib(*it) < floors[s] - tol) {
+      if (state->h(s) - state->contrib(*it) < floors.h_floor[s] - tol ||
+          (!floors.view_floor.empty() && state->seen_by(s) <= floors.view_floor[s])) {
         removable = false;
         break;
       }
@@ -178,8 +207,10 @@ void ApplyViewBudget(ReconstructabilityState* state, size_t budget, size_t* remo
 
 Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
                                        const std::vector<View>& candidates,
-                                       const std::vector<double>& floors, double threshold,
+                                       const SampleFloors& sample_floors, double threshold,
                                        double view_distance_m, const MaxiMinOptions& options) {
+  const std::vector<double>& floors = sample_floors.h_floor;
+  const std::vector<uint32_t>& view_floor = sample_floors.view_floor;
   const VisibilityModel& m = state->model();
   OFFSITE_CHECK(candidates.size() == m.num_views(), "step 2: {} candidates for {} model views",
                 candidates.size(), m.num_views());
@@ -197,6 +228,7 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
   // Scratch per sample: change of h under the swap being evaluated, and the local index of
   // the outgoing view in that sample (+1; 0 when it does not see it).
   std::vector<double> dh(m.num_samples(), 0.0);
+  std::vector<int> dn(m.num_samples(), 0);  // change of the number of selected views seeing it
   std::vector<uint32_t> out_local(m.num_samples(), 0);
   std::vector<char> is_touched(m.num_samples(), 0);
   std::vector<uint32_t> touched;
@@ -214,6 +246,7 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
       out_local[s] = *it - m.SampleBegin(s) + 1;
       touch(s);
       dh[s] -= state->contrib(*it);
+      --dn[s];
     }
     for (const uint32_t* it = m.ViewEntriesBegin(in); it != m.ViewEntriesEnd(in); ++it) {
       const uint32_t s = m.EntrySample(*it);
@@ -221,6 +254,7 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
       if (out_local[s]) d -= m.QRow(*it)[out_local[s] - 1];
       touch(s);
       dh[s] += d;
+      ++dn[s];
     }
     double gain = 0;
     bool feasible = true, weak_blocks = false;
@@ -231,9 +265,13 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
         feasible = false;
         weak_blocks |= floors[s] < threshold;
       }
+      if (!view_floor.empty() && static_cast<int>(state->seen_by(s)) + dn[s] <
+                                     static_cast<int>(std::min(view_floor[s], state->seen_by(s))))
+        feasible = false;
     }
     for (uint32_t s : touched) {
       dh[s] = 0.0;
+      dn[s] = 0;
       is_touched[s] = 0;
       out_local[s] = 0;
     }
@@ -269,16 +307,18 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
     std::sort(outs.begin() + 1, outs.end());
   };
   const bool neighbourhood = options.step2_search == "neighbourhood";
-  // Views that see a weak sample cannot leave: every view seeing it is selected (its floor is
-  // h(s, V)), so nothing can make up for the loss.
-  for (uint32_t v : state->SelectedViews())
-    for (const uint32_t* it = m.ViewEntriesBegin(v); it != m.ViewEntriesEnd(v); ++it) {
-      const uint32_t s = m.EntrySample(*it);
-      if (floors[s] < threshold && floors[s] > 0 && state->contrib(*it) > 0) {
-        ++c.frozen_views;
-        break;
+  // Under weak_floor all_views, views that see a weak sample cannot leave: every view seeing
+  // it is selected (its floor is h(s, V)), so nothing can make up for the loss.
+  if (options.weak_floor == "all_views") {
+    for (uint32_t v : state->SelectedViews())
+      for (const uint32_t* it = m.ViewEntriesBegin(v); it != m.ViewEntriesEnd(v); ++it) {
+        const uint32_t s = m.EntrySample(*it);
+        if (floors[s] < threshold && floors[s] > 0 && state->contrib(*it) > 0) {
+          ++c.frozen_views;
+          break;
+        }
       }
-    }
+  }
   c.stop = "max_sweeps";
   Progress progress("MaxiMin step 2 (reconstructability maximisation)",
                     static_cast<size_t>(options.max_sweeps));
@@ -345,33 +385,34 @@ MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& 
   r.view_budget = view_budget;
   const double tol = options.floor_tolerance;
   ReconstructabilityState state(model, true);
-  r.floors = SampleFloors(state, threshold);
+  const SampleFloors floors = MakeSampleFloors(state, threshold, options);
+  r.floors = floors.h_floor;
   r.h_all = state.h();
   for (size_t s = 0; s < model.num_samples(); ++s) {
     if (state.h(s) < threshold) ++r.weak_samples;
     if (state.h(s) <= 0) ++r.unseen_samples;
   }
-  r.all = MeasureStep(state, threshold, r.floors, tol);
+  r.all = MeasureStep(state, threshold, floors, tol);
 
   Stopwatch watch;
-  const Step1Counts c1 = MinimizeRedundancy(&state, r.floors, tol);
+  const Step1Counts c1 = MinimizeRedundancy(&state, floors, tol);
   r.step1_removed = c1.removed;
   r.step1_kept = c1.kept;
   r.step1_heap_pops = c1.pops;
   r.step1_stale = c1.stale;
   r.step1_time_s = watch.Lap();
-  r.step1 = MeasureStep(state, threshold, r.floors, tol);
+  r.step1 = MeasureStep(state, threshold, floors, tol);
 
   if (view_budget > 0)
     ApplyViewBudget(&state, static_cast<size_t>(view_budget), &r.budget_removed, &r.budget_added);
   r.budget_time_s = watch.Lap();
-  r.budget = MeasureStep(state, threshold, r.floors, tol);
+  r.budget = MeasureStep(state, threshold, floors, tol);
 
   r.step2_run = run_step2;
   r.step2_stop = "not run";
   if (run_step2) {
     const Step2Counts c2 =
-        MaximizeReconstructability(&state, candidates, r.floors, threshold, view_distance_m, options);
+        MaximizeReconstructability(&state, candidates, floors, threshold, view_distance_m, options);
     r.step2_sweeps = c2.sweeps;
     r.step2_swaps = c2.swaps;
     r.step2_evaluated = c2.evaluated;
@@ -383,7 +424,7 @@ MaxiMinResult RunMaxiMin(const VisibilityModel& model, const std::vector<View>& 
     r.swaps_per_sweep = c2.swaps_per_sweep;
   }
   r.step2_time_s = watch.Lap();
-  r.step2 = MeasureStep(state, threshold, r.floors, tol);
+  r.step2 = MeasureStep(state, threshold, floors, tol);
   r.selected = state.SelectedViews();
   for (uint32_t v : r.selected) r.redundancy.push_back(state.Redundancy(v));
   r.h = state.h();

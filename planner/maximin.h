@@ -4,7 +4,8 @@
 // redundancy r(v) (a max-heap with lazy updates: removals only lower h, so stale keys are
 // upper bounds and a popped key is re-checked before use), remove it when every sample it
 // sees keeps h(s, U) >= floor(s), else keep it for good. floor(s) = t_h, or h(s, V) for a
-// sample that cannot reach t_h even with all of V (the paper is silent; METHOD.md). The
+// sample that cannot reach t_h even with all of V (the paper is silent; METHOD.md; option
+// weak_floor chooses another floor for those samples). The
 // paper states the constraint as h > t_h (strict) and Eq. 6 with h(s, V); METHOD.md uses
 // h >= floor and r over the current U, which is what the paper's algorithm does when it
 // "updates the reconstructability of all these samples after v is removed".
@@ -19,6 +20,14 @@
 // Sweeps repeat until no swap happens, max_sweeps, or the time limit; |U| is unchanged.
 // Option step2_search = "neighbourhood" widens the move: the incoming member of Omega(v_i)
 // may replace v_i or any selected view sharing a sample with it (same rule on the floors).
+//
+// Options beyond the paper (0 / "all_views" keep METHOD.md's method):
+//  - weak_floor: the floor of a weak sample (h(s, V) < t_h). "all_views": h(s, V), so every
+//    view seeing it stays; "best_pair": the q of its best pair of views in V, so one good
+//    pair is kept; "none": 0, the sample is abandoned.
+//  - min_views: every sample keeps at least min(min_views, views of V that see it) selected
+//    views that see it (steps 1 and 2; a budget cut below the step-1 count ignores it, as it
+//    ignores the floors). An MVS fuses a point only from several views that agree.
 #pragma once
 
 #include <cstdint>
@@ -44,6 +53,8 @@ struct MaxiMinOptions {
   // Outgoing view of a step-2 swap: "seed" (METHOD.md: the seed v_i itself) or
   // "neighbourhood" (the seed or any selected view sharing a sample with the incoming one).
   std::string step2_search = "seed";
+  std::string weak_floor = "all_views";  // all_views | best_pair | none (see above)
+  int min_views = 0;                     // views that must keep seeing each sample; 0: none
   // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
   template <class S, class V>
   static void Fields(S& s, V&& v) {
@@ -55,6 +66,8 @@ struct MaxiMinOptions {
     v("floor_tolerance", s.floor_tolerance);
     v("step2_keep_weak_floors", s.step2_keep_weak_floors);
     v("step2_search", s.step2_search);
+    v("weak_floor", s.weak_floor);
+    v("min_views", s.min_views);
   }
   bool Check() const;
   static MaxiMinOptions FromJson(const Json& j, const std::string& context,
@@ -69,10 +82,23 @@ struct StepFigures {
   double min_h = 0, mean_h = 0;
   size_t below_threshold = 0;  // samples with h < t_h
   size_t below_floor = 0;      // samples with h < floor - tolerance
+  size_t below_min_views = 0;  // samples seen by fewer selected views than their view floor
   Json ToJson() const;
 };
+
+// What every sample must keep through steps 1 and 2: h(s, U) >= h_floor[s] (minus the
+// tolerance) and at least view_floor[s] selected views seeing it.
+struct SampleFloors {
+  std::vector<double> h_floor;
+  std::vector<uint32_t> view_floor;  // empty: no view floor
+};
+// The floors from a state with every view selected: h_floor = t_h, or for a weak sample
+// the option's weak floor; view_floor = min(min_views, views seeing it) when min_views > 0.
+SampleFloors MakeSampleFloors(const ReconstructabilityState& all_selected, double threshold,
+                              const MaxiMinOptions& options);
+
 StepFigures MeasureStep(const ReconstructabilityState& state, double threshold,
-                        const std::vector<double>& floors, double tolerance);
+                        const SampleFloors& floors, double tolerance);
 
 struct MaxiMinResult {
   double threshold = 0;           // t_h
@@ -97,14 +123,11 @@ struct MaxiMinResult {
   Json ToJson() const;
 };
 
-// floor(s) = min(t_h, h(s, V)), from a state with every view selected.
-std::vector<double> SampleFloors(const ReconstructabilityState& all_selected, double threshold);
-
 // Step 1 on `state` (starting from U = V). Returns (removed, kept, pops, stale pops).
 struct Step1Counts {
   size_t removed = 0, kept = 0, pops = 0, stale = 0;
 };
-Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const std::vector<double>& floors,
+Step1Counts MinimizeRedundancy(ReconstructabilityState* state, const SampleFloors& floors,
                                double tolerance);
 
 // Adjusts |U| to exactly `budget` views (see above).
@@ -122,7 +145,7 @@ struct Step2Counts {
 };
 Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
                                        const std::vector<View>& candidates,
-                                       const std::vector<double>& floors, double threshold,
+                                       const SampleFloors& floors, double threshold,
                                        double view_distance_m, const MaxiMinOptions& options);
 
 // The whole of MaxiMin on the candidate model: step 1, the budget (0 = none), step 2.

@@ -88,8 +88,9 @@ void PlanContext::MeasureAll(const VisibilityModel& model, PlannedViews* s) {
   const double threshold = result_->threshold;
   ReconstructabilityState state(model, true);
   s->sample_h = state.h();
-  s->sample_floor = SampleFloors(state, threshold);
-  s->final_figures = MeasureStep(state, threshold, s->sample_floor, 0.0);
+  const SampleFloors floors = MakeSampleFloors(state, threshold, inputs_.options.maximin);
+  s->sample_floor = floors.h_floor;
+  s->final_figures = MeasureStep(state, threshold, floors, 0.0);
   for (size_t v = 0; v < s->views.size(); ++v) {
     const double red = state.Redundancy(static_cast<uint32_t>(v));
     s->views[v].redundancy = std::isfinite(red) ? red : 0.0;

@@ -12,10 +12,12 @@ ReconstructabilityState::ReconstructabilityState(const VisibilityModel& m, bool 
       num_selected_(all ? m.num_views() : 0),
       h_(m.num_samples(), 0.0),
       contrib_(m.num_entries(), 0.0),
-      view_weight_(m.num_views(), 0.0) {
+      view_weight_(m.num_views(), 0.0),
+      seen_by_(m.num_samples(), 0) {
   if (!all) return;
   for (size_t s = 0; s < m.num_samples(); ++s) {
     const uint32_t b = m.SampleBegin(s), k = m.SampleSize(s);
+    seen_by_[s] = k;
     double twice = 0;
     for (uint32_t a = 0; a < k; ++a) {
       const float* row = m.QRow(b + a);
@@ -36,6 +38,7 @@ void ReconstructabilityState::Apply(uint32_t v, double sign) {
     const uint32_t e = *it;
     const uint32_t s = m.EntrySample(e);
     const double dh = sign * contrib_[e];
+    seen_by_[s] += sign > 0 ? 1u : -1u;
     h_[s] += dh;
     total_ += dh;
     const uint32_t b = m.SampleBegin(s), k = m.SampleSize(s);

@@ -26,6 +26,8 @@ class ReconstructabilityState {
   std::vector<uint32_t> SelectedViews() const;  // ascending
   double h(size_t s) const { return h_[s]; }
   const std::vector<double>& h() const { return h_; }
+  // The number of selected views that see sample s.
+  uint32_t seen_by(size_t s) const { return seen_by_[s]; }
   // sum of q(s, EntryView(e), u) over u in U, u != EntryView(e).
   double contrib(uint32_t e) const { return contrib_[e]; }
   // Sum of contrib over the view's entries: the loss of H when removing a selected view, the
@@ -48,6 +50,7 @@ class ReconstructabilityState {
   std::vector<char> selected_;
   size_t num_selected_ = 0;
   std::vector<double> h_, contrib_, view_weight_;
+  std::vector<uint32_t> seen_by_;
   double total_ = 0;
 };
 

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
+
 #include "core/random.h"
 #include "plan_fixture.h"
 
@@ -51,10 +54,10 @@ TEST_F(MaxiMinTest, IncrementalStateMatchesRecomputation) {
 TEST_F(MaxiMinTest, Step1NeverTakesASampleBelowItsFloor) {
   const VisibilityModel& m = *town_->model;
   ReconstructabilityState st(m, true);
-  const std::vector<double> floors = SampleFloors(st, town_->threshold);
-  size_t weak = 0;
-  for (size_t s = 0; s < floors.size(); ++s) weak += floors[s] < town_->threshold;
-  const Step1Counts c = MinimizeRedundancy(&st, floors, 1e-9);
+  const SampleFloors sample_floors = MakeSampleFloors(st, town_->threshold, MaxiMinOptions());
+  const std::vector<double>& floors = sample_floors.h_floor;
+  EXPECT_TRUE(sample_floors.view_floor.empty());  // min_views 0: no view floor
+  const Step1Counts c = MinimizeRedundancy(&st, sample_floors, 1e-9);
   EXPECT_GT(c.removed, m.num_views() / 3);  // most candidates are redundant
   EXPECT_GT(c.kept, 0u);
   EXPECT_EQ(c.removed + c.kept, m.num_views());
@@ -67,6 +70,98 @@ TEST_F(MaxiMinTest, Step1NeverTakesASampleBelowItsFloor) {
     for (const uint32_t* it = m.ViewEntriesBegin(v); it != m.ViewEntriesEnd(v); ++it)
       blocks |= st.h(m.EntrySample(*it)) - st.contrib(*it) < floors[m.EntrySample(*it)] - 1e-9;
     EXPECT_TRUE(blocks) << "view " << v << " could still go";
+  }
+}
+
+// The weak-sample floors: all_views keeps h(s, V), best_pair the best single pair's q (at most
+// h(s, V)), none 0; samples that reach t_h keep t_h under every option.
+TEST_F(MaxiMinTest, WeakFloorsFollowTheOption) {
+  const VisibilityModel& m = *town_->model;
+  ReconstructabilityState st(m, true);
+  const double t = town_->threshold;
+  MaxiMinOptions all, pair, none;
+  pair.weak_floor = "best_pair";
+  none.weak_floor = "none";
+  const SampleFloors fa = MakeSampleFloors(st, t, all), fp = MakeSampleFloors(st, t, pair),
+                     fn = MakeSampleFloors(st, t, none);
+  size_t weak = 0, pair_below_all = 0;
+  for (size_t s = 0; s < m.num_samples(); ++s) {
+    if (st.h(s) >= t) {
+      EXPECT_EQ(fa.h_floor[s], t);
+      EXPECT_EQ(fp.h_floor[s], t);
+      EXPECT_EQ(fn.h_floor[s], t);
+      continue;
+    }
+    ++weak;
+    EXPECT_EQ(fa.h_floor[s], st.h(s));
+    EXPECT_EQ(fn.h_floor[s], 0.0);
+    double best = 0;
+    for (uint32_t e = m.SampleBegin(s); e < m.SampleEnd(s); ++e)
+      for (uint32_t j = 0; j < m.SampleSize(s); ++j) best = std::max(best, double(m.QRow(e)[j]));
+    EXPECT_NEAR(fp.h_floor[s], best, 1e-12);
+    EXPECT_LE(fp.h_floor[s], fa.h_floor[s] + 1e-12);
+    pair_below_all += fp.h_floor[s] < fa.h_floor[s] - 1e-9;
+  }
+  ASSERT_GT(weak, 0u) << "the town has no weak sample to test on";
+  EXPECT_GT(pair_below_all, 0u);  // some weak sample is seen by more than one pair
+  MaxiMinOptions bad;
+  bad.weak_floor = "some";
+  EXPECT_FALSE(bad.Check());
+  bad = MaxiMinOptions();
+  bad.min_views = -1;
+  EXPECT_FALSE(bad.Check());
+}
+
+// A lower weak floor lets MaxiMin drop more views; every plan still keeps each floor.
+TEST_F(MaxiMinTest, LowerWeakFloorsKeepFewerViews) {
+  size_t previous = SIZE_MAX;
+  for (const char* floor : {"all_views", "best_pair", "none"}) {
+    MaxiMinOptions o;
+    o.weak_floor = floor;
+    const MaxiMinResult r = RunMaxiMin(*town_->model, town_->candidates.views, town_->threshold,
+                                       town_->d_gsd, 0, true, o);
+    EXPECT_EQ(r.step2.below_floor, 0u) << floor;
+    EXPECT_LE(r.selected.size(), previous) << floor;
+    previous = r.selected.size();
+    ReconstructabilityState st(*town_->model, false);
+    for (uint32_t v : r.selected) st.Add(v);
+    for (size_t s = 0; s < town_->model->num_samples(); ++s)
+      ASSERT_GE(st.HFromScratch(s), r.floors[s] - 1e-7) << floor << " sample " << s;
+  }
+  MaxiMinOptions all, none;
+  none.weak_floor = "none";
+  EXPECT_LT(RunMaxiMin(*town_->model, town_->candidates.views, town_->threshold, town_->d_gsd, 0,
+                       true, none).selected.size(),
+            RunMaxiMin(*town_->model, town_->candidates.views, town_->threshold, town_->d_gsd, 0,
+                       true, all).selected.size());
+}
+
+// min_views k: after steps 1 and 2 every sample is seen by at least min(k, |views of V
+// seeing it|) selected views, counted from scratch; a larger k keeps more views (on the town
+// every sample that reaches t_h is seen by >= 4 views, so k binds from 5 on).
+TEST_F(MaxiMinTest, MinViewsKeepsEverySampleSeenByEnoughViews) {
+  const VisibilityModel& m = *town_->model;
+  size_t previous = 0;
+  for (int k : {0, 6, 10}) {
+    MaxiMinOptions o;
+    o.min_views = k;
+    const MaxiMinResult r =
+        RunMaxiMin(m, town_->candidates.views, town_->threshold, town_->d_gsd, 0, true, o);
+    EXPECT_EQ(r.step2.below_floor, 0u);
+    EXPECT_EQ(r.step2.below_min_views, 0u);
+    std::vector<char> selected(m.num_views(), 0);
+    for (uint32_t v : r.selected) selected[v] = 1;
+    size_t short_samples = 0;
+    for (size_t s = 0; s < m.num_samples(); ++s) {
+      uint32_t seen = 0;
+      for (uint32_t e = m.SampleBegin(s); e < m.SampleEnd(s); ++e) seen += selected[m.EntryView(e)];
+      short_samples += seen < std::min<uint32_t>(k, m.SampleSize(s));
+    }
+    EXPECT_EQ(short_samples, 0u) << "k " << k;
+    if (k > 0) {
+      EXPECT_GT(r.selected.size(), previous) << "k " << k;
+    }
+    previous = r.selected.size();
   }
 }
 
