@@ -65,8 +65,9 @@ int Run(int argc, char** argv) {
                   "plan: --detail applies to a proxy built from the scene, not to --proxy");
 
   const SceneConfig config = ResolveScene(scene_arg);
-  PlannerOptions options =
-      PlannerOptions::FromJson(config.planner, config.path + ": planner", PlannerOptions());
+  const PlannerEntry& entry = FindPlanner(planner);
+  PlannerOptions options = ApplyPlannerPreset(
+      entry, PlannerOptions::FromJson(config.planner, config.path + ": planner", PlannerOptions()));
   if (!options_file.empty())
     options = PlannerOptions::FromJson(ReadJsonFile(options_file), options_file, options);
   if (o_seed->count()) options.seed = seed;
@@ -74,7 +75,7 @@ int Run(int argc, char** argv) {
   if (threads >= 0) options.threads = threads;
   if (view_distance > 0) options.view_distance_m = view_distance;
   OFFSITE_REQUIRE(options.Check(), "plan: invalid planner options");
-  const std::string method = FindPlanner(planner).name;
+  const std::string method = entry.name;
   NoFlyOptions nofly = config.nofly;
   if (nofly_radius >= 0) nofly.radius_m = nofly_radius;
   if (min_altitude >= 0) nofly.min_altitude_m = min_altitude;

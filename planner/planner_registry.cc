@@ -36,6 +36,9 @@ const std::vector<PlannerEntry>& Planners() {
       {"oblique", PlanOblique, false, "nadir grid and four oblique grids at one altitude"},
       {"nadir", PlanNadir, false, "one nadir grid at one altitude"},
       {"candidates", PlanCandidates, false, "every candidate view, no selection"},
+      {"offsite+", PlanOffsite, true,
+       "offsite with every sample kept in view of at least 6 selected views (docs/planner.md)",
+       R"({"maximin": {"min_views": 6}})"},
   };
   return kPlanners;
 }
@@ -44,6 +47,24 @@ const PlannerEntry& FindPlanner(const std::string& name) {
   for (const PlannerEntry& e : Planners())
     if (name == e.name) return e;
   throw Error(fmt::format("unknown planner \"{}\" ({})", name, PlannerNames()));
+}
+
+PlannerOptions ApplyPlannerPreset(const PlannerEntry& planner, const PlannerOptions& options) {
+  if (!*planner.options_preset) return options;
+  return PlannerOptions::FromJson(Json::parse(planner.options_preset),
+                                  fmt::format("planner {}: its options preset", planner.name),
+                                  options);
+}
+
+Json PlannersToJson() {
+  Json a = Json::array();
+  for (const PlannerEntry& e : Planners())
+    a.push_back({{"name", e.name},
+                 {"takes_view_budget", e.takes_view_budget},
+                 {"summary", e.summary},
+                 {"options_preset", *e.options_preset ? Json::parse(e.options_preset)
+                                                      : Json::object()}});
+  return a;
 }
 
 std::string PlannerNames(const std::string& separator) {

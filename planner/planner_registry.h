@@ -5,7 +5,8 @@
 // A new planner is one file, planner/<name>_planner.cc, defining
 //   PlannedViews PlanName(const PlanInputs& inputs, PlanContext& shared);
 // and one entry in the table of planner/planner_registry.cc (an explicit table: static
-// registration would be dropped from a static library).
+// registration would be dropped from a static library). A named configuration of an
+// existing planner (offsite+) is one entry with the same function and an options preset.
 #pragma once
 
 #include <string>
@@ -22,6 +23,9 @@ struct PlannerEntry {
   PlannerFn plan;
   bool takes_view_budget;  // accepts --views N (PlannerOptions::view_budget)
   const char* summary;     // one line
+  // Planner options this entry sets (a JSON object in the shape of scene.json "planner"),
+  // read over the scene's and under --options; "" for none.
+  const char* options_preset = "";
 };
 
 // Every planner, in the order of the table.
@@ -30,6 +34,10 @@ const std::vector<PlannerEntry>& Planners();
 const PlannerEntry& FindPlanner(const std::string& name);
 // The registered names joined by `separator` ("offsite, min-only, ...").
 std::string PlannerNames(const std::string& separator = ", ");
+// `options` with the planner's options preset read over it (unchanged when it has none).
+PlannerOptions ApplyPlannerPreset(const PlannerEntry& planner, const PlannerOptions& options);
+// The table as JSON: [{name, takes_view_budget, summary, options_preset}] (`offsite planners`).
+Json PlannersToJson();
 // The names of the planners that take a view budget, joined by `separator` but the last two
 // by `last_separator` ("offsite and min-only").
 std::string ViewBudgetPlannerNames(const std::string& separator = ", ",

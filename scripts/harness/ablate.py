@@ -14,13 +14,13 @@ KINDS = {
     "height-noise": "views and quality against height noise E_r (paper Table 4)",
     "footprint-detail": "bbox vs hull vs detailed footprints (paper Table 3)",
     "two-step": "MaxiMin without step 2 (min-only) vs both steps (paper Table 5)",
-    "budget": "each planner family over a range of image counts: offsite at 0.6 to 1.5 times its own view "
-              "count, the oblique and nadir grids at several overlaps",
+    "budget": "each planner family over a range of image counts: offsite and offsite+ at 0.6 to 1.5 "
+              "times their own view counts, the oblique and nadir grids at several overlaps",
 }
 
 # The image-budget ablation's settings: offsite's view budget as a multiple of its own count
 # (the views of its default plan), the grids' (forward, side) overlaps.
-BUDGET_FAMILIES = ["offsite", "oblique", "nadir"]
+BUDGET_FAMILIES = ["offsite", "offsite+", "oblique", "nadir"]
 BUDGET_OFFSITE_FACTORS = (0.6, 0.8, 1.0, 1.25, 1.5)
 BUDGET_OBLIQUE_OVERLAPS = ((0.60, 0.50), (0.70, 0.60), (0.80, 0.70), (0.85, 0.80))
 BUDGET_NADIR_OVERLAPS = ((0.70, 0.70), (0.80, 0.80), (0.85, 0.85))
@@ -33,10 +33,11 @@ def _canonical(obj):
 def budget_settings(planner, own_views=None):
     """The budget ablation's settings of one planner family, in increasing image count:
     [{"setting": text, "views": N} or {"setting": text, "planner_options": JSON}].
-    offsite needs own_views, the view count of its default plan."""
-    if planner == "offsite":
+    A planner that takes a view budget (offsite, offsite+) runs at multiples of own_views, the
+    view count of its default plan; the grids at their overlaps."""
+    if planner not in ("oblique", "nadir") and jobs.check_planner(planner)["takes_view_budget"]:
         if not own_views or own_views < 1:
-            raise HarnessError("budget: offsite's own view count is needed (got %r)" % (own_views,))
+            raise HarnessError("budget: %s's own view count is needed (got %r)" % (planner, own_views))
         out, seen = [], set()
         for f in BUDGET_OFFSITE_FACTORS:
             n = max(1, int(math.floor(f * own_views + 0.5)))
@@ -109,12 +110,12 @@ def main(argv=None):
             elif args.kind == "budget":
                 for family in families:
                     own = None
-                    if family == "offsite":  # its own count: the views of its default plan
-                        base = jobs.JobSpec(**named, planner="offsite", seed=seeds[0],
+                    if family not in ("oblique", "nadir"):  # its own count: the views of its default plan
+                        base = jobs.JobSpec(**named, planner=family, seed=seeds[0],
                                             **dict(common, stop_after="plan"))
                         plan = util.read_json(os.path.join(runner.run_steps(base)["plan"], "plan.json"))
                         own = summary._get(plan, "counts.selected_views")
-                        log("budget: %s: the default offsite plan has %s views" % (scene, own))
+                        log("budget: %s: the default %s plan has %s views" % (scene, family, own))
                     for k, st in enumerate(budget_settings(family, own)):
                         spec = jobs.JobSpec(**named, planner=family, seed=seeds[0], views=st.get("views", 0),
                                             planner_options=st.get("planner_options", ""), **common)

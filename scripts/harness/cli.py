@@ -101,8 +101,7 @@ def build_specs(args):
             raise HarnessError("scenes '%s' and '%s' are both called '%s': give them different names"
                                % (titles[title], scene, title))
         for planner in parse_list(args.planners):
-            if planner not in jobs.PLANNERS:
-                raise HarnessError("unknown planner '%s' (choose from %s)" % (planner, ", ".join(jobs.PLANNERS)))
+            jobs.check_planner(planner)
             for mvs, min_views in variants:
                 common = dict(scene=scene, scene_name=scene_name, planner=planner,
                               views=args.views, max_altitude=args.max_altitude, preset=args.preset, mvs=mvs,
@@ -216,7 +215,8 @@ def parser():
         "and writes results/<run-id>/ with summary.md, summary.json and report.html."))
     ap.add_argument("scenes", nargs="+", help="benchmark scene names (NY-1, tiny, ...) or scene.json paths")
     ap.add_argument("--planners", default="offsite,oblique,nadir",
-                    help="comma list of %s (default offsite,oblique,nadir)" % ",".join(jobs.PLANNERS))
+                    help="comma list of planners, as `build/offsite planners` lists them "
+                         "(default offsite,oblique,nadir)")
     ap.add_argument("--detail", default="detailed", help="footprint detail(s): bbox,hull,detailed")
     ap.add_argument("--height-noise", default="0", help="E_r value(s), e.g. 0,0.05 (default 0)")
     ap.add_argument("--heights", default="truth",

@@ -19,7 +19,31 @@ import time
 from . import mvs_backends, util
 from .util import HarnessError, log
 
-PLANNERS = ["offsite", "min-only", "oblique", "nadir", "candidates"]
+_planners = {}
+_planners_mu = threading.Lock()
+
+
+def planners():
+    """The planners `offsite plan --planner` knows, {name: {takes_view_budget, summary,
+    options_preset}}, in the binary's order (`offsite planners --json`)."""
+    with _planners_mu:
+        if not _planners:
+            if not os.path.exists(util.OFFSITE):
+                raise HarnessError("%s: not built; run scripts/setup" % util.OFFSITE)
+            r = subprocess.run([util.OFFSITE, "planners", "--json"], capture_output=True, text=True)
+            if r.returncode != 0:
+                raise HarnessError("offsite planners --json failed: %s" % r.stderr.strip()[-500:])
+            for p in json.loads(r.stdout):
+                _planners[p["name"]] = p
+        return dict(_planners)
+
+
+def check_planner(name):
+    """HarnessError naming the known planners when `name` is not one."""
+    known = planners()
+    if name not in known:
+        raise HarnessError("unknown planner '%s' (choose from %s)" % (name, ", ".join(known)))
+    return known[name]
 DETAILS = ["bbox", "hull", "detailed"]
 
 

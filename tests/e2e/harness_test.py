@@ -527,6 +527,7 @@ class HarnessTest(unittest.TestCase):
     def test_BudgetSettings(self):
         off = ablate.budget_settings("offsite", 99)
         self.assertEqual([s["views"] for s in off], [59, 79, 99, 124, 149])
+        self.assertEqual([s["views"] for s in ablate.budget_settings("offsite+", 120)], [72, 96, 120, 150, 180])
         obl = ablate.budget_settings("oblique")
         self.assertEqual([json.loads(s["planner_options"]) for s in obl], [
             {"oblique": {"forward_overlap": f, "side_overlap": sd}}
@@ -579,12 +580,15 @@ class HarnessTest(unittest.TestCase):
         fam = {}
         for g in out["groups"]:
             fam.setdefault(g["planner"], []).append(g)
-        self.assertEqual({k: len(v) for k, v in fam.items()}, {"offsite": 5, "oblique": 4, "nadir": 3})
-        own = fam["offsite"][0]["own_views"]
-        self.assertGreater(own, 20)
-        for g in fam["offsite"]:
-            self.assertEqual(g["images"], g["views_requested"], g)
-        self.assertEqual(fam["offsite"][2]["images"], own)
+        self.assertEqual({k: len(v) for k, v in fam.items()}, {"offsite": 5, "offsite+": 5, "oblique": 4, "nadir": 3})
+        for family in ("offsite", "offsite+"):
+            own = fam[family][0]["own_views"]
+            self.assertGreater(own, 20)
+            for g in fam[family]:
+                self.assertEqual(g["images"], g["views_requested"], g)
+            self.assertEqual(fam[family][2]["images"], own)
+        # offsite+ keeps more views than offsite (its view floor), both from their own plans.
+        self.assertGreater(fam["offsite+"][0]["own_views"], fam["offsite"][0]["own_views"])
         for k in ("oblique", "nadir"):
             images = [g["images"] for g in fam[k]]
             self.assertEqual(images, sorted(set(images)), (k, images))
