@@ -1,12 +1,13 @@
 #include "mvs/view_selection.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <string>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace offsite {
 
@@ -89,23 +90,33 @@ std::vector<double> AxisMeetingDepths(const MvsDataset& d) {
   return depths;
 }
 
-}  // namespace
+// Each of n views on its own, on the cores of the arena in force (each writes only its
+// own index).
+void ForEachView(size_t n, const std::function<void(size_t)>& body) {
+  ParallelFor(n, 0, 1, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) body(i);
+  });
+}
 
-ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, double dmin_opt,
-                          double dmax_opt, int keep_at_least) {
-  const size_t keep = static_cast<size_t>(std::max(o.num_sources, keep_at_least));
-  OFFSITE_CHECK(o.Check(), "invalid ViewSelectionOptions");
-  const size_t n = d.views.size();
-  const PinholeCamera& cam = d.camera;
-  ViewSelection sel;
-  sel.sources.resize(n);
-  sel.depth_min_m.assign(n, 0);
-  sel.depth_max_m.assign(n, 0);
+// Best first: the higher score, then the lower view index.
+bool BetterSource(const SourceView& a, const SourceView& b) {
+  return a.score != b.score ? a.score > b.score : a.view < b.view;
+}
 
-  // Per view: probe rays and the interval of each ray that may hold the scene.
-  std::vector<std::vector<Ray>> rays(n);
-  std::vector<std::vector<std::pair<double, double>>> spans(n);
-  double global_lo = 0, global_hi = 0;
+int CountViewsWithoutSources(const ViewSelection& sel) {
+  int count = 0;
+  for (const auto& sources : sel.sources)
+    if (sources.empty()) ++count;
+  return count;
+}
+
+enum class DepthSource { kOptions, kBounds, kPoints, kPoses };
+
+// Where the depth ranges come from and the range every view starts from.
+struct GlobalDepthRange {
+  DepthSource source = DepthSource::kPoses;
+  std::string name;       // ViewSelection::depth_range_source
+  double lo = 0, hi = 0;  // m along the optical axis; 0: none
   // Probe points start no nearer than this (0: at the span's start). From the poses, the
   // range reaches nearer (axis_near_fraction) than the probes (half the 5th percentile of
   // the axis meetings): near surfaces stay within PatchMatch's reach, while the probes,
@@ -113,86 +124,187 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
   // crowded the inverse-depth probes towards the cameras: on tiny's oblique grid at 70/60%
   // overlap 42 of 272 views found no source (24 probing from half), only 39% of the first
   // pass agreed with a candidate (74%), and completeness at 0.75 m fell to 59%.
-  double probe_global_lo = 0;
-  enum class Source { kOptions, kBounds, kPoints, kPoses } source;
+  double probe_lo = 0;  // m
+};
+
+// Stage 1: the depth range's source: the options' range, render.json's scene bounds, the
+// sparse points, or the poses alone.
+GlobalDepthRange ChooseDepthSource(const MvsDataset& d, const ViewSelectionOptions& o,
+                                   double dmin_opt, double dmax_opt) {
+  GlobalDepthRange g;
   if (dmin_opt > 0 && dmax_opt > dmin_opt) {
-    source = Source::kOptions;
-    global_lo = dmin_opt;
-    global_hi = dmax_opt;
-    sel.depth_range_source = "options";
+    g.source = DepthSource::kOptions;
+    g.lo = dmin_opt;
+    g.hi = dmax_opt;
+    g.name = "options";
   } else if (d.scene_bounds) {
-    source = Source::kBounds;
-    sel.depth_range_source = "render.json bounds";
+    g.source = DepthSource::kBounds;
+    g.name = "render.json bounds";
   } else if (d.sparse_points.size() >= 10) {
-    source = Source::kPoints;
-    sel.depth_range_source = "sparse points";
+    g.source = DepthSource::kPoints;
+    g.name = "sparse points";
   } else {
     // From the poses alone: the depths where the optical axes meet (the views look at the
     // scene), and where the frustum meets the ground plane (nothing lies below it).
-    source = Source::kPoses;
-    sel.depth_range_source = "poses";
+    g.source = DepthSource::kPoses;
+    g.name = "poses";
     const std::vector<double> meet = AxisMeetingDepths(d);
     if (meet.size() >= 2) {
       const double p5 = Percentile(meet, 0.05);
-      global_lo = o.axis_near_fraction * p5;
-      probe_global_lo = std::max(global_lo, 0.5 * p5);
-      global_hi = 2.0 * Percentile(meet, 0.95);
+      g.lo = o.axis_near_fraction * p5;
+      g.probe_lo = std::max(g.lo, 0.5 * p5);
+      g.hi = 2.0 * Percentile(meet, 0.95);
     }
   }
-  tbb::parallel_for(size_t(0), n, [&](size_t i) {
-    const MvsView& v = d.views[i];
-    rays[i] = ProbeRays(v, cam, o.grid_cols, o.grid_rows);
-    double lo = global_lo, hi = global_hi;
-    if (source == Source::kPoses) {
-      // Far end: the farthest point of the frustum on the ground plane, if it sees it.
-      double ground_far = 0;
-      for (const Ray& ray : rays[i])
-        if (ray.dir.z() < -1e-9 && ray.origin.z() > o.ground_z_m)
-          ground_far = std::max(ground_far, (o.ground_z_m - ray.origin.z()) / ray.dir.z());
-      // Grazing rays meet the ground far away: no farther than twice the axis meetings.
-      if (global_hi > 0) ground_far = std::min(ground_far, 2 * global_hi);
-      if (ground_far > 0) {
-        hi = std::max(hi, 1.05 * ground_far);
-        if (!(lo > 0)) lo = 0.05 * hi;
-      }
-      lo = std::min(lo, hi / 1.5);
+  return g;
+}
+
+// One view's probe rays, the interval of each that may hold the scene ({0, 0}: none) and
+// the view's depth range (0, 0 when the scene is not in front of it).
+struct ViewProbeRays {
+  std::vector<Ray> rays;
+  std::vector<std::pair<double, double>> spans;
+  double depth_min_m = 0, depth_max_m = 0;
+};
+
+// Stage 2: view i's probe rays and their spans within the range of `g`.
+ViewProbeRays ProbeSpans(const MvsDataset& d, size_t i, const ViewSelectionOptions& o,
+                         const GlobalDepthRange& g) {
+  const MvsView& v = d.views[i];
+  const PinholeCamera& cam = d.camera;
+  ViewProbeRays out;
+  out.rays = ProbeRays(v, cam, o.grid_cols, o.grid_rows);
+  double lo = g.lo, hi = g.hi;
+  if (g.source == DepthSource::kPoses) {
+    // Far end: the farthest point of the frustum on the ground plane, if it sees it.
+    double ground_far = 0;
+    for (const Ray& ray : out.rays)
+      if (ray.dir.z() < -1e-9 && ray.origin.z() > o.ground_z_m)
+        ground_far = std::max(ground_far, (o.ground_z_m - ray.origin.z()) / ray.dir.z());
+    // Grazing rays meet the ground far away: no farther than twice the axis meetings.
+    if (g.hi > 0) ground_far = std::min(ground_far, 2 * g.hi);
+    if (ground_far > 0) {
+      hi = std::max(hi, 1.05 * ground_far);
+      if (!(lo > 0)) lo = 0.05 * hi;
     }
-    const double probe_lo = std::min(probe_global_lo, hi / 1.5);
-    if (source == Source::kPoints) {
-      std::vector<double> z;
-      for (const auto& p : d.sparse_points) {
-        const Eigen::Vector3d pc = v.cam_from_world * p;
-        if (pc.z() > 0 && cam.InImage(cam.Project(pc))) z.push_back(pc.z());
-      }
-      if (z.size() >= 5) {
-        lo = Percentile(z, 0.01) / 1.25;
-        hi = Percentile(z, 0.99) * 1.25;
-      }
+    lo = std::min(lo, hi / 1.5);
+  }
+  const double probe_lo = std::min(g.probe_lo, hi / 1.5);
+  if (g.source == DepthSource::kPoints) {
+    std::vector<double> z;
+    for (const auto& p : d.sparse_points) {
+      const Eigen::Vector3d pc = v.cam_from_world * p;
+      if (pc.z() > 0 && cam.InImage(cam.Project(pc))) z.push_back(pc.z());
     }
-    double vmin = std::numeric_limits<double>::infinity(), vmax = 0;
-    for (const Ray& ray : rays[i]) {
-      double t0 = lo, t1 = hi;
-      if (source == Source::kBounds) {
-        if (!RayBox(ray, *d.scene_bounds, &t0, &t1)) {
-          spans[i].push_back({0, 0});
-          continue;
-        }
-        t0 = std::max(t0, 0.02 * t1);
-      }
-      if (!(t1 > t0)) {
-        spans[i].push_back({0, 0});
+    if (z.size() >= 5) {
+      lo = Percentile(z, 0.01) / 1.25;
+      hi = Percentile(z, 0.99) * 1.25;
+    }
+  }
+  double vmin = std::numeric_limits<double>::infinity(), vmax = 0;
+  for (const Ray& ray : out.rays) {
+    double t0 = lo, t1 = hi;
+    if (g.source == DepthSource::kBounds) {
+      if (!RayBox(ray, *d.scene_bounds, &t0, &t1)) {
+        out.spans.push_back({0, 0});
         continue;
       }
-      spans[i].push_back({probe_lo > t0 && probe_lo < t1 ? probe_lo : t0, t1});
-      vmin = std::min(vmin, t0);
-      vmax = std::max(vmax, t1);
+      t0 = std::max(t0, 0.02 * t1);
     }
-    if (vmax > 0) {
-      sel.depth_min_m[i] = vmin;
-      sel.depth_max_m[i] = vmax;
+    if (!(t1 > t0)) {
+      out.spans.push_back({0, 0});
+      continue;
     }
+    out.spans.push_back({probe_lo > t0 && probe_lo < t1 ? probe_lo : t0, t1});
+    vmin = std::min(vmin, t0);
+    vmax = std::max(vmax, t1);
+  }
+  if (vmax > 0) {
+    out.depth_min_m = vmin;
+    out.depth_max_m = vmax;
+  }
+  return out;
+}
+
+// Stage 3: `depth_samples` probe points along each span, evenly in inverse depth, or evenly
+// in depth when `even_in_depth`.
+std::vector<Eigen::Vector3d> ProbePoints(const ViewProbeRays& p, int depth_samples,
+                                         bool even_in_depth) {
+  std::vector<Eigen::Vector3d> probes;
+  for (size_t r = 0; r < p.rays.size(); ++r) {
+    const auto [t0, t1] = p.spans[r];
+    if (!(t1 > t0)) continue;
+    for (int k = 0; k < depth_samples; ++k) {
+      const double f = (k + 0.5) / depth_samples;
+      const double t = even_in_depth ? (1 - f) * t0 + f * t1 : 1.0 / ((1 - f) / t0 + f / t1);
+      probes.push_back(p.rays[r].origin + p.rays[r].dir * t);
+    }
+  }
+  return probes;
+}
+
+// Stage 4: every other view scored over view i's probe points; those that see enough of
+// them with a positive score, best first, at most `keep`.
+std::vector<SourceView> RankSources(const MvsDataset& d, size_t i,
+                                    const std::vector<Eigen::Vector3d>& probes,
+                                    const ViewSelectionOptions& o, size_t keep) {
+  const PinholeCamera& cam = d.camera;
+  const double min_alpha = DegToRad(o.min_parallax_deg), max_alpha = DegToRad(o.max_parallax_deg);
+  const Eigen::Vector3d ci = d.views[i].Center();
+  std::vector<SourceView> cands;
+  std::vector<double> parallax;
+  for (size_t j = 0; j < d.views.size(); ++j) {
+    if (j == i) continue;
+    const MvsView& vj = d.views[j];
+    const Eigen::Vector3d cj = vj.Center();
+    double score = 0;
+    int seen = 0;
+    parallax.clear();
+    for (const auto& p : probes) {
+      const Eigen::Vector3d pc = vj.cam_from_world * p;
+      if (pc.z() <= 0 || !cam.InImage(cam.Project(pc))) continue;
+      ++seen;
+      const Eigen::Vector3d a = ci - p, b = cj - p;
+      const double da = a.norm(), db = b.norm();
+      if (da <= 0 || db <= 0) continue;
+      const double alpha = std::acos(std::clamp(a.dot(b) / (da * db), -1.0, 1.0));
+      parallax.push_back(alpha);
+      if (alpha < min_alpha || alpha > max_alpha) continue;
+      score += ParallaxWeight(alpha) * std::min(da, db) / std::max(da, db);
+    }
+    SourceView s;
+    s.view = static_cast<int>(j);
+    s.shared_fraction = static_cast<double>(seen) / probes.size();
+    s.score = score / probes.size();
+    s.median_parallax_deg = RadToDeg(Percentile(parallax, 0.5));
+    if (s.shared_fraction >= o.min_shared_fraction && s.score > 0) cands.push_back(s);
+  }
+  std::sort(cands.begin(), cands.end(), BetterSource);
+  if (cands.size() > keep) cands.resize(keep);
+  return cands;
+}
+
+}  // namespace
+
+ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, double dmin_opt,
+                          double dmax_opt, int keep_at_least) {
+  const size_t keep = static_cast<size_t>(std::max(o.num_sources, keep_at_least));
+  OFFSITE_CHECK(o.Check(), "invalid ViewSelectionOptions");
+  const size_t n = d.views.size();
+  ViewSelection sel;
+  sel.sources.resize(n);
+  sel.depth_min_m.assign(n, 0);
+  sel.depth_max_m.assign(n, 0);
+
+  const GlobalDepthRange global = ChooseDepthSource(d, o, dmin_opt, dmax_opt);
+  sel.depth_range_source = global.name;
+  std::vector<ViewProbeRays> probe_rays(n);
+  ForEachView(n, [&](size_t i) {
+    probe_rays[i] = ProbeSpans(d, i, o, global);
+    sel.depth_min_m[i] = probe_rays[i].depth_min_m;
+    sel.depth_max_m[i] = probe_rays[i].depth_max_m;
   });
-  if (source == Source::kPoses) {
+  if (global.source == DepthSource::kPoses) {
     bool any = false;
     for (size_t i = 0; i < n; ++i) any = any || sel.depth_max_m[i] > 0;
     OFFSITE_REQUIRE(any,
@@ -202,64 +314,21 @@ ViewSelection SelectViews(const MvsDataset& d, const ViewSelectionOptions& o, do
                     d.dir, o.ground_z_m);
   }
 
-  const double min_alpha = DegToRad(o.min_parallax_deg), max_alpha = DegToRad(o.max_parallax_deg);
   // Evenly in inverse depth, except where the span comes from the ground plane alone
   // (the optical axes do not meet: a nadir grid): evenly in depth there. Such a span
   // runs from 5% of the ground's distance to the ground, and the scene stands on the
   // ground, at its far end; in inverse depth all four probes of a nadir view 47 m up
   // lay within 18 m of the camera, where its neighbours on a grid line of 70% overlap
   // (11 m away) do not see, and no view found a source.
-  const bool even_in_depth = source == Source::kPoses && !(global_hi > 0);
-  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+  const bool even_in_depth = global.source == DepthSource::kPoses && !(global.hi > 0);
+  ForEachView(n, [&](size_t i) {
     if (sel.depth_max_m[i] <= 0) return;  // the scene is not in front of this view
-    const Eigen::Vector3d ci = d.views[i].Center();
-    std::vector<Eigen::Vector3d> probes;
-    for (size_t r = 0; r < rays[i].size(); ++r) {
-      const auto [t0, t1] = spans[i][r];
-      if (!(t1 > t0)) continue;
-      for (int k = 0; k < o.depth_samples; ++k) {
-        const double f = (k + 0.5) / o.depth_samples;
-        const double t = even_in_depth ? (1 - f) * t0 + f * t1 : 1.0 / ((1 - f) / t0 + f / t1);
-        probes.push_back(rays[i][r].origin + rays[i][r].dir * t);
-      }
-    }
+    const std::vector<Eigen::Vector3d> probes =
+        ProbePoints(probe_rays[i], o.depth_samples, even_in_depth);
     if (probes.empty()) return;
-    std::vector<SourceView> cands;
-    std::vector<double> parallax;
-    for (size_t j = 0; j < n; ++j) {
-      if (j == i) continue;
-      const MvsView& vj = d.views[j];
-      const Eigen::Vector3d cj = vj.Center();
-      double score = 0;
-      int seen = 0;
-      parallax.clear();
-      for (const auto& p : probes) {
-        const Eigen::Vector3d pc = vj.cam_from_world * p;
-        if (pc.z() <= 0 || !cam.InImage(cam.Project(pc))) continue;
-        ++seen;
-        const Eigen::Vector3d a = ci - p, b = cj - p;
-        const double da = a.norm(), db = b.norm();
-        if (da <= 0 || db <= 0) continue;
-        const double alpha = std::acos(std::clamp(a.dot(b) / (da * db), -1.0, 1.0));
-        parallax.push_back(alpha);
-        if (alpha < min_alpha || alpha > max_alpha) continue;
-        score += ParallaxWeight(alpha) * std::min(da, db) / std::max(da, db);
-      }
-      SourceView s;
-      s.view = static_cast<int>(j);
-      s.shared_fraction = static_cast<double>(seen) / probes.size();
-      s.score = score / probes.size();
-      s.median_parallax_deg = RadToDeg(Percentile(parallax, 0.5));
-      if (s.shared_fraction >= o.min_shared_fraction && s.score > 0) cands.push_back(s);
-    }
-    std::sort(cands.begin(), cands.end(), [](const SourceView& a, const SourceView& b) {
-      return a.score != b.score ? a.score > b.score : a.view < b.view;
-    });
-    if (cands.size() > keep) cands.resize(keep);
-    sel.sources[i] = std::move(cands);
+    sel.sources[i] = RankSources(d, i, probes, o, keep);
   });
-  for (size_t i = 0; i < n; ++i)
-    if (sel.sources[i].empty()) ++sel.views_without_sources;
+  sel.views_without_sources = CountViewsWithoutSources(sel);
   return sel;
 }
 
@@ -370,187 +439,261 @@ const SourceTiles* TilesOf(const ViewSelection& sel, int i) {
   return &sel.tiles[i];
 }
 
-ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
-                            const std::vector<ImageF32>& depths,
-                            const SourceReselectionOptions& o, int num_sources,
-                            int keep_at_least, ReselectionStats* stats) {
-  OFFSITE_CHECK(o.Check(), "invalid SourceReselectionOptions");
-  const size_t n = d.views.size();
-  OFFSITE_CHECK(depths.size() == n && pose.sources.size() == n, "{} depth maps for {} views",
-                depths.size(), n);
-  OFFSITE_CHECK(num_sources >= 1, "num_sources {} < 1", num_sources);
-  const size_t keep = static_cast<size_t>(std::max(num_sources, keep_at_least));
-  // The camera of each map: the dataset camera scaled to the map's size.
-  auto map_camera = [&](const ImageF32& m) { return CameraAtSize(d.camera, m.width, m.height); };
-  ViewSelection sel = pose;
-  sel.tiles.assign(n, SourceTiles());
-  std::vector<ReselectionStats> per(n);
-  const double min_alpha = DegToRad(o.min_parallax_deg);
-  const double full_alpha = DegToRad(o.full_parallax_deg), wide_alpha = DegToRad(o.wide_parallax_deg);
-  const double falloff = DegToRad(10.0);
-  auto weight = [&](double alpha) {
+namespace {
+
+// A pose-ranked candidate with a first-pass map, and what view i's probes found in it.
+struct Candidate {
+  int view = -1;
+  const ImageF32* depth = nullptr;
+  PinholeCamera camera;
+  Eigen::Isometry3d from_world;
+  Eigen::Vector3d centre;
+  double score = 0;
+  size_t agreeing = 0;
+  std::vector<double> parallax;
+  Contributions contributions;  // (probe, weight), for the greedy cover and the tiles
+};
+
+// The camera of a map: the dataset camera scaled to the map's size.
+PinholeCamera MapCamera(const MvsDataset& d, const ImageF32& m) {
+  return CameraAtSize(d.camera, m.width, m.height);
+}
+
+// The parallax weight of an agreeing point (SourceReselectionOptions): a linear rise from
+// min_parallax_deg to 1 at full_parallax_deg, 1 up to wide_parallax_deg, then a Gaussian
+// falloff of 10 deg.
+struct AgreementWeight {
+  explicit AgreementWeight(const SourceReselectionOptions& o)
+      : min_alpha(DegToRad(o.min_parallax_deg)),
+        full_alpha(DegToRad(o.full_parallax_deg)),
+        wide_alpha(DegToRad(o.wide_parallax_deg)) {}
+  double operator()(double alpha) const {
     if (alpha < full_alpha) return (alpha - min_alpha) / (full_alpha - min_alpha);
     if (alpha <= wide_alpha) return 1.0;
     const double t = (alpha - wide_alpha) / falloff;
     return std::exp(-t * t);
+  }
+  double min_alpha, full_alpha, wide_alpha;
+  double falloff = DegToRad(10.0);
+};
+
+// Stage 1: the first num_candidates of the pose-ranked sources that have a first-pass map.
+std::vector<Candidate> CandidatesWithMaps(const MvsDataset& d,
+                                          const std::vector<SourceView>& pose_src,
+                                          const std::vector<ImageF32>& depths, int num_candidates) {
+  std::vector<Candidate> cands;
+  for (size_t k = 0; k < pose_src.size() && static_cast<int>(k) < num_candidates; ++k) {
+    const int j = pose_src[k].view;
+    if (depths[j].data.empty()) continue;
+    Candidate c;
+    c.view = j;
+    c.depth = &depths[j];
+    c.camera = MapCamera(d, depths[j]);
+    c.from_world = d.views[j].cam_from_world;
+    c.centre = d.views[j].Center();
+    cands.push_back(std::move(c));
+  }
+  return cands;
+}
+
+// The probes of a reference's first-pass map.
+struct Probes {
+  size_t count = 0;                         // estimates probed
+  std::vector<double> agreeing_depths;      // of those a candidate agrees with
+  std::vector<double> own_depths;           // of every probe (cover_own_estimates)
+  std::vector<std::pair<float, float>> xy;  // tiled: each probe's pixel in the map
+};
+
+// Stage 2: every probe_step_px-th estimate of view i's first-pass map `mi` against every
+// candidate's map: agreement, parallax and score are added to the candidates.
+Probes ProbeAgreement(const MvsDataset& d, size_t i, const ImageF32& mi,
+                      const SourceReselectionOptions& o, std::vector<Candidate>* cands) {
+  const PinholeCamera ci = MapCamera(d, mi);
+  const Eigen::Isometry3d world_from_i = d.views[i].cam_from_world.inverse();
+  const Eigen::Vector3d centre_i = d.views[i].Center();
+  const AgreementWeight weight(o);
+  const int step = o.probe_step_px;
+  const bool tiled = o.source_pool > 0;
+  const bool coverage = o.coverage_target > 0;
+  Probes probes;
+  for (int y = step / 2; y < mi.height; y += step)
+    for (int x = step / 2; x < mi.width; x += step) {
+      const float z = mi.At(x, y);
+      if (!(z > 0)) continue;
+      const uint32_t probe = static_cast<uint32_t>(probes.count++);
+      if (tiled) probes.xy.emplace_back(x + 0.5f, y + 0.5f);
+      if (o.cover_own_estimates) probes.own_depths.push_back(z);
+      const Eigen::Vector3d p =
+          world_from_i * (ci.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
+      const Eigen::Vector3d to_i = centre_i - p;
+      bool agreed = false;
+      for (Candidate& c : *cands) {
+        const Eigen::Vector3d q = c.from_world * p;
+        if (!(q.z() > 0)) continue;
+        const Eigen::Vector2d uv = c.camera.Project(q);
+        if (!c.camera.InImage(uv)) continue;
+        const float dj = c.depth->At(static_cast<int>(uv.x()), static_cast<int>(uv.y()));
+        // Agreement: the candidate sees this very surface (no occluder in front of it,
+        // not farther either) and both estimates hold.
+        if (!(dj > 0) || std::abs(q.z() - dj) > o.max_relative_depth_error * dj) continue;
+        const Eigen::Vector3d to_j = c.centre - p;
+        const double da = to_i.norm(), db = to_j.norm();
+        if (!(da > 0 && db > 0)) continue;
+        const double alpha = std::acos(std::clamp(to_i.dot(to_j) / (da * db), -1.0, 1.0));
+        if (alpha < weight.min_alpha) continue;
+        agreed = true;
+        ++c.agreeing;
+        c.parallax.push_back(alpha);
+        const double contribution = weight(alpha) * std::min(da, db) / std::max(da, db);
+        c.score += contribution;
+        if ((coverage || tiled) && contribution > 0)
+          c.contributions.emplace_back(probe, static_cast<float>(contribution));
+      }
+      if (agreed) probes.agreeing_depths.push_back(z);
+    }
+  return probes;
+}
+
+// Stage 3: the depth range of the agreeing (and, with cover_own_estimates, of all)
+// first-pass depths, with the margin.
+void ReselectedDepthRange(const Probes& probes, const SourceReselectionOptions& o,
+                          double* depth_min_m, double* depth_max_m) {
+  double lo = Percentile(probes.agreeing_depths, o.depth_percentile);
+  double hi = Percentile(probes.agreeing_depths, 1 - o.depth_percentile);
+  if (o.cover_own_estimates) {
+    lo = std::min(lo, Percentile(probes.own_depths, o.depth_percentile));
+    hi = std::max(hi, Percentile(probes.own_depths, 1 - o.depth_percentile));
+  }
+  *depth_min_m = lo / (1 + o.depth_range_margin);
+  *depth_max_m = std::max(hi * (1 + o.depth_range_margin), 1.01 * *depth_min_m);
+}
+
+using RankedCandidates = std::vector<std::pair<SourceView, const Candidate*>>;
+
+// Stage 4: the candidates that scored, best first, each with its candidate.
+RankedCandidates RankCandidates(const std::vector<Candidate>& cands, size_t num_probes) {
+  RankedCandidates ranked;
+  for (const Candidate& c : cands) {
+    if (!(c.score > 0)) continue;
+    SourceView s;
+    s.view = c.view;
+    s.score = c.score / num_probes;
+    s.shared_fraction = static_cast<double>(c.agreeing) / num_probes;
+    s.median_parallax_deg = RadToDeg(Percentile(c.parallax, 0.5));
+    ranked.emplace_back(s, &c);
+  }
+  std::sort(ranked.begin(), ranked.end(),
+            [](const auto& a, const auto& b) { return BetterSource(a.first, b.first); });
+  return ranked;
+}
+
+// Stage 5 (coverage_target > 0), greedy cover: each pick is the candidate adding most where
+// the reference still has fewer than coverage_target chosen sources; points covered that
+// often count only coverage_excess_weight. The picks come first, the rest stay ranked by
+// score.
+RankedCandidates CoverFirst(const RankedCandidates& ranked, int pool, size_t num_probes,
+                            const SourceReselectionOptions& o) {
+  std::vector<const Contributions*> lists;
+  for (const auto& r : ranked) lists.push_back(&r.second->contributions);
+  std::vector<uint16_t> covered(num_probes, 0);
+  const std::vector<int> order = GreedyCover(lists, pool, o, &covered);
+  std::vector<char> taken(ranked.size(), 0);
+  RankedCandidates reranked;
+  for (int k : order) {
+    taken[k] = 1;
+    reranked.push_back(ranked[k]);
+  }
+  for (size_t k = 0; k < ranked.size(); ++k)
+    if (!taken[k]) reranked.push_back(ranked[k]);
+  return reranked;
+}
+
+std::vector<SourceView> SourcesOf(const RankedCandidates& ranked) {
+  std::vector<SourceView> sources;
+  for (const auto& r : ranked) sources.push_back(r.first);
+  return sources;
+}
+
+// Stage 6: too few candidates agree anywhere: the rest of the PatchMatch sources
+// pose-ranked (a pool takes only candidates that agree somewhere, and at least
+// num_sources). Returns whether any were missing.
+bool FillFromPoses(const std::vector<SourceView>& pose_src, int num_sources,
+                   std::vector<SourceView>* chosen) {
+  if (static_cast<int>(chosen->size()) >= num_sources) return false;
+  for (const SourceView& s : pose_src) {
+    if (static_cast<int>(chosen->size()) >= num_sources) break;
+    if (std::none_of(chosen->begin(), chosen->end(),
+                     [&](const SourceView& c) { return c.view == s.view; }))
+      chosen->push_back(s);
+  }
+  return true;
+}
+
+// Stage 7 (source_pool > 0): the pool's members with their agreement (none for a
+// pose-ranked fill): the first `pool` that agree somewhere, or num_sources; then their
+// tiles. (chosen begins with ranked, in its order; pose-ranked fills follow.)
+SourceTiles PoolTiles(const MvsDataset& d, const ImageF32& mi, const RankedCandidates& ranked,
+                      size_t num_chosen, int pool, int num_sources, const Probes& probes,
+                      const SourceReselectionOptions& o) {
+  const size_t in_pool = std::min(
+      num_chosen,
+      static_cast<size_t>(std::max(num_sources, std::min(pool, static_cast<int>(ranked.size())))));
+  std::vector<const Contributions*> lists;
+  for (size_t k = 0; k < in_pool; ++k)
+    lists.push_back(k < ranked.size() ? &ranked[k].second->contributions : nullptr);
+  return MakeSourceTiles(lists, probes.xy, static_cast<double>(d.camera.width) / mi.width,
+                         d.camera.width, d.camera.height, num_sources, o);
+}
+
+// Stage 8: how many of the first num_sources chosen were not among the first num_sources
+// pose-ranked ones.
+size_t CountChangedSources(const std::vector<SourceView>& chosen,
+                           const std::vector<SourceView>& pose_src, int num_sources) {
+  size_t changed = 0;
+  for (size_t k = 0; k < chosen.size() && static_cast<int>(k) < num_sources; ++k) {
+    bool was = false;
+    for (size_t m = 0; m < pose_src.size() && static_cast<int>(m) < num_sources; ++m)
+      was = was || pose_src[m].view == chosen[k].view;
+    changed += !was;
+  }
+  return changed;
+}
+
+// View i chosen again (stages 1 to 8), or its pose choice kept (cut to `keep`) when it has
+// no first-pass map, no pose-ranked source or too few agreeing probes.
+void ReselectView(const MvsDataset& d, size_t i, const ViewSelection& pose,
+                  const std::vector<ImageF32>& depths, const SourceReselectionOptions& o,
+                  int num_sources, size_t keep, ViewSelection* sel, ReselectionStats* st) {
+  const ImageF32& mi = depths[i];
+  const auto& pose_src = pose.sources[i];
+  auto keep_pose = [&] {
+    ++st->views_kept;
+    if (sel->sources[i].size() > keep) sel->sources[i].resize(keep);
   };
-  tbb::parallel_for(size_t(0), n, [&](size_t i) {
-    ReselectionStats& st = per[i];
-    const ImageF32& mi = depths[i];
-    const auto& pose_src = pose.sources[i];
-    auto keep_pose = [&] {
-      ++st.views_kept;
-      if (sel.sources[i].size() > keep) sel.sources[i].resize(keep);
-    };
-    if (mi.data.empty() || pose_src.empty()) return keep_pose();
-    OFFSITE_CHECK(mi.channels == 1, "first-pass depth map of {} has {} channels",
-                  d.views[i].name, mi.channels);
-    const PinholeCamera ci = map_camera(mi);
-    const Eigen::Isometry3d world_from_i = d.views[i].cam_from_world.inverse();
-    const Eigen::Vector3d centre_i = d.views[i].Center();
-    struct Candidate {
-      int view = -1;
-      const ImageF32* depth = nullptr;
-      PinholeCamera camera;
-      Eigen::Isometry3d from_world;
-      Eigen::Vector3d centre;
-      double score = 0;
-      size_t agreeing = 0;
-      std::vector<double> parallax;
-      Contributions contributions;  // (probe, weight), for the greedy cover and the tiles
-    };
-    std::vector<Candidate> cands;
-    for (size_t k = 0; k < pose_src.size() && static_cast<int>(k) < o.num_candidates; ++k) {
-      const int j = pose_src[k].view;
-      if (depths[j].data.empty()) continue;
-      Candidate c;
-      c.view = j;
-      c.depth = &depths[j];
-      c.camera = map_camera(depths[j]);
-      c.from_world = d.views[j].cam_from_world;
-      c.centre = d.views[j].Center();
-      cands.push_back(std::move(c));
-    }
-    std::vector<double> agreeing_depths, own_depths;
-    const int step = o.probe_step_px;
-    const bool tiled = o.source_pool > 0;
-    const bool coverage = o.coverage_target > 0;
-    std::vector<std::pair<float, float>> probe_xy;  // tiled: each probe's pixel in the map
-    for (int y = step / 2; y < mi.height; y += step)
-      for (int x = step / 2; x < mi.width; x += step) {
-        const float z = mi.At(x, y);
-        if (!(z > 0)) continue;
-        const uint32_t probe = static_cast<uint32_t>(st.probes++);
-        if (tiled) probe_xy.emplace_back(x + 0.5f, y + 0.5f);
-        if (o.cover_own_estimates) own_depths.push_back(z);
-        const Eigen::Vector3d p =
-            world_from_i * (ci.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * z);
-        const Eigen::Vector3d to_i = centre_i - p;
-        bool agreed = false;
-        for (Candidate& c : cands) {
-          const Eigen::Vector3d q = c.from_world * p;
-          if (!(q.z() > 0)) continue;
-          const Eigen::Vector2d uv = c.camera.Project(q);
-          if (!c.camera.InImage(uv)) continue;
-          const float dj = c.depth->At(static_cast<int>(uv.x()), static_cast<int>(uv.y()));
-          // Agreement: the candidate sees this very surface (no occluder in front of it,
-          // not farther either) and both estimates hold.
-          if (!(dj > 0) || std::abs(q.z() - dj) > o.max_relative_depth_error * dj) continue;
-          const Eigen::Vector3d to_j = c.centre - p;
-          const double da = to_i.norm(), db = to_j.norm();
-          if (!(da > 0 && db > 0)) continue;
-          const double alpha = std::acos(std::clamp(to_i.dot(to_j) / (da * db), -1.0, 1.0));
-          if (alpha < min_alpha) continue;
-          agreed = true;
-          ++c.agreeing;
-          c.parallax.push_back(alpha);
-          const double contribution = weight(alpha) * std::min(da, db) / std::max(da, db);
-          c.score += contribution;
-          if ((coverage || tiled) && contribution > 0)
-            c.contributions.emplace_back(probe, static_cast<float>(contribution));
-        }
-        if (agreed) agreeing_depths.push_back(z);
-      }
-    st.agreeing = agreeing_depths.size();
-    if (static_cast<int>(agreeing_depths.size()) < o.min_agreeing_points) return keep_pose();
-    ++st.views_reselected;
-    double lo = Percentile(agreeing_depths, o.depth_percentile);
-    double hi = Percentile(agreeing_depths, 1 - o.depth_percentile);
-    if (o.cover_own_estimates) {
-      lo = std::min(lo, Percentile(own_depths, o.depth_percentile));
-      hi = std::max(hi, Percentile(own_depths, 1 - o.depth_percentile));
-    }
-    sel.depth_min_m[i] = lo / (1 + o.depth_range_margin);
-    sel.depth_max_m[i] = std::max(hi * (1 + o.depth_range_margin), 1.01 * sel.depth_min_m[i]);
-    // The scored candidates, best first, each with its candidate (its contributions).
-    std::vector<std::pair<SourceView, const Candidate*>> ranked;
-    for (const Candidate& c : cands) {
-      if (!(c.score > 0)) continue;
-      SourceView s;
-      s.view = c.view;
-      s.score = c.score / st.probes;
-      s.shared_fraction = static_cast<double>(c.agreeing) / st.probes;
-      s.median_parallax_deg = RadToDeg(Percentile(c.parallax, 0.5));
-      ranked.emplace_back(s, &c);
-    }
-    std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
-      return a.first.score != b.first.score ? a.first.score > b.first.score
-                                            : a.first.view < b.first.view;
-    });
-    std::vector<SourceView> chosen;
-    for (const auto& r : ranked) chosen.push_back(r.first);
-    const int pool = tiled ? std::max(num_sources, o.source_pool) : num_sources;
-    if (coverage) {
-      // Greedy cover: each pick is the candidate adding most where the reference still has
-      // fewer than coverage_target chosen sources; points covered that often count only
-      // coverage_excess_weight. The picks come first, the rest stay ranked by score.
-      std::vector<const Contributions*> lists;
-      for (const auto& r : ranked) lists.push_back(&r.second->contributions);
-      std::vector<uint16_t> covered(st.probes, 0);
-      const std::vector<int> order = GreedyCover(lists, pool, o, &covered);
-      std::vector<char> taken(chosen.size(), 0);
-      std::vector<std::pair<SourceView, const Candidate*>> reranked;
-      for (int k : order) {
-        taken[k] = 1;
-        reranked.push_back(ranked[k]);
-      }
-      for (size_t k = 0; k < chosen.size(); ++k)
-        if (!taken[k]) reranked.push_back(ranked[k]);
-      ranked = std::move(reranked);
-      chosen.clear();
-      for (const auto& r : ranked) chosen.push_back(r.first);
-    }
-    if (static_cast<int>(chosen.size()) < num_sources) {
-      // Too few candidates agree anywhere: the rest of the PatchMatch sources pose-ranked
-      // (a pool takes only candidates that agree somewhere, and at least num_sources).
-      ++st.views_filled;
-      for (const SourceView& s : pose_src) {
-        if (static_cast<int>(chosen.size()) >= num_sources) break;
-        if (std::none_of(chosen.begin(), chosen.end(), [&](const SourceView& c) { return c.view == s.view; }))
-          chosen.push_back(s);
-      }
-    }
-    if (chosen.size() > std::max(keep, static_cast<size_t>(pool))) chosen.resize(std::max(keep, static_cast<size_t>(pool)));
-    if (tiled) {
-      // The pool's members with their agreement (none for a pose-ranked fill): the first
-      // `pool` that agree somewhere, or num_sources.
-      const size_t in_pool = std::min(chosen.size(), static_cast<size_t>(std::max(
-          num_sources, std::min(pool, static_cast<int>(ranked.size())))));
-      // (chosen begins with ranked, in its order; pose-ranked fills follow.)
-      std::vector<const Contributions*> lists;
-      for (size_t k = 0; k < in_pool; ++k)
-        lists.push_back(k < ranked.size() ? &ranked[k].second->contributions : nullptr);
-      sel.tiles[i] = MakeSourceTiles(lists, probe_xy, static_cast<double>(d.camera.width) / mi.width,
-                                     d.camera.width, d.camera.height, num_sources, o);
-    }
-    for (size_t k = 0; k < chosen.size() && static_cast<int>(k) < num_sources; ++k) {
-      bool was = false;
-      for (size_t m = 0; m < pose_src.size() && static_cast<int>(m) < num_sources; ++m)
-        was = was || pose_src[m].view == chosen[k].view;
-      st.sources_changed += !was;
-    }
-    sel.sources[i] = std::move(chosen);
-  });
+  if (mi.data.empty() || pose_src.empty()) return keep_pose();
+  OFFSITE_CHECK(mi.channels == 1, "first-pass depth map of {} has {} channels", d.views[i].name,
+                mi.channels);
+  std::vector<Candidate> cands = CandidatesWithMaps(d, pose_src, depths, o.num_candidates);
+  const Probes probes = ProbeAgreement(d, i, mi, o, &cands);
+  st->probes = probes.count;
+  st->agreeing = probes.agreeing_depths.size();
+  if (static_cast<int>(probes.agreeing_depths.size()) < o.min_agreeing_points) return keep_pose();
+  ++st->views_reselected;
+  ReselectedDepthRange(probes, o, &sel->depth_min_m[i], &sel->depth_max_m[i]);
+  RankedCandidates ranked = RankCandidates(cands, probes.count);
+  const bool tiled = o.source_pool > 0;
+  const int pool = tiled ? std::max(num_sources, o.source_pool) : num_sources;
+  if (o.coverage_target > 0) ranked = CoverFirst(ranked, pool, probes.count, o);
+  std::vector<SourceView> chosen = SourcesOf(ranked);
+  if (FillFromPoses(pose_src, num_sources, &chosen)) ++st->views_filled;
+  const size_t kept = std::max(keep, static_cast<size_t>(pool));
+  if (chosen.size() > kept) chosen.resize(kept);
+  if (tiled) sel->tiles[i] = PoolTiles(d, mi, ranked, chosen.size(), pool, num_sources, probes, o);
+  st->sources_changed += CountChangedSources(chosen, pose_src, num_sources);
+  sel->sources[i] = std::move(chosen);
+}
+
+ReselectionStats SumStats(const std::vector<ReselectionStats>& per) {
   ReselectionStats total;
   for (const ReselectionStats& s : per) {
     total.views_reselected += s.views_reselected;
@@ -560,10 +703,27 @@ ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
     total.agreeing += s.agreeing;
     total.sources_changed += s.sources_changed;
   }
-  sel.views_without_sources = 0;
-  for (size_t i = 0; i < n; ++i)
-    if (sel.sources[i].empty()) ++sel.views_without_sources;
-  if (stats) *stats = total;
+  return total;
+}
+
+}  // namespace
+
+ViewSelection ReselectViews(const MvsDataset& d, const ViewSelection& pose,
+                            const std::vector<ImageF32>& depths, const SourceReselectionOptions& o,
+                            int num_sources, int keep_at_least, ReselectionStats* stats) {
+  OFFSITE_CHECK(o.Check(), "invalid SourceReselectionOptions");
+  const size_t n = d.views.size();
+  OFFSITE_CHECK(depths.size() == n && pose.sources.size() == n, "{} depth maps for {} views",
+                depths.size(), n);
+  OFFSITE_CHECK(num_sources >= 1, "num_sources {} < 1", num_sources);
+  const size_t keep = static_cast<size_t>(std::max(num_sources, keep_at_least));
+  ViewSelection sel = pose;
+  sel.tiles.assign(n, SourceTiles());
+  std::vector<ReselectionStats> per(n);
+  ForEachView(
+      n, [&](size_t i) { ReselectView(d, i, pose, depths, o, num_sources, keep, &sel, &per[i]); });
+  sel.views_without_sources = CountViewsWithoutSources(sel);
+  if (stats) *stats = SumStats(per);
   return sel;
 }
 
