@@ -1,7 +1,6 @@
 #include "render/png_writer.h"
 
 #include <immintrin.h>
-#include <tbb/parallel_for.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -430,6 +429,53 @@ void EncodePngFast(const ImageRgb8& image, int strip_rows, std::string* out) {
   png.resize(offset[num_strips] + iend);
 }
 
+// One strip of the zlib coder: its filtered rows deflated (a sync flush ends it, Z_FINISH
+// the last), their Adler-32 and their size.
+struct ZlibStrip {
+  std::string deflated;
+  uLong adler = 1;
+  size_t raw_bytes = 0;
+};
+
+ZlibStrip DeflateStrip(const ImageRgb8& image, int s, int num_strips, const PngOptions& options) {
+  const int y0 = s * options.strip_rows;
+  const int y1 = std::min(image.height, y0 + options.strip_rows);
+  std::vector<uint8_t> raw;
+  FilterRows(image, y0, y1, &raw);
+  ZlibStrip st;
+  st.raw_bytes = raw.size();
+  st.adler = adler32(1L, raw.data(), static_cast<uInt>(raw.size()));
+  const bool last = s + 1 == num_strips;
+  z_stream z;
+  std::memset(&z, 0, sizeof(z));
+  OFFSITE_CHECK(deflateInit2(&z, options.compression_level, Z_DEFLATED, -15, 8,
+                             ZlibStrategy(options.strategy)) == Z_OK,
+                "deflateInit2 failed");
+  st.deflated.resize(deflateBound(&z, static_cast<uLong>(raw.size())) + 16);
+  z.next_in = raw.data();
+  z.avail_in = static_cast<uInt>(raw.size());
+  z.next_out = reinterpret_cast<Bytef*>(st.deflated.data());
+  z.avail_out = static_cast<uInt>(st.deflated.size());
+  const int rc = deflate(&z, last ? Z_FINISH : Z_SYNC_FLUSH);
+  const bool ok = last ? rc == Z_STREAM_END : (rc == Z_OK && z.avail_in == 0);
+  st.deflated.resize(st.deflated.size() - z.avail_out);
+  deflateEnd(&z);
+  OFFSITE_CHECK(ok, "deflate failed ({})", rc);
+  return st;
+}
+
+// Strip s's IDAT chunk: the zlib header before the first, the Adler-32 of all after the last.
+std::string IdatChunk(const ZlibStrip& strip, int s, int num_strips, uLong adler) {
+  std::string data;
+  if (s == 0) data += std::string("\x78\x01", 2);  // deflate, 32K window, fastest
+  data += strip.deflated;
+  if (s + 1 == num_strips) PutU32(&data, static_cast<uint32_t>(adler));
+  std::string chunk;
+  chunk.reserve(data.size() + 12);
+  PutChunk(&chunk, "IDAT", data);
+  return chunk;
+}
+
 }  // namespace
 
 std::string EncodePng(const ImageRgb8& image, const PngOptions& options) {
@@ -446,36 +492,10 @@ void EncodePng(const ImageRgb8& image, const PngOptions& options, std::string* o
     return;
   }
   const int num_strips = (image.height + options.strip_rows - 1) / options.strip_rows;
-  struct Strip {
-    std::string deflated;
-    uLong adler = 1;
-    size_t raw_bytes = 0;
-  };
-  std::vector<Strip> strips(num_strips);
-  tbb::parallel_for(0, num_strips, [&](int s) {
-    const int y0 = s * options.strip_rows;
-    const int y1 = std::min(image.height, y0 + options.strip_rows);
-    std::vector<uint8_t> raw;
-    FilterRows(image, y0, y1, &raw);
-    Strip& st = strips[s];
-    st.raw_bytes = raw.size();
-    st.adler = adler32(1L, raw.data(), static_cast<uInt>(raw.size()));
-    const bool last = s + 1 == num_strips;
-    z_stream z;
-    std::memset(&z, 0, sizeof(z));
-    OFFSITE_CHECK(deflateInit2(&z, options.compression_level, Z_DEFLATED, -15, 8,
-                               ZlibStrategy(options.strategy)) == Z_OK,
-                  "deflateInit2 failed");
-    st.deflated.resize(deflateBound(&z, static_cast<uLong>(raw.size())) + 16);
-    z.next_in = raw.data();
-    z.avail_in = static_cast<uInt>(raw.size());
-    z.next_out = reinterpret_cast<Bytef*>(st.deflated.data());
-    z.avail_out = static_cast<uInt>(st.deflated.size());
-    const int rc = deflate(&z, last ? Z_FINISH : Z_SYNC_FLUSH);
-    const bool ok = last ? rc == Z_STREAM_END : (rc == Z_OK && z.avail_in == 0);
-    st.deflated.resize(st.deflated.size() - z.avail_out);
-    deflateEnd(&z);
-    OFFSITE_CHECK(ok, "deflate failed ({})", rc);
+  std::vector<ZlibStrip> strips(num_strips);
+  ParallelFor(static_cast<size_t>(num_strips), 0, 1, [&](size_t begin, size_t end) {
+    for (int s = static_cast<int>(begin); s < static_cast<int>(end); ++s)
+      strips[s] = DeflateStrip(image, s, num_strips, options);
   });
 
   std::string png("\x89PNG\r\n\x1a\n", 8);
@@ -485,19 +505,12 @@ void EncodePng(const ImageRgb8& image, const PngOptions& options, std::string* o
   ihdr += std::string("\x08\x02\x00\x00\x00", 5);  // 8 bit, RGB, deflate, filters, no interlace
   PutChunk(&png, "IHDR", ihdr);
   uLong adler = 1;
-  for (const Strip& st : strips)
+  for (const ZlibStrip& st : strips)
     adler = adler32_combine(adler, st.adler, static_cast<z_off_t>(st.raw_bytes));
-  // One IDAT per strip: the zlib header before the first, the Adler-32 after the last.
   std::vector<std::string> idat(num_strips);
-  tbb::parallel_for(0, num_strips, [&](int s) {
-    std::string data;
-    if (s == 0) data += std::string("\x78\x01", 2);  // deflate, 32K window, fastest
-    data += strips[s].deflated;
-    if (s + 1 == num_strips) PutU32(&data, static_cast<uint32_t>(adler));
-    std::string chunk;
-    chunk.reserve(data.size() + 12);
-    PutChunk(&chunk, "IDAT", data);
-    idat[s] = std::move(chunk);
+  ParallelFor(static_cast<size_t>(num_strips), 0, 1, [&](size_t begin, size_t end) {
+    for (int s = static_cast<int>(begin); s < static_cast<int>(end); ++s)
+      idat[s] = IdatChunk(strips[s], s, num_strips, adler);
   });
   size_t total = png.size() + 12;
   for (const auto& c : idat) total += c.size();
