@@ -118,41 +118,53 @@ int RemoveImagesBeyond(const std::string& dir, int num_images) {
   return n;
 }
 
-}  // namespace
+// render_settings.json and render.json begin alike: the provenance, then `record`.
+Json ProvenanceWithRecord(const Json& record) {
+  Json j = Provenance(1);
+  for (auto it = record.begin(); it != record.end(); ++it) j[it.key()] = it.value();
+  return j;
+}
 
-DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& views,
-                            const CameraOptions& camera_options,
-                            const RenderOptions& render_options, const DatasetOptions& options,
-                            const std::string& out_dir, const Json& record) {
-  const Stopwatch t_start;
-  OFFSITE_REQUIRE(options.Check(),
-                  "invalid dataset options: image format png|jpg, depth format "
-                  "pfm|colmap|none, jpeg quality 1..100, png level 0..9");
-  OFFSITE_REQUIRE(camera_options.Check(), "invalid camera: {}", camera_options.ToJson().dump());
-  OFFSITE_REQUIRE(!views.empty(), "render: the plan has no views");
-  DatasetResult result;
-  result.camera = PinholeCamera::FromOptions(camera_options);
-  const PinholeCamera& cam = result.camera;
-  const bool with_depth = options.depth_format != "none";
-  const std::string images_dir = out_dir + "/images";
-  const std::string depth_dir = out_dir + "/depth";
-  MakeDirectories(images_dir);
-  if (with_depth) MakeDirectories(depth_dir);
-  result.num_stale_partials_removed = RemoveStalePartials(images_dir) + RemoveStalePartials(depth_dir);
-  if (result.num_stale_partials_removed > 0)
+struct DatasetFolders {
+  std::string images, depth;
+  bool with_depth = false;
+};
+
+// Stage 1: images/ (and depth/) made, and the unfinished files an interrupted run left in
+// them removed (counted).
+DatasetFolders PrepareFolders(const std::string& out_dir, const DatasetOptions& options,
+                              DatasetResult* result) {
+  DatasetFolders f;
+  f.with_depth = options.depth_format != "none";
+  f.images = out_dir + "/images";
+  f.depth = out_dir + "/depth";
+  MakeDirectories(f.images);
+  if (f.with_depth) MakeDirectories(f.depth);
+  result->num_stale_partials_removed = RemoveStalePartials(f.images) + RemoveStalePartials(f.depth);
+  if (result->num_stale_partials_removed > 0)
     spdlog::info("render: removed {} unfinished files of an interrupted run",
-                 result.num_stale_partials_removed);
+                 result->num_stale_partials_removed);
+  return f;
+}
 
-  // What the images depend on; a resumed run must match it.
-  Json settings = Provenance(1);
-  for (auto it = record.begin(); it != record.end(); ++it) settings[it.key()] = it.value();
+// Stage 2: what the images depend on; a resumed run must match it.
+Json RenderSettings(const std::vector<View>& views, const CameraOptions& camera_options,
+                    const RenderOptions& render_options, const DatasetOptions& options,
+                    const Json& record) {
+  Json settings = ProvenanceWithRecord(record);
   settings["camera"] = camera_options.ToJson();
   settings["render"] = render_options.ToJson();
   settings["image_format"] = options.image_format;
   settings["depth_format"] = options.depth_format;
   settings["num_views"] = views.size();
   settings["views_digest"] = ViewsDigest(views);
-  const std::string settings_path = out_dir + "/render_settings.json";
+  return settings;
+}
+
+// Stage 2, continued: whether the images on disk are kept (resume, and the settings at
+// `settings_path` are the same but for the revision; other settings are an error when
+// resuming); then `settings` are written there.
+bool KeepExistingImages(const std::string& settings_path, const Json& settings, bool resume) {
   bool keep_existing = false;
   if (FileExists(settings_path)) {
     Json old = ReadJsonFile(settings_path);
@@ -160,63 +172,71 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
     a.erase("offsite_revision");
     b.erase("offsite_revision");
     if (a != b) {
-      OFFSITE_REQUIRE(!options.resume,
+      OFFSITE_REQUIRE(!resume,
                       "{}: this folder holds a render with other settings; use another --out, "
                       "delete it, or pass --no-resume to overwrite",
                       settings_path);
     }
-    keep_existing = options.resume && a == b;
+    keep_existing = resume && a == b;
   }
   WriteJsonFile(settings_path, settings);
+  return keep_existing;
+}
+
+// The colour (and depth) files of one rendered image; returns the seconds it took.
+double WriteImageFiles(const RenderedImage& buf, const DatasetOptions& options,
+                       const std::string& image_path, const std::string& depth_path,
+                       bool with_depth, std::string* png_bytes) {
+  const Stopwatch t0;
+  if (with_depth) {
+    if (options.depth_format == "colmap")
+      WriteColmapArray(depth_path, buf.depth);
+    else
+      WritePfm(depth_path, buf.depth);
+  }
+  if (options.image_format == "jpg")
+    WriteJpeg(image_path, buf.color, options.jpeg_quality);
+  else
+    WritePng(image_path, buf.color, options.png, png_bytes);
+  return t0.ElapsedS();
+}
+
+// Stage 3: every view rendered in order into result->images (but those kept from before),
+// each encoded while the next renders (options.pipeline) into one of two buffers.
+void RenderImages(Renderer* renderer, const std::vector<View>& views, const PinholeCamera& cam,
+                  const DatasetOptions& options, const DatasetFolders& folders, bool keep_existing,
+                  DatasetResult* result) {
   const int n = static_cast<int>(views.size());
-  result.num_stale_images_removed =
-      RemoveImagesBeyond(images_dir, n) + RemoveImagesBeyond(depth_dir, n);
-
-  Renderer renderer(render_options);
-  renderer.SetMesh(mesh);
-  result.gl_renderer = renderer.gl_renderer();
-  result.setup_s = t_start.ElapsedS();
-
-  result.images.resize(n);
+  const bool with_depth = folders.with_depth;
+  result->images.resize(n);
   Progress progress("render", n);
   RenderedImage buffers[2];
   std::string png_scratch[2];  // encoded bytes, storage kept between images
   std::future<void> pending;  // declared after the buffers: destroyed (joined) first
   int k = 0;
   for (int i = 0; i < n; ++i) {
-    DatasetImage& rec = result.images[i];
+    DatasetImage& rec = result->images[i];
     rec.image_id = i + 1;
     rec.view_id = views[i].id;
     rec.name = fmt::format("{:05d}{}", rec.image_id, options.ImageExtension());
-    const std::string image_path = images_dir + "/" + rec.name;
+    const std::string image_path = folders.images + "/" + rec.name;
     const std::string depth_path =
-        depth_dir + "/" + fmt::format("{:05d}{}", rec.image_id, options.DepthExtension());
+        folders.depth + "/" + fmt::format("{:05d}{}", rec.image_id, options.DepthExtension());
     if (keep_existing && FileExists(image_path) && (!with_depth || FileExists(depth_path))) {
       rec.resumed = true;
-      ++result.num_resumed;
+      ++result->num_resumed;
       progress.Add();
       continue;
     }
     RenderedImage& buf = buffers[k];
-    renderer.Render(cam, views[i].WorldFromCam(), &buf, with_depth);
+    renderer->Render(cam, views[i].WorldFromCam(), &buf, with_depth);
     rec.render_s = buf.timings.render_s;
     rec.readback_s = buf.timings.readback_s;
     if (pending.valid()) pending.get();  // the other buffer is free again; rethrows errors
     std::string& png_bytes = png_scratch[k];
     auto encode = [&options, &progress, &buf, &png_bytes, &rec, image_path, depth_path,
                    with_depth]() {
-      const Stopwatch t0;
-      if (with_depth) {
-        if (options.depth_format == "colmap")
-          WriteColmapArray(depth_path, buf.depth);
-        else
-          WritePfm(depth_path, buf.depth);
-      }
-      if (options.image_format == "jpg")
-        WriteJpeg(image_path, buf.color, options.jpeg_quality);
-      else
-        WritePng(image_path, buf.color, options.png, &png_bytes);
-      rec.encode_s = t0.ElapsedS();
+      rec.encode_s = WriteImageFiles(buf, options, image_path, depth_path, with_depth, &png_bytes);
       progress.Add();
     };
     if (options.pipeline) {
@@ -224,46 +244,26 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
     } else {
       encode();
     }
-    ++result.num_rendered;
+    ++result->num_rendered;
     k ^= 1;
   }
   if (pending.valid()) pending.get();
   progress.Finish();
+}
 
+// Stage 4: the COLMAP text model of the known poses.
+void WriteKnownPoses(const std::string& out_dir, const PinholeCamera& cam,
+                     const std::vector<View>& views, const std::vector<DatasetImage>& images) {
   ColmapModel model;
   model.camera = cam;
-  for (int i = 0; i < n; ++i)
-    model.images.push_back(ColmapImage::FromWorldFromCam(result.images[i].image_id,
-                                                         result.images[i].name,
-                                                         views[i].WorldFromCam()));
+  for (size_t i = 0; i < images.size(); ++i)
+    model.images.push_back(
+        ColmapImage::FromWorldFromCam(images[i].image_id, images[i].name, views[i].WorldFromCam()));
   WriteColmapTextModel(out_dir + "/sparse", model);
-  result.total_s = t_start.ElapsedS();
+}
 
-  // render.json: the summary (timings vary between runs; everything else is deterministic).
-  Json j = Provenance(1);
-  for (auto it = record.begin(); it != record.end(); ++it) j[it.key()] = it.value();
-  j["created_utc"] = UtcTimestamp();
-  j["camera"] = {{"model", "PINHOLE"},
-                 {"width_px", cam.width},
-                 {"height_px", cam.height},
-                 {"fx_px", cam.fx},
-                 {"fy_px", cam.fy},
-                 {"cx_px", cam.cx},
-                 {"cy_px", cam.cy},
-                 {"focal_mm", camera_options.focal_mm},
-                 {"sensor_width_mm", camera_options.sensor_width_mm},
-                 {"horizontal_fov_deg", RadToDeg(cam.HorizontalFovRad())},
-                 {"vertical_fov_deg", RadToDeg(cam.VerticalFovRad())}};
-  j["options"] = {{"render", render_options.ToJson()}, {"dataset", options.ToJson()}};
-  j["gl_renderer"] = result.gl_renderer;
-  j["depth"] = {{"format", options.depth_format},
-                {"units", "metres along the optical axis (camera z)"},
-                {"no_surface", 0.0}};
-  j["counts"] = {{"images", n},
-                 {"rendered", result.num_rendered},
-                 {"resumed", result.num_resumed},
-                 {"stale_partials_removed", result.num_stale_partials_removed},
-                 {"stale_images_removed", result.num_stale_images_removed}};
+// render.json's per-image records and timings.
+void AddImageTimings(const DatasetResult& result, Json* j) {
   std::vector<double> r, rb, e, all;
   Json per_image = Json::array();
   for (const auto& im : result.images) {
@@ -286,19 +286,85 @@ DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& v
     sum_rb += rb[i];
     sum_e += e[i];
   }
-  j["timings"] = {{"setup_s", result.setup_s},
-                  {"total_s", result.total_s},
-                  {"wall_s_per_rendered_image",
-                   result.num_rendered ? (result.total_s - result.setup_s) / result.num_rendered : 0.0},
-                  {"median_render_s", Median(r)},
-                  {"median_readback_s", Median(rb)},
-                  {"median_encode_s", Median(e)},
-                  {"median_sum_s", Median(all)},
-                  {"sum_render_s", sum_r},
-                  {"sum_readback_s", sum_rb},
-                  {"sum_encode_s", sum_e}};
-  j["images"] = per_image;
-  WriteJsonFile(out_dir + "/render.json", j);
+  (*j)["timings"] = {
+      {"setup_s", result.setup_s},
+      {"total_s", result.total_s},
+      {"wall_s_per_rendered_image",
+       result.num_rendered ? (result.total_s - result.setup_s) / result.num_rendered : 0.0},
+      {"median_render_s", Median(r)},
+      {"median_readback_s", Median(rb)},
+      {"median_encode_s", Median(e)},
+      {"median_sum_s", Median(all)},
+      {"sum_render_s", sum_r},
+      {"sum_readback_s", sum_rb},
+      {"sum_encode_s", sum_e}};
+  (*j)["images"] = per_image;
+}
+
+// Stage 5: render.json, the summary (timings vary between runs; everything else is
+// deterministic).
+Json RenderSummary(const DatasetResult& result, const CameraOptions& camera_options,
+                   const RenderOptions& render_options, const DatasetOptions& options,
+                   const Json& record) {
+  const PinholeCamera& cam = result.camera;
+  Json j = ProvenanceWithRecord(record);
+  j["created_utc"] = UtcTimestamp();
+  j["camera"] = {{"model", "PINHOLE"},
+                 {"width_px", cam.width},
+                 {"height_px", cam.height},
+                 {"fx_px", cam.fx},
+                 {"fy_px", cam.fy},
+                 {"cx_px", cam.cx},
+                 {"cy_px", cam.cy},
+                 {"focal_mm", camera_options.focal_mm},
+                 {"sensor_width_mm", camera_options.sensor_width_mm},
+                 {"horizontal_fov_deg", RadToDeg(cam.HorizontalFovRad())},
+                 {"vertical_fov_deg", RadToDeg(cam.VerticalFovRad())}};
+  j["options"] = {{"render", render_options.ToJson()}, {"dataset", options.ToJson()}};
+  j["gl_renderer"] = result.gl_renderer;
+  j["depth"] = {{"format", options.depth_format},
+                {"units", "metres along the optical axis (camera z)"},
+                {"no_surface", 0.0}};
+  j["counts"] = {{"images", static_cast<int>(result.images.size())},
+                 {"rendered", result.num_rendered},
+                 {"resumed", result.num_resumed},
+                 {"stale_partials_removed", result.num_stale_partials_removed},
+                 {"stale_images_removed", result.num_stale_images_removed}};
+  AddImageTimings(result, &j);
+  return j;
+}
+
+}  // namespace
+
+DatasetResult RenderDataset(const TriangleMesh& mesh, const std::vector<View>& views,
+                            const CameraOptions& camera_options,
+                            const RenderOptions& render_options, const DatasetOptions& options,
+                            const std::string& out_dir, const Json& record) {
+  const Stopwatch t_start;
+  OFFSITE_REQUIRE(options.Check(),
+                  "invalid dataset options: image format png|jpg, depth format "
+                  "pfm|colmap|none, jpeg quality 1..100, png level 0..9");
+  OFFSITE_REQUIRE(camera_options.Check(), "invalid camera: {}", camera_options.ToJson().dump());
+  OFFSITE_REQUIRE(!views.empty(), "render: the plan has no views");
+  DatasetResult result;
+  result.camera = PinholeCamera::FromOptions(camera_options);
+  const DatasetFolders folders = PrepareFolders(out_dir, options, &result);
+  const bool keep_existing = KeepExistingImages(
+      out_dir + "/render_settings.json",
+      RenderSettings(views, camera_options, render_options, options, record), options.resume);
+  const int n = static_cast<int>(views.size());
+  result.num_stale_images_removed =
+      RemoveImagesBeyond(folders.images, n) + RemoveImagesBeyond(folders.depth, n);
+
+  Renderer renderer(render_options);
+  renderer.SetMesh(mesh);
+  result.gl_renderer = renderer.gl_renderer();
+  result.setup_s = t_start.ElapsedS();
+  RenderImages(&renderer, views, result.camera, options, folders, keep_existing, &result);
+  WriteKnownPoses(out_dir, result.camera, views, result.images);
+  result.total_s = t_start.ElapsedS();
+  WriteJsonFile(out_dir + "/render.json",
+                RenderSummary(result, camera_options, render_options, options, record));
   spdlog::info("render: {} images ({} rendered, {} kept from before) in {:.1f} s into {}", n,
                result.num_rendered, result.num_resumed, result.total_s, out_dir);
   return result;
