@@ -67,6 +67,223 @@ double DirectionToImageAngle(const Vec2& dir) {
   return a;
 }
 
+namespace {
+
+// What a ray from a building's wall walks through: the shadow mask, the footprints, the
+// shadow direction (unit) and the longest shadow.
+struct ShadowRaster {
+  const ShadowMask* mask = nullptr;
+  const std::vector<int32_t>* building_index = nullptr;
+  Vec2 d = Vec2(0, 1);    // shadow direction, unit, image frame
+  double max_len_px = 0;  // max_shadow_length_m in pixels
+};
+
+// How one ray from a wall of building b ended.
+struct ShadowRay {
+  bool met = false;  // it ran through shadow
+  double last = 0;   // px: its last shadow sample
+  RayEnd end = RayEnd::kNoShadow;
+  int cutter = -1;       // the other footprint it ran into, or -1
+  bool blocked = false;  // it ran straight into another footprint (before any shadow)
+};
+
+// Stage 2a: the ray from wall point p stepped along the shadow direction until the shadow
+// ends, it leaves the image, meets a footprint or grows too long.
+ShadowRay CastShadowRay(const Vec2& p, int b, const ShadowRaster& r,
+                        const ShadowHeightOptions& options) {
+  const int w = r.mask->width, h = r.mask->height;
+  ShadowRay ray;
+  double gap = 0;
+  for (double tt = options.step_px;; tt += options.step_px) {
+    if (tt > r.max_len_px) {
+      ray.end = ray.met ? RayEnd::kTooLong : RayEnd::kNoShadow;
+      break;
+    }
+    const Vec2 q = p + tt * r.d;
+    const int x = static_cast<int>(std::floor(q.x())), y = static_cast<int>(std::floor(q.y()));
+    if (x < 0 || y < 0 || x >= w || y >= h) {
+      ray.end = ray.met ? RayEnd::kImageBorder : RayEnd::kNoShadow;
+      break;
+    }
+    const size_t i = static_cast<size_t>(y) * w + x;
+    const int bi = (*r.building_index)[i];
+    if (bi == b) {
+      if (!ray.met && tt <= options.start_tolerance_px) continue;  // raster edge of its roof
+      ray.end = ray.met ? RayEnd::kOwnBuilding : RayEnd::kNoShadow;
+      break;
+    }
+    if (bi >= 0) {
+      ray.cutter = bi;
+      if (ray.met) {
+        ray.end = RayEnd::kOtherBuilding;
+      } else {
+        ray.blocked = true;
+        ray.end = RayEnd::kNoShadow;
+      }
+      break;
+    }
+    if (r.mask->mask[i]) {
+      ray.met = true;
+      ray.last = tt;
+      gap = 0;
+    } else if (!ray.met) {
+      if (tt > options.start_tolerance_px) break;
+    } else {
+      gap += options.step_px;
+      if (gap > options.max_gap_px) {
+        ray.end = RayEnd::kShadowEnds;
+        break;
+      }
+    }
+  }
+  return ray;
+}
+
+// The shadow runs of one building's rays.
+struct WallRays {
+  std::vector<double> clean_runs, all_runs;  // px: runs that ended on open ground; all
+  std::vector<std::pair<Vec2, double>> used_rays, all_rays;  // start, run (px)
+  std::set<int> cutters;
+  int blocked_rays = 0;  // facing rays that run straight into another footprint
+};
+
+// Stage 2: rays ray_spacing_px apart from every wall of `ring` (building b) that faces the
+// shadow direction (walls off the image left out); their counts by end into `bs`.
+WallRays CastWallRays(const Ring& ring, int b, const ShadowRaster& r,
+                      const ShadowHeightOptions& options, BuildingShadow* bs) {
+  const int w = r.mask->width, h = r.mask->height;
+  const double orientation = SignedArea(ring) >= 0 ? 1.0 : -1.0;
+  WallRays rays;
+  for (size_t e = 0; e < ring.size(); ++e) {
+    const Vec2 a = ring[e], c = ring[(e + 1) % ring.size()];
+    const double len = (c - a).norm();
+    if (len < 1e-9) continue;
+    const Vec2 t = (c - a) / len;
+    const Vec2 normal = orientation * Vec2(t.y(), -t.x());
+    if (normal.dot(r.d) < options.min_facing_cos) continue;
+    const int samples = std::max(1, static_cast<int>(std::floor(len / options.ray_spacing_px)));
+    for (int s = 0; s < samples; ++s) {
+      const Vec2 p = a + (c - a) * ((s + 0.5) / samples);
+      if (p.x() < 0 || p.y() < 0 || p.x() >= w || p.y() >= h) continue;  // edge off-image
+      ++bs->facing_rays;
+      const ShadowRay ray = CastShadowRay(p, b, r, options);
+      if (ray.blocked) ++rays.blocked_rays;
+      if (!ray.met) {
+        if (ray.cutter >= 0) rays.cutters.insert(ray.cutter);
+        continue;
+      }
+      ++bs->shadow_rays;
+      const double run = ray.last + 0.5 * options.step_px;
+      switch (ray.end) {
+        case RayEnd::kShadowEnds:
+          rays.clean_runs.push_back(run);
+          break;
+        case RayEnd::kOtherBuilding:
+          ++bs->cut_rays;
+          rays.cutters.insert(ray.cutter);
+          break;
+        case RayEnd::kImageBorder:
+          ++bs->border_rays;
+          break;
+        case RayEnd::kOwnBuilding:
+          ++bs->own_rays;
+          break;
+        case RayEnd::kTooLong:
+          ++bs->long_rays;
+          break;
+        case RayEnd::kNoShadow:
+          break;
+      }
+      rays.all_runs.push_back(run);
+      rays.all_rays.emplace_back(p, run);
+      if (ray.end == RayEnd::kShadowEnds) rays.used_rays.emplace_back(p, run);
+    }
+  }
+  return rays;
+}
+
+// Stage 3: the flags: cut by another building, the shadow leaving the image.
+void FlagBuilding(const WallRays& rays, const ShadowHeightOptions& options, BuildingShadow* bs) {
+  bs->cut_by.assign(rays.cutters.begin(), rays.cutters.end());
+  const double facing = std::max(1, bs->facing_rays);
+  bs->cut_by_building = (bs->cut_rays + rays.blocked_rays) >= options.flag_fraction * facing;
+  bs->leaves_image =
+      bs->partly_outside_image ||
+      (bs->shadow_rays > 0 && bs->border_rays >= options.flag_fraction * bs->shadow_rays);
+}
+
+// Stage 4: with enough shadow rays, L_s (a percentile of the runs that ended on open
+// ground, or of every run when too few did), the agreeing rays, H_b and the confidence;
+// else why not.
+void MeasureFromRuns(const WallRays& rays, const ShadowRaster& r, double metres_per_px,
+                     double tan_el, const ShadowHeightOptions& options, BuildingShadow* bs) {
+  const double facing = std::max(1, bs->facing_rays);
+  const bool enough = bs->shadow_rays >= options.min_rays &&
+                      bs->shadow_rays >= options.min_hit_fraction * bs->facing_rays;
+  if (!enough) {
+    bs->status = bs->shadow_rays > 0 ? "too_few_rays" : "no_shadow";
+    return;
+  }
+  // Prefer runs that ended on open ground; fall back to every run (a lower bound, and
+  // the flags say why) when too few did.
+  const bool use_clean =
+      static_cast<int>(rays.clean_runs.size()) >= std::max(options.min_rays, bs->shadow_rays / 3);
+  const std::vector<double>& runs = use_clean ? rays.clean_runs : rays.all_runs;
+  const auto& starts = use_clean ? rays.used_rays : rays.all_rays;
+  bs->shadow_length_px = PercentileOf(runs, options.length_percentile);
+  const double tol =
+      std::max(options.agreement_tolerance * bs->shadow_length_px, options.agreement_min_px);
+  for (const auto& [p, run] : starts) {
+    if (std::abs(run - bs->shadow_length_px) > tol) continue;
+    ++bs->agreeing_rays;
+    bs->segments_px.emplace_back(p, p + run * r.d);
+  }
+  bs->shadow_length_m = bs->shadow_length_px * metres_per_px;
+  bs->height_m = bs->shadow_length_m * tan_el;
+  const double agreement = static_cast<double>(bs->agreeing_rays) / runs.size();
+  const double coverage = std::min(1.0, bs->shadow_rays / facing);
+  const double cut_share = std::min(1.0, (bs->cut_rays + rays.blocked_rays) / facing);
+  bs->confidence = std::clamp(agreement * coverage * (1.0 - cut_share), 0.0, 1.0);
+  bs->measured = true;
+  bs->status = "measured";
+}
+
+// One footprint (stage 1: outside the image or not; stages 2 to 4).
+BuildingShadow MeasureBuilding(int b, const Ring& ring, const ShadowRaster& r, double metres_per_px,
+                               double tan_el, const ShadowHeightOptions& options) {
+  const int w = r.mask->width, h = r.mask->height;
+  BuildingShadow bs;
+  bs.index = b;
+  Vec2 lo, hi;
+  BoundsOf(ring, &lo, &hi);
+  bs.partly_outside_image = lo.x() < 0 || lo.y() < 0 || hi.x() > w || hi.y() > h;
+  if (hi.x() <= 0 || hi.y() <= 0 || lo.x() >= w || lo.y() >= h) {
+    bs.status = "outside_image";
+    return bs;
+  }
+  const WallRays rays = CastWallRays(ring, b, r, options, &bs);
+  FlagBuilding(rays, options, &bs);
+  MeasureFromRuns(rays, r, metres_per_px, tan_el, options, &bs);
+  return bs;
+}
+
+// The result's counts of one building.
+void CountBuilding(const BuildingShadow& bs, ShadowHeightResult* out) {
+  if (bs.status == "outside_image") {
+    ++out->outside_image;
+    return;
+  }
+  if (bs.status == "too_few_rays") ++out->too_few_rays;
+  if (bs.status == "no_shadow") ++out->no_shadow;
+  if (bs.measured) ++out->measured;
+  if (bs.cut_by_building) ++out->cut_by_building;
+  if (bs.leaves_image) ++out->leaves_image;
+  out->total_facing_rays += bs.facing_rays;
+  out->total_agreeing_rays += bs.agreeing_rays;
+}
+
+}  // namespace
+
 ShadowHeightResult MeasureShadowHeights(const ShadowMask& mask,
                                         const std::vector<Polygon>& footprints_px,
                                         const std::vector<int32_t>& building_index,
@@ -83,154 +300,22 @@ ShadowHeightResult MeasureShadowHeights(const ShadowMask& mask,
                       sun_elevation_deg < 90,
                   "shadow heights: sun elevation {} deg is not in (0, 90): no usable shadows",
                   sun_elevation_deg);
-  const int w = mask.width, h = mask.height;
-  OFFSITE_REQUIRE(building_index.size() == static_cast<size_t>(w) * h,
+  OFFSITE_REQUIRE(building_index.size() == static_cast<size_t>(mask.width) * mask.height,
                   "shadow heights: building index of the wrong size");
   ShadowHeightResult out;
   out.shadow_dir_px = shadow_dir_px.normalized();
   out.metres_per_px = metres_per_px;
   out.sun_elevation_deg = sun_elevation_deg;
-  const Vec2 d = out.shadow_dir_px;
+  ShadowRaster raster;
+  raster.mask = &mask;
+  raster.building_index = &building_index;
+  raster.d = out.shadow_dir_px;
+  raster.max_len_px = options.max_shadow_length_m / metres_per_px;
   const double tan_el = std::tan(sun_elevation_deg * kPi / 180.0);
-  const double max_len_px = options.max_shadow_length_m / metres_per_px;
-
   for (size_t b = 0; b < footprints_px.size(); ++b) {
-    BuildingShadow bs;
-    bs.index = static_cast<int>(b);
-    const Ring& ring = footprints_px[b].outer;
-    Vec2 lo, hi;
-    BoundsOf(ring, &lo, &hi);
-    bs.partly_outside_image = lo.x() < 0 || lo.y() < 0 || hi.x() > w || hi.y() > h;
-    if (hi.x() <= 0 || hi.y() <= 0 || lo.x() >= w || lo.y() >= h) {
-      bs.status = "outside_image";
-      ++out.outside_image;
-      out.buildings.push_back(bs);
-      continue;
-    }
-    const double orientation = SignedArea(ring) >= 0 ? 1.0 : -1.0;
-    std::vector<double> clean_runs, all_runs;
-    std::vector<std::pair<Vec2, double>> used_rays, all_rays;  // start, run (px)
-    std::set<int> cutters;
-    int blocked_rays = 0;  // facing rays that run straight into another footprint
-    for (size_t e = 0; e < ring.size(); ++e) {
-      const Vec2 a = ring[e], c = ring[(e + 1) % ring.size()];
-      const double len = (c - a).norm();
-      if (len < 1e-9) continue;
-      const Vec2 t = (c - a) / len;
-      const Vec2 normal = orientation * Vec2(t.y(), -t.x());
-      if (normal.dot(d) < options.min_facing_cos) continue;
-      const int samples = std::max(1, static_cast<int>(std::floor(len / options.ray_spacing_px)));
-      for (int s = 0; s < samples; ++s) {
-        const Vec2 p = a + (c - a) * ((s + 0.5) / samples);
-        if (p.x() < 0 || p.y() < 0 || p.x() >= w || p.y() >= h) continue;  // edge off-image
-        ++bs.facing_rays;
-        bool met = false;
-        double last = 0, gap = 0;
-        RayEnd end = RayEnd::kNoShadow;
-        int cutter = -1;
-        for (double tt = options.step_px;; tt += options.step_px) {
-          if (tt > max_len_px) {
-            end = met ? RayEnd::kTooLong : RayEnd::kNoShadow;
-            break;
-          }
-          const Vec2 q = p + tt * d;
-          const int x = static_cast<int>(std::floor(q.x())), y = static_cast<int>(std::floor(q.y()));
-          if (x < 0 || y < 0 || x >= w || y >= h) {
-            end = met ? RayEnd::kImageBorder : RayEnd::kNoShadow;
-            break;
-          }
-          const size_t i = static_cast<size_t>(y) * w + x;
-          const int bi = building_index[i];
-          if (bi == static_cast<int>(b)) {
-            if (!met && tt <= options.start_tolerance_px) continue;  // raster edge of its roof
-            end = met ? RayEnd::kOwnBuilding : RayEnd::kNoShadow;
-            break;
-          }
-          if (bi >= 0) {
-            cutter = bi;
-            if (met) {
-              end = RayEnd::kOtherBuilding;
-            } else {
-              ++blocked_rays;
-              end = RayEnd::kNoShadow;
-            }
-            break;
-          }
-          if (mask.mask[i]) {
-            met = true;
-            last = tt;
-            gap = 0;
-          } else if (!met) {
-            if (tt > options.start_tolerance_px) break;
-          } else {
-            gap += options.step_px;
-            if (gap > options.max_gap_px) {
-              end = RayEnd::kShadowEnds;
-              break;
-            }
-          }
-        }
-        if (!met) {
-          if (cutter >= 0) cutters.insert(cutter);
-          continue;
-        }
-        ++bs.shadow_rays;
-        const double run = last + 0.5 * options.step_px;
-        switch (end) {
-          case RayEnd::kShadowEnds: clean_runs.push_back(run); break;
-          case RayEnd::kOtherBuilding:
-            ++bs.cut_rays;
-            cutters.insert(cutter);
-            break;
-          case RayEnd::kImageBorder: ++bs.border_rays; break;
-          case RayEnd::kOwnBuilding: ++bs.own_rays; break;
-          case RayEnd::kTooLong: ++bs.long_rays; break;
-          case RayEnd::kNoShadow: break;
-        }
-        all_runs.push_back(run);
-        all_rays.emplace_back(p, run);
-        if (end == RayEnd::kShadowEnds) used_rays.emplace_back(p, run);
-      }
-    }
-    bs.cut_by.assign(cutters.begin(), cutters.end());
-    const double facing = std::max(1, bs.facing_rays);
-    bs.cut_by_building = (bs.cut_rays + blocked_rays) >= options.flag_fraction * facing;
-    bs.leaves_image = bs.partly_outside_image ||
-                      (bs.shadow_rays > 0 && bs.border_rays >= options.flag_fraction * bs.shadow_rays);
-    const bool enough = bs.shadow_rays >= options.min_rays &&
-                        bs.shadow_rays >= options.min_hit_fraction * bs.facing_rays;
-    if (!enough) {
-      bs.status = bs.shadow_rays > 0 ? "too_few_rays" : "no_shadow";
-      (bs.shadow_rays > 0 ? out.too_few_rays : out.no_shadow)++;
-    } else {
-      // Prefer runs that ended on open ground; fall back to every run (a lower bound, and
-      // the flags say why) when too few did.
-      const bool use_clean =
-          static_cast<int>(clean_runs.size()) >= std::max(options.min_rays, bs.shadow_rays / 3);
-      const std::vector<double>& runs = use_clean ? clean_runs : all_runs;
-      const auto& rays = use_clean ? used_rays : all_rays;
-      bs.shadow_length_px = PercentileOf(runs, options.length_percentile);
-      const double tol = std::max(options.agreement_tolerance * bs.shadow_length_px,
-                                  options.agreement_min_px);
-      for (const auto& [p, run] : rays) {
-        if (std::abs(run - bs.shadow_length_px) > tol) continue;
-        ++bs.agreeing_rays;
-        bs.segments_px.emplace_back(p, p + run * d);
-      }
-      bs.shadow_length_m = bs.shadow_length_px * metres_per_px;
-      bs.height_m = bs.shadow_length_m * tan_el;
-      const double agreement = static_cast<double>(bs.agreeing_rays) / runs.size();
-      const double coverage = std::min(1.0, bs.shadow_rays / facing);
-      const double cut_share = std::min(1.0, (bs.cut_rays + blocked_rays) / facing);
-      bs.confidence = std::clamp(agreement * coverage * (1.0 - cut_share), 0.0, 1.0);
-      bs.measured = true;
-      bs.status = "measured";
-      ++out.measured;
-    }
-    if (bs.cut_by_building) ++out.cut_by_building;
-    if (bs.leaves_image) ++out.leaves_image;
-    out.total_facing_rays += bs.facing_rays;
-    out.total_agreeing_rays += bs.agreeing_rays;
+    BuildingShadow bs = MeasureBuilding(static_cast<int>(b), footprints_px[b].outer, raster,
+                                        metres_per_px, tan_el, options);
+    CountBuilding(bs, &out);
     out.buildings.push_back(std::move(bs));
   }
   out.time_s = t0.ElapsedS();
