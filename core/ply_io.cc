@@ -89,6 +89,16 @@ class Reader {
     return 0;
   }
 
+  // Reads past one value of `p` (a list: its count and its items).
+  void Skip(const Property& p) {
+    if (!p.is_list) {
+      Read(p.type);
+      return;
+    }
+    const size_t n = static_cast<size_t>(Read(p.count_type));
+    for (size_t j = 0; j < n; ++j) Read(p.type);
+  }
+
  private:
   [[noreturn]] void Fail() { ThrowFileError(path_, "truncated PLY: data ends before the header's counts"); }
   const std::string& path_;
@@ -167,14 +177,20 @@ void WriteMeshPly(const std::string& path, const TriangleMesh& m) {
       true);
 }
 
-PlyData ReadPly(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowFileError(path, FileExists(path) ? "cannot be read" : "no such file");
+namespace {
+
+struct PlyHeader {
+  Format format = Format::kAscii;
+  std::vector<Element> elements;
+};
+
+// Stage 1: the header, from the "ply" magic to end_header; `in` is left at the data.
+PlyHeader ReadPlyHeader(const std::string& path, std::istream& in) {
   std::string line;
   if (!std::getline(in, line)) ThrowFileError(path, "empty file");
   if (line.rfind("ply", 0) != 0) ThrowFileError(path, "not a PLY file (no 'ply' magic)");
-  Format format = Format::kAscii;
-  std::vector<Element> elements;
+  PlyHeader header;
+  std::vector<Element>& elements = header.elements;
   bool have_format = false, ended = false;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -184,9 +200,9 @@ PlyData ReadPly(const std::string& path) {
     if (kw == "format") {
       std::string f;
       ls >> f;
-      if (f == "ascii") format = Format::kAscii;
-      else if (f == "binary_little_endian") format = Format::kBinaryLE;
-      else if (f == "binary_big_endian") format = Format::kBinaryBE;
+      if (f == "ascii") header.format = Format::kAscii;
+      else if (f == "binary_little_endian") header.format = Format::kBinaryLE;
+      else if (f == "binary_big_endian") header.format = Format::kBinaryBE;
       else ThrowFileError(path, "unknown PLY format '" + f + "'");
       have_format = true;
     } else if (kw == "element") {
@@ -222,108 +238,140 @@ PlyData ReadPly(const std::string& path) {
     }
   }
   if (!ended || !have_format) ThrowFileError(path, "PLY header is incomplete (no end_header)");
+  return header;
+}
 
-  PlyData out;
-  Reader reader(path, in, format);
-  for (const Element& e : elements) {
-    if (e.name == "vertex") {
-      int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ir = -1, ig = -1, ib = -1;
-      for (size_t k = 0; k < e.props.size(); ++k) {
-        const std::string& n = e.props[k].name;
-        if (n == "x") ix = k; else if (n == "y") iy = k; else if (n == "z") iz = k;
-        else if (n == "nx") inx = k; else if (n == "ny") iny = k; else if (n == "nz") inz = k;
-        else if (n == "red" || n == "r") ir = k; else if (n == "green" || n == "g") ig = k;
-        else if (n == "blue" || n == "b") ib = k;
+// Where a vertex element keeps its coordinates, normals and colours (-1: not there).
+struct VertexColumns {
+  int x = -1, y = -1, z = -1, nx = -1, ny = -1, nz = -1, r = -1, g = -1, b = -1;
+  bool has_n = false, has_c = false;
+  double color_scale = 1;  // float colours are in [0, 1]
+};
+
+VertexColumns FindVertexColumns(const Element& e, const std::string& path) {
+  VertexColumns v;
+  for (size_t k = 0; k < e.props.size(); ++k) {
+    const std::string& n = e.props[k].name;
+    if (n == "x") v.x = k; else if (n == "y") v.y = k; else if (n == "z") v.z = k;
+    else if (n == "nx") v.nx = k; else if (n == "ny") v.ny = k; else if (n == "nz") v.nz = k;
+    else if (n == "red" || n == "r") v.r = k; else if (n == "green" || n == "g") v.g = k;
+    else if (n == "blue" || n == "b") v.b = k;
+  }
+  if (v.x < 0 || v.y < 0 || v.z < 0) ThrowFileError(path, "vertex element has no x, y, z");
+  v.has_n = v.nx >= 0 && v.ny >= 0 && v.nz >= 0;
+  v.has_c = v.r >= 0 && v.g >= 0 && v.b >= 0;
+  if (v.has_c)
+    v.color_scale = e.props[v.r].type == PlyType::kFloat32 ||
+                            e.props[v.r].type == PlyType::kFloat64
+                        ? 255.0
+                        : 1.0;
+  return v;
+}
+
+// Stage 2: the vertex element into `c`: points, normals and colours where it has them,
+// every other scalar property into `scalars` under its name (lists are skipped).
+void ReadVertices(const Element& e, const std::string& path, Reader* reader, PointCloud* c) {
+  const VertexColumns v = FindVertexColumns(e, path);
+  c->points.resize(e.count);
+  if (v.has_n) c->normals.resize(e.count);
+  if (v.has_c) c->colors.resize(e.count);
+  std::vector<std::pair<size_t, std::vector<float>*>> extra;
+  for (size_t k = 0; k < e.props.size(); ++k) {
+    const int ki = static_cast<int>(k);
+    if (e.props[k].is_list || ki == v.x || ki == v.y || ki == v.z ||
+        (v.has_n && (ki == v.nx || ki == v.ny || ki == v.nz)) ||
+        (v.has_c && (ki == v.r || ki == v.g || ki == v.b)))
+      continue;
+    std::vector<float>& values = c->scalars[e.props[k].name];
+    values.resize(e.count);
+    extra.emplace_back(k, &values);
+  }
+  std::vector<double> vals(e.props.size());
+  for (size_t i = 0; i < e.count; ++i) {
+    for (size_t k = 0; k < e.props.size(); ++k) {
+      const Property& p = e.props[k];
+      if (p.is_list) {
+        reader->Skip(p);
+        vals[k] = 0;
+      } else {
+        vals[k] = reader->Read(p.type);
       }
-      if (ix < 0 || iy < 0 || iz < 0) ThrowFileError(path, "vertex element has no x, y, z");
-      const bool has_n = inx >= 0 && iny >= 0 && inz >= 0;
-      const bool has_c = ir >= 0 && ig >= 0 && ib >= 0;
-      PointCloud& c = out.vertices;
-      c.points.resize(e.count);
-      if (has_n) c.normals.resize(e.count);
-      if (has_c) c.colors.resize(e.count);
-      // Every other scalar property goes to `scalars` under its name.
-      std::vector<std::pair<size_t, std::vector<float>*>> extra;
-      for (size_t k = 0; k < e.props.size(); ++k) {
-        const int ki = static_cast<int>(k);
-        if (e.props[k].is_list || ki == ix || ki == iy || ki == iz ||
-            (has_n && (ki == inx || ki == iny || ki == inz)) ||
-            (has_c && (ki == ir || ki == ig || ki == ib)))
-          continue;
-        std::vector<float>& v = c.scalars[e.props[k].name];
-        v.resize(e.count);
-        extra.emplace_back(k, &v);
-      }
-      std::vector<double> vals(e.props.size());
-      for (size_t i = 0; i < e.count; ++i) {
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          const Property& p = e.props[k];
-          if (p.is_list) {
-            const size_t n = static_cast<size_t>(reader.Read(p.count_type));
-            for (size_t j = 0; j < n; ++j) reader.Read(p.type);
-            vals[k] = 0;
-          } else {
-            vals[k] = reader.Read(p.type);
-          }
-        }
-        c.points[i] = Eigen::Vector3d(vals[ix], vals[iy], vals[iz]);
-        if (!c.points[i].allFinite())
-          ThrowFileError(path, fmt::format("vertex {} has a NaN or infinite coordinate", i));
-        if (has_n) c.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
-        for (const auto& [k, v] : extra) (*v)[i] = static_cast<float>(vals[k]);
-        if (has_c) {
-          const double s = e.props[ir].type == PlyType::kFloat32 || e.props[ir].type == PlyType::kFloat64 ? 255.0 : 1.0;
-          for (int k = 0; k < 3; ++k)
-            c.colors[i][k] = static_cast<uint8_t>(std::clamp(vals[k == 0 ? ir : k == 1 ? ig : ib] * s, 0.0, 255.0));
-        }
-      }
-    } else if (e.name == "face") {
-      int il = -1, ib = -1;
-      for (size_t k = 0; k < e.props.size(); ++k) {
-        if (e.props[k].name == "label") il = k;
-        if (e.props[k].name == "building") ib = k;  // as WriteMeshPly writes it
-      }
-      for (size_t i = 0; i < e.count; ++i) {
-        std::vector<int> idx;
-        int label = 0, building = -1;
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          const Property& p = e.props[k];
-          if (p.is_list) {
-            const size_t n = static_cast<size_t>(reader.Read(p.count_type));
-            std::vector<int> vals(n);
-            for (size_t j = 0; j < n; ++j) vals[j] = static_cast<int>(reader.Read(p.type));
-            if (p.name == "vertex_indices" || p.name == "vertex_index") idx = vals;
-          } else {
-            const double v = reader.Read(p.type);
-            if (static_cast<int>(k) == il) label = static_cast<int>(v);
-            if (static_cast<int>(k) == ib) building = static_cast<int>(v);
-          }
-        }
-        for (size_t j = 1; j + 1 < idx.size(); ++j) {
-          out.triangles.emplace_back(idx[0], idx[j], idx[j + 1]);
-          if (il >= 0) out.face_labels.push_back(label);
-          if (ib >= 0) out.face_building_ids.push_back(building);
-        }
-      }
-    } else {
-      // Skip unknown elements.
-      for (size_t i = 0; i < e.count; ++i)
-        for (const Property& p : e.props) {
-          if (p.is_list) {
-            const size_t n = static_cast<size_t>(reader.Read(p.count_type));
-            for (size_t j = 0; j < n; ++j) reader.Read(p.type);
-          } else {
-            reader.Read(p.type);
-          }
-        }
+    }
+    c->points[i] = Eigen::Vector3d(vals[v.x], vals[v.y], vals[v.z]);
+    if (!c->points[i].allFinite())
+      ThrowFileError(path, fmt::format("vertex {} has a NaN or infinite coordinate", i));
+    if (v.has_n) c->normals[i] = Eigen::Vector3f(vals[v.nx], vals[v.ny], vals[v.nz]);
+    for (const auto& [k, values] : extra) (*values)[i] = static_cast<float>(vals[k]);
+    if (v.has_c) {
+      const int rgb[3] = {v.r, v.g, v.b};
+      for (int k = 0; k < 3; ++k)
+        c->colors[i][k] =
+            static_cast<uint8_t>(std::clamp(vals[rgb[k]] * v.color_scale, 0.0, 255.0));
     }
   }
-  const int nv = static_cast<int>(out.vertices.size());
-  for (size_t t = 0; t < out.triangles.size(); ++t)
+}
+
+// Stage 3: the face element: polygons fanned into triangles, with their "label" and
+// "building" properties (as WriteMeshPly writes them) where it has them.
+void ReadFaces(const Element& e, Reader* reader, PlyData* out) {
+  int il = -1, ib = -1;
+  for (size_t k = 0; k < e.props.size(); ++k) {
+    if (e.props[k].name == "label") il = k;
+    if (e.props[k].name == "building") ib = k;
+  }
+  for (size_t i = 0; i < e.count; ++i) {
+    std::vector<int> idx;
+    int label = 0, building = -1;
+    for (size_t k = 0; k < e.props.size(); ++k) {
+      const Property& p = e.props[k];
+      if (p.is_list) {
+        const size_t n = static_cast<size_t>(reader->Read(p.count_type));
+        std::vector<int> vals(n);
+        for (size_t j = 0; j < n; ++j) vals[j] = static_cast<int>(reader->Read(p.type));
+        if (p.name == "vertex_indices" || p.name == "vertex_index") idx = vals;
+      } else {
+        const double v = reader->Read(p.type);
+        if (static_cast<int>(k) == il) label = static_cast<int>(v);
+        if (static_cast<int>(k) == ib) building = static_cast<int>(v);
+      }
+    }
+    for (size_t j = 1; j + 1 < idx.size(); ++j) {
+      out->triangles.emplace_back(idx[0], idx[j], idx[j + 1]);
+      if (il >= 0) out->face_labels.push_back(label);
+      if (ib >= 0) out->face_building_ids.push_back(building);
+    }
+  }
+}
+
+// Stage 4: every face names a vertex of the file.
+void CheckFaceIndices(const PlyData& data, const std::string& path) {
+  const int nv = static_cast<int>(data.vertices.size());
+  for (size_t t = 0; t < data.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k)
-      if (out.triangles[t][k] < 0 || out.triangles[t][k] >= nv)
+      if (data.triangles[t][k] < 0 || data.triangles[t][k] >= nv)
         ThrowFileError(path, fmt::format("face {} refers to vertex {} of {}", t,
-                                         out.triangles[t][k], nv));
+                                         data.triangles[t][k], nv));
+}
+
+}  // namespace
+
+PlyData ReadPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowFileError(path, FileExists(path) ? "cannot be read" : "no such file");
+  const PlyHeader header = ReadPlyHeader(path, in);
+  PlyData out;
+  Reader reader(path, in, header.format);
+  for (const Element& e : header.elements) {
+    if (e.name == "vertex") {
+      ReadVertices(e, path, &reader, &out.vertices);
+    } else if (e.name == "face") {
+      ReadFaces(e, &reader, &out);
+    } else {  // skipped
+      for (size_t i = 0; i < e.count; ++i)
+        for (const Property& p : e.props) reader.Skip(p);
+    }
+  }
+  CheckFaceIndices(out, path);
   return out;
 }
 
