@@ -12,12 +12,13 @@
 #include "core/image.h"
 #include "core/json_io.h"
 #include "core/stopwatch.h"
-#include "heights/satellite_image.h"
-#include "proxy/geojson_footprints.h"
 #include "heights/georef_image.h"
+#include "heights/satellite_image.h"
+#include "heights/satellite_truth.h"
+#include "heights/solar_position.h"
+#include "proxy/geojson_footprints.h"
 #include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
-#include "heights/solar_position.h"
 
 namespace offsite {
 namespace {
@@ -26,144 +27,191 @@ namespace {
 // and lon/lat footprints): midtown Manhattan.
 constexpr double kNominalLat = 40.7484, kNominalLon = -73.9857;
 
-int Run(int argc, char** argv) {
+// The command line as given.
+struct SatelliteArgs {
+  std::string scene_arg, out_dir, date_text, time_text, options_path;
+  double sun_az = 135, sun_el = 45, gsd = 0.5, margin = 40, lat = kNominalLat, lon = kNominalLon;
+  uint64_t seed = 1;
+  // Which options were given.
+  bool az = false, el = false, date = false, time = false, lat_given = false, lon_given = false,
+       gsd_given = false, margin_given = false, seed_given = false, opts = false;
+};
+
+// Returns -1 to go on, or the exit code (--help, a usage error).
+int ParseSatelliteArgs(int argc, char** argv, SatelliteArgs* a) {
   CLI::App app{
       "Renders a synthetic satellite image of a scene from straight above (CPU ray casting, "
       "vertex-colour albedo, Lambert shading, exact cast shadows) and writes satellite.png, "
       "satellite.pgw and georef.json, footprints.geojson (the scene's detailed proxy "
       "footprints without heights, lon/lat), truth.json (true heights) and "
       "satellite_summary.json into --out."};
-  std::string scene_arg, out_dir, date_text, time_text, options_path;
-  double sun_az = 135, sun_el = 45, gsd = 0.5, margin = 40, lat = kNominalLat, lon = kNominalLon;
-  uint64_t seed = 1;
-  app.add_option("scene", scene_arg, "scene name, scene.json (or its folder), or a mesh file")
+  app.add_option("scene", a->scene_arg, "scene name, scene.json (or its folder), or a mesh file")
       ->required();
-  auto* o_az = app.add_option("--sun-azimuth-deg", sun_az,
+  auto* o_az = app.add_option("--sun-azimuth-deg", a->sun_az,
                               "direction towards the sun, deg clockwise from north (default 135)");
-  auto* o_el = app.add_option("--sun-elevation-deg", sun_el, "sun elevation, deg (default 45)");
-  auto* o_date = app.add_option("--date", date_text,
+  auto* o_el = app.add_option("--sun-elevation-deg", a->sun_el, "sun elevation, deg (default 45)");
+  auto* o_date = app.add_option("--date", a->date_text,
                                 "date YYYY-MM-DD (UTC): with --time-utc, the sun from NOAA's "
                                 "solar position at --lat/--lon instead of the angles");
-  auto* o_time = app.add_option("--time-utc", time_text, "time HH:MM[:SS] UTC (with --date)");
-  auto* o_lat = app.add_option("--lat", lat,
+  auto* o_time = app.add_option("--time-utc", a->time_text, "time HH:MM[:SS] UTC (with --date)");
+  auto* o_lat = app.add_option("--lat", a->lat,
                                "latitude of the scene's origin, deg (default: the scene's "
                                "origin, else 40.7484)");
-  auto* o_lon = app.add_option("--lon", lon,
+  auto* o_lon = app.add_option("--lon", a->lon,
                                "longitude of the scene's origin, deg (default: the scene's "
                                "origin, else -73.9857)");
-  auto* o_gsd = app.add_option("--gsd", gsd, "ground sample distance, metres per pixel (default 0.5)");
-  auto* o_margin = app.add_option("--margin", margin,
+  auto* o_gsd =
+      app.add_option("--gsd", a->gsd, "ground sample distance, metres per pixel (default 0.5)");
+  auto* o_margin = app.add_option("--margin", a->margin,
                                   "metres of ground shown around the region of interest, so "
                                   "that shadows stay in the image (default 40)");
-  auto* o_seed = app.add_option("--seed", seed, "sensor-noise seed (default 1)");
-  auto* o_opts = app.add_option("--options", options_path,
+  auto* o_seed = app.add_option("--seed", a->seed, "sensor-noise seed (default 1)");
+  auto* o_opts = app.add_option("--options", a->options_path,
                                 "satellite image options JSON (strict; command-line values win)");
-  app.add_option("--out", out_dir, "output directory")->required();
+  app.add_option("--out", a->out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  const Stopwatch start;
+  a->az = o_az->count();
+  a->el = o_el->count();
+  a->date = o_date->count();
+  a->time = o_time->count();
+  a->lat_given = o_lat->count();
+  a->lon_given = o_lon->count();
+  a->gsd_given = o_gsd->count();
+  a->margin_given = o_margin->count();
+  a->seed_given = o_seed->count();
+  a->opts = o_opts->count();
+  return -1;
+}
 
+// Stage 1: the image options: defaults < --options < flags (the margin and, below, the
+// sun's angles from their defaults unless an options file gives them).
+SatelliteImageOptions ResolveImageOptions(const SatelliteArgs& a) {
   SatelliteImageOptions options;
-  if (o_opts->count())
-    options = SatelliteImageOptions::FromJson(ReadJsonFile(options_path), options_path, options);
-  if (o_gsd->count()) options.gsd_m = gsd;
-  if (o_margin->count() || !o_opts->count()) options.margin_m = margin;
-  if (o_seed->count()) options.seed = seed;
-  const Scene scene = LoadScene(scene_arg);
-  if (!o_lat->count() && !o_lon->count() && scene.config.origin_lat_lon_alt) {
-    lat = scene.config.origin_lat_lon_alt->x();
-    lon = scene.config.origin_lat_lon_alt->y();
-  }
-  OFFSITE_REQUIRE(o_lat->count() == o_lon->count(), "satellite: give both --lat and --lon");
+  if (a.opts)
+    options =
+        SatelliteImageOptions::FromJson(ReadJsonFile(a.options_path), a.options_path, options);
+  if (a.gsd_given) options.gsd_m = a.gsd;
+  if (a.margin_given || !a.opts) options.margin_m = a.margin;
+  if (a.seed_given) options.seed = a.seed;
+  return options;
+}
 
+// Stage 2: the sun: from the date and time at (lat, lon), or the angles given; its
+// record for the summary.
+Json ResolveSun(const SatelliteArgs& a, double lat, double lon, SatelliteImageOptions* options) {
   Json sun_json;
-  if (o_date->count() || o_time->count()) {
-    OFFSITE_REQUIRE(o_date->count() && o_time->count(),
-                    "satellite: --date and --time-utc go together");
-    OFFSITE_REQUIRE(!o_az->count() && !o_el->count(),
+  if (a.date || a.time) {
+    OFFSITE_REQUIRE(a.date && a.time, "satellite: --date and --time-utc go together");
+    OFFSITE_REQUIRE(!a.az && !a.el,
                     "satellite: give the sun's angles or a date and time, not both");
-    const UtcDateTime t = WithUtcTime(ParseUtcDate(date_text), time_text);
+    const UtcDateTime t = WithUtcTime(ParseUtcDate(a.date_text), a.time_text);
     const SolarPosition s = ComputeSolarPosition(t, lat, lon);
     OFFSITE_REQUIRE(s.elevation_deg > 1.0,
                     "satellite: at {} the sun stands {:.2f} deg high at lat {:.4f}, lon {:.4f}: "
                     "no daylight image",
                     t.ToString(), s.elevation_deg, lat, lon);
-    options.sun_azimuth_deg = s.azimuth_deg;
-    options.sun_elevation_deg = s.elevation_deg;
+    options->sun_azimuth_deg = s.azimuth_deg;
+    options->sun_elevation_deg = s.elevation_deg;
     sun_json = {{"source", "date_time"}, {"time_utc", t.ToString()}, {"lat_deg", lat},
                 {"lon_deg", lon}, {"declination_deg", s.declination_deg},
                 {"equation_of_time_min", s.equation_of_time_min}};
   } else {
-    if (o_az->count() || !o_opts->count()) options.sun_azimuth_deg = sun_az;
-    if (o_el->count() || !o_opts->count()) options.sun_elevation_deg = sun_el;
+    if (a.az || !a.opts) options->sun_azimuth_deg = a.sun_az;
+    if (a.el || !a.opts) options->sun_elevation_deg = a.sun_el;
     sun_json = {{"source", "given"}};
   }
-  sun_json["sun_azimuth_deg"] = options.sun_azimuth_deg;
-  sun_json["sun_elevation_deg"] = options.sun_elevation_deg;
-  OFFSITE_REQUIRE(options.Check(), "satellite: invalid options {}", options.ToJson().dump());
+  sun_json["sun_azimuth_deg"] = options->sun_azimuth_deg;
+  sun_json["sun_elevation_deg"] = options->sun_elevation_deg;
+  return sun_json;
+}
 
-  // The truth: the scene's detailed proxy (its buildings' footprints and heights).
-  ProxyOptions proxy_options = SceneProxyOptions(scene);
-  proxy_options.detail = "detailed";
-  proxy_options.height_noise = 0;
-  const ProxyBuildResult proxy = BuildProxyFromScene(scene, proxy_options);
-  OFFSITE_REQUIRE(proxy.num_buildings() > 0, "satellite: scene {} has no buildings", scene.config.name);
-
-  spdlog::info("satellite: {} ({} triangles, {} buildings), sun azimuth {:.2f} deg, elevation "
-               "{:.2f} deg, {} m/px",
-               scene.config.name, scene.mesh.num_triangles(), proxy.num_buildings(),
-               options.sun_azimuth_deg, options.sun_elevation_deg, options.gsd_m);
-  const SatelliteImage sat = RenderSatelliteImage(scene.mesh, scene.roi, scene.config.ground_z_m, options);
-
-  // Frames: a scene with a CRS keeps it; otherwise its local frame becomes a transverse
-  // Mercator centred on (lat, lon), and the footprints are written in lon/lat.
-  GeoFrame frame;
-  Georef georef;
+// Stage 3: frames: a scene with a CRS keeps it; otherwise its local frame becomes a
+// transverse Mercator centred on (lat, lon), and the footprints are written in lon/lat.
+void ImageFrames(const Scene& scene, const SatelliteImage& sat, double gsd_m, double lat,
+                 double lon, GeoFrame* frame, Georef* georef) {
   if (!scene.config.crs.empty()) {
-    frame = GeoFrame::Make(scene.config.crs, Vec2(scene.origin.x(), scene.origin.y()));
-    georef = Georef::NorthUp(Vec2(scene.origin.x(), scene.origin.y()) + sat.upper_left,
-                             options.gsd_m, options.gsd_m, scene.config.crs);
+    *frame = GeoFrame::Make(scene.config.crs, Vec2(scene.origin.x(), scene.origin.y()));
+    *georef = Georef::NorthUp(Vec2(scene.origin.x(), scene.origin.y()) + sat.upper_left, gsd_m,
+                              gsd_m, scene.config.crs);
   } else {
-    frame = GeoFrame::Make("OGC:CRS84", Vec2(lon, lat));
-    georef = Georef::NorthUp(sat.upper_left, options.gsd_m, options.gsd_m, frame.local_definition());
+    *frame = GeoFrame::Make("OGC:CRS84", Vec2(lon, lat));
+    *georef = Georef::NorthUp(sat.upper_left, gsd_m, gsd_m, frame->local_definition());
   }
+}
 
-  std::vector<GeoFootprint> footprints;
+// truth.json's buildings: per footprint its building's id, true height, layers and area.
+Json TruthBuildings(const GroundFootprints& ground, const Proxy& proxy) {
   Json truth = Json::array();
-  for (const ProxyBuilding& b : proxy.proxy.buildings) {
-    GeoFootprint f;
-    f.feature_index = static_cast<int>(footprints.size());
-    f.properties = {{"id", b.id}};
-    for (const ProxyLayer& l : b.layers)
-      if (l.z_base_m <= proxy.proxy.ground_z_m + 0.25) f.polygons.push_back(l.footprint);
-    if (f.polygons.empty()) continue;
+  for (size_t k = 0; k < ground.footprints.size(); ++k) {
+    const GeoFootprint& f = ground.footprints[k];
+    const ProxyBuilding& b = *ground.buildings[k];
     truth.push_back({{"feature", f.feature_index},
                      {"id", b.id},
-                     {"height_m", b.TopZ() - proxy.proxy.ground_z_m},
+                     {"height_m", b.TopZ() - proxy.ground_z_m},
                      {"layers", b.layers.size()},
                      {"footprint_area_m2", Area(f.polygons[0])}});
-    footprints.push_back(std::move(f));
   }
+  return truth;
+}
 
-  const Stopwatch t_write;
-  MakeDirectories(out_dir);
-  const std::filesystem::path out(out_dir);
+// Stage 4: the image, its georeferencing, the footprints, the exact shadow and truth.json.
+void WriteSatelliteFiles(const std::filesystem::path& out, const SatelliteImage& sat,
+                         const Georef& georef, const GeoFrame& frame,
+                         const GroundFootprints& ground, const Scene& scene, const Proxy& proxy) {
   WriteImage((out / "satellite.png").string(), sat.image);
   WriteWorldFile((out / "satellite.pgw").string(), georef);
   WriteGeorefJson((out / "georef.json").string(), georef);
-  WriteFootprintsGeoJson((out / "footprints.geojson").string(), footprints, frame);
-  {
-    ImageRgb8 shadow(sat.shadow_truth.width, sat.shadow_truth.height);
-    for (size_t i = 0; i < sat.shadow_truth.data.size(); ++i)
-      shadow.data[3 * i] = shadow.data[3 * i + 1] = shadow.data[3 * i + 2] =
-          static_cast<uint8_t>(std::lround(255.0 * sat.shadow_truth.data[i]));
-    WriteImage((out / "shadow_truth.png").string(), shadow);
-  }
+  WriteFootprintsGeoJson((out / "footprints.geojson").string(), ground.footprints, frame);
+  ImageRgb8 shadow(sat.shadow_truth.width, sat.shadow_truth.height);
+  for (size_t i = 0; i < sat.shadow_truth.data.size(); ++i)
+    shadow.data[3 * i] = shadow.data[3 * i + 1] = shadow.data[3 * i + 2] =
+        static_cast<uint8_t>(std::lround(255.0 * sat.shadow_truth.data[i]));
+  WriteImage((out / "shadow_truth.png").string(), shadow);
   Json truth_json = Provenance(1);
   truth_json["scene"] = scene.config.name;
-  truth_json["ground_z_m"] = proxy.proxy.ground_z_m;
-  truth_json["buildings"] = truth;
+  truth_json["ground_z_m"] = proxy.ground_z_m;
+  truth_json["buildings"] = TruthBuildings(ground, proxy);
   WriteJsonFile((out / "truth.json").string(), truth_json);
+}
 
+int Run(int argc, char** argv) {
+  SatelliteArgs a;
+  if (int rc = ParseSatelliteArgs(argc, argv, &a); rc >= 0) return rc;
+  const Stopwatch start;
+
+  SatelliteImageOptions options = ResolveImageOptions(a);
+  const Scene scene = LoadScene(a.scene_arg);
+  double lat = a.lat, lon = a.lon;
+  if (!a.lat_given && !a.lon_given && scene.config.origin_lat_lon_alt) {
+    lat = scene.config.origin_lat_lon_alt->x();
+    lon = scene.config.origin_lat_lon_alt->y();
+  }
+  OFFSITE_REQUIRE(a.lat_given == a.lon_given, "satellite: give both --lat and --lon");
+  const Json sun_json = ResolveSun(a, lat, lon, &options);
+  OFFSITE_REQUIRE(options.Check(), "satellite: invalid options {}", options.ToJson().dump());
+
+  // The truth: the scene's detailed proxy (its buildings' footprints and heights).
+  const ProxyOptions proxy_options = TruthProxyOptions(scene);
+  const ProxyBuildResult proxy = BuildProxyFromScene(scene, proxy_options);
+  OFFSITE_REQUIRE(proxy.num_buildings() > 0, "satellite: scene {} has no buildings",
+                  scene.config.name);
+
+  spdlog::info(
+      "satellite: {} ({} triangles, {} buildings), sun azimuth {:.2f} deg, elevation "
+      "{:.2f} deg, {} m/px",
+      scene.config.name, scene.mesh.num_triangles(), proxy.num_buildings(), options.sun_azimuth_deg,
+      options.sun_elevation_deg, options.gsd_m);
+  const SatelliteImage sat =
+      RenderSatelliteImage(scene.mesh, scene.roi, scene.config.ground_z_m, options);
+  GeoFrame frame;
+  Georef georef;
+  ImageFrames(scene, sat, options.gsd_m, lat, lon, &frame, &georef);
+  const GroundFootprints ground = GroundFootprintsOf(proxy.proxy);
+
+  const Stopwatch t_write;
+  MakeDirectories(a.out_dir);
+  const std::filesystem::path out(a.out_dir);
+  WriteSatelliteFiles(out, sat, georef, frame, ground, scene, proxy.proxy);
   Json summary = Provenance(1);
   summary["command"] = "satellite";
   summary["git_revision"] = GitRevision();
@@ -178,18 +226,18 @@ int Run(int argc, char** argv) {
   summary["proxy_options"] = proxy_options.ToJson();
   summary["image"] = sat.SummaryJson();
   summary["georef"] = GeorefToJson(georef);
-  summary["buildings"] = footprints.size();
+  summary["buildings"] = ground.footprints.size();
   summary["timings_s"] = {{"render", sat.time_s}, {"proxy", proxy.total_s},
                           {"write", t_write.ElapsedS()}, {"command", start.ElapsedS()}};
   summary["outputs"] = {"satellite.png", "satellite.pgw", "georef.json", "footprints.geojson",
                         "shadow_truth.png", "truth.json", "satellite_summary.json"};
   WriteJsonFile((out / "satellite_summary.json").string(), summary);
 
-  Json brief{{"out", out_dir},
+  Json brief{{"out", a.out_dir},
              {"scene", scene.config.name},
              {"width_px", sat.image.width},
              {"height_px", sat.image.height},
-             {"buildings", footprints.size()},
+             {"buildings", ground.footprints.size()},
              {"sun_azimuth_deg", options.sun_azimuth_deg},
              {"sun_elevation_deg", options.sun_elevation_deg},
              {"shadow_fraction", sat.shadow_fraction},

@@ -21,9 +21,10 @@
 #include "core/statistics.h"
 #include "core/stopwatch.h"
 #include "heights/satellite_image.h"
+#include "heights/satellite_truth.h"
+#include "heights/shadow_pipeline.h"
 #include "proxy/proxy_builder.h"
 #include "scenes/scene_loader.h"
-#include "heights/shadow_pipeline.h"
 
 namespace offsite {
 namespace {
@@ -81,10 +82,7 @@ int RunScene(const std::string& name, const Args& args, BenchJson* bench) {
     bench->AddTable(name, {}, fmt::format("skipped: {}", e.what()));
     return 0;
   }
-  ProxyOptions po = SceneProxyOptions(scene);
-  po.detail = "detailed";
-  po.height_noise = 0;
-  const ProxyBuildResult proxy = BuildProxyFromScene(scene, po);
+  const ProxyBuildResult proxy = BuildProxyFromScene(scene, TruthProxyOptions(scene));
   SatelliteImageOptions so;
   so.sun_azimuth_deg = args.sun_az;
   so.sun_elevation_deg = args.sun_el;
@@ -95,17 +93,11 @@ int RunScene(const std::string& name, const Args& args, BenchJson* bench) {
   for (size_t i = 0; i < sat.image.data.size(); ++i) image.data[i] = sat.image.data[i];
   const Georef georef = Georef::NorthUp(sat.upper_left, so.gsd_m, so.gsd_m, "");
 
-  std::vector<GeoFootprint> footprints;
+  const GroundFootprints ground = GroundFootprintsOf(proxy.proxy);
+  const std::vector<GeoFootprint>& footprints = ground.footprints;
   std::vector<double> truth;
-  for (const ProxyBuilding& b : proxy.proxy.buildings) {
-    GeoFootprint f;
-    f.feature_index = static_cast<int>(footprints.size());
-    for (const ProxyLayer& l : b.layers)
-      if (l.z_base_m <= proxy.proxy.ground_z_m + 0.25) f.polygons.push_back(l.footprint);
-    if (f.polygons.empty()) continue;
-    footprints.push_back(f);
-    truth.push_back(b.TopZ() - proxy.proxy.ground_z_m);
-  }
+  for (const ProxyBuilding* b : ground.buildings)
+    truth.push_back(b->TopZ() - proxy.proxy.ground_z_m);
   const double rb_scene = scene.config.nofly.radius_m, rb_default = NoFlyOptions().radius_m;
 
   std::printf("\n## %s\n\n", scene.config.name.c_str());
