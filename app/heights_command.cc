@@ -20,7 +20,18 @@
 namespace offsite {
 namespace {
 
-int Run(int argc, char** argv) {
+// The command line as given.
+struct HeightsArgs {
+  std::string footprints_path, image_path, georef_path, world_file, world_crs, out_dir;
+  std::string date_text, time_text, options_path, footprint_crs;
+  double sun_az = 0, sun_el = 0, lat = 0, lon = 0;
+  // Which options were given.
+  bool georef = false, world = false, fcrs = false, date = false, time = false, lat_given = false,
+       lon_given = false, az = false, el = false, opts = false;
+};
+
+// Returns -1 to go on, or the exit code (--help, a usage error).
+int ParseHeightsArgs(int argc, char** argv, HeightsArgs* a) {
   CLI::App app{
       "Estimates building heights from their shadows on a satellite image (the paper's Sec. "
       "3.1): shadow detection (darkness index, mean-shift segmentation, the 70%/0.2 vote), the "
@@ -28,106 +39,106 @@ int Run(int argc, char** argv) {
       "from the date and the shadows' azimuth by NOAA's solar position) and H = L_s tan(el) "
       "per footprint. Writes footprints_with_heights.geojson, shadows.png and heights.json "
       "into --out."};
-  std::string footprints_path, image_path, georef_path, world_file, world_crs, out_dir;
-  std::string date_text, time_text, options_path, footprint_crs;
-  double sun_az = 0, sun_el = 0, lat = 0, lon = 0;
-  app.add_option("--footprints", footprints_path, "building footprints (GeoJSON, no heights needed)")
+  app.add_option("--footprints", a->footprints_path,
+                 "building footprints (GeoJSON, no heights needed)")
       ->required();
-  app.add_option("--image", image_path, "satellite image: GeoTIFF, TIFF, PNG or JPEG (8/16 bit)")
+  app.add_option("--image", a->image_path, "satellite image: GeoTIFF, TIFF, PNG or JPEG (8/16 bit)")
       ->required();
-  auto* o_georef = app.add_option("--georef", georef_path,
+  auto* o_georef = app.add_option("--georef", a->georef_path,
                                   "georeferencing JSON (upper_left, pixel_size, crs); default: "
                                   "the image's GeoTIFF tags");
-  auto* o_world = app.add_option("--world-file", world_file,
+  auto* o_world = app.add_option("--world-file", a->world_file,
                                  "world file (.tfw/.pgw/.wld) instead of GeoTIFF tags");
-  app.add_option("--world-crs", world_crs,
+  app.add_option("--world-crs", a->world_crs,
                  "CRS of the world file's coordinates (default: that of the footprints)");
-  auto* o_fcrs = app.add_option("--footprints-crs", footprint_crs,
+  auto* o_fcrs = app.add_option("--footprints-crs", a->footprint_crs,
                                 "CRS of the GeoJSON coordinates (default: its crs member, else "
                                 "CRS84 lon/lat)");
-  auto* o_date = app.add_option("--date", date_text, "capture date YYYY-MM-DD (UTC)");
-  auto* o_time = app.add_option("--time-utc", time_text, "capture time HH:MM[:SS] UTC (with --date)");
-  auto* o_lat = app.add_option("--lat", lat, "latitude, deg north (default: the image centre)");
-  auto* o_lon = app.add_option("--lon", lon, "longitude, deg east (default: the image centre)");
-  auto* o_az = app.add_option("--sun-azimuth-deg", sun_az,
+  auto* o_date = app.add_option("--date", a->date_text, "capture date YYYY-MM-DD (UTC)");
+  auto* o_time =
+      app.add_option("--time-utc", a->time_text, "capture time HH:MM[:SS] UTC (with --date)");
+  auto* o_lat = app.add_option("--lat", a->lat, "latitude, deg north (default: the image centre)");
+  auto* o_lon = app.add_option("--lon", a->lon, "longitude, deg east (default: the image centre)");
+  auto* o_az = app.add_option("--sun-azimuth-deg", a->sun_az,
                               "direction towards the sun, deg clockwise from true north "
                               "(default: from the shadows' Hough lines)");
-  auto* o_el = app.add_option("--sun-elevation-deg", sun_el, "sun elevation above the horizon, deg");
-  auto* o_opts = app.add_option("--options", options_path,
+  auto* o_el =
+      app.add_option("--sun-elevation-deg", a->sun_el, "sun elevation above the horizon, deg");
+  auto* o_opts = app.add_option("--options", a->options_path,
                                 "options JSON: {detection, direction, heights, sun_search} "
                                 "(strict; see docs/readme/heights.md)");
-  app.add_option("--out", out_dir, "output directory")->required();
+  app.add_option("--out", a->out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  const Stopwatch start;
+  a->georef = o_georef->count();
+  a->world = o_world->count();
+  a->fcrs = o_fcrs->count();
+  a->date = o_date->count();
+  a->time = o_time->count();
+  a->lat_given = o_lat->count();
+  a->lon_given = o_lon->count();
+  a->az = o_az->count();
+  a->el = o_el->count();
+  a->opts = o_opts->count();
+  return -1;
+}
 
-  OFFSITE_REQUIRE(!(o_georef->count() && o_world->count()),
-                  "heights: give --georef or --world-file, not both");
-  OFFSITE_REQUIRE(!o_time->count() || o_date->count(), "heights: --time-utc needs --date");
-  HeightsOptions options;
-  if (o_opts->count()) options = HeightsOptions::FromJson(ReadJsonFile(options_path), options_path);
-
-  // Inputs. Everything is computed before anything is written.
+// Stage 1: the footprints (none usable is an error), their frame and what reading found.
+std::vector<GeoFootprint> ReadFootprints(const HeightsArgs& a, GeoFrame* frame,
+                                         GeoJsonReadStats* stats) {
   GeoJsonOptions gj;
   gj.min_area_m2 = 0.5;
-  if (o_fcrs->count()) gj.crs = footprint_crs;
-  GeoFrame frame;
-  GeoJsonReadStats stats;
-  const std::vector<GeoFootprint> footprints =
-      ReadFootprintsGeoJson(footprints_path, gj, &frame, &stats);
+  if (a.fcrs) gj.crs = a.footprint_crs;
+  std::vector<GeoFootprint> footprints = ReadFootprintsGeoJson(a.footprints_path, gj, frame, stats);
   OFFSITE_REQUIRE(!footprints.empty(), "{}: no usable footprint ({} features, {} skipped)",
-                  footprints_path, stats.features, stats.skipped_features);
-  const RasterImage image = ReadRasterImage(image_path);
-  Georef georef;
-  std::string georef_source;
-  if (o_georef->count()) {
-    georef = ReadGeorefJson(georef_path);
-    georef_source = georef_path;
-  } else if (o_world->count()) {
-    georef = ReadWorldFile(world_file, world_crs.empty() ? frame.crs() : world_crs);
-    georef_source = world_file;
-  } else {
-    OFFSITE_REQUIRE(HasGeoTiffGeoref(image_path),
-                    "{}: no GeoTIFF georeferencing; give --georef FILE.json or --world-file FILE",
-                    image_path);
-    georef = ReadGeoTiffGeoref(image_path);
-    georef_source = image_path + " (GeoTIFF tags)";
+                  a.footprints_path, stats->features, stats->skipped_features);
+  return footprints;
+}
+
+// Stage 2: the image's georeferencing: --georef, else --world-file (in --world-crs, else
+// the footprints' CRS), else its GeoTIFF tags; `source` says which.
+Georef ReadImageGeoref(const HeightsArgs& a, const GeoFrame& frame, std::string* source) {
+  if (a.georef) {
+    *source = a.georef_path;
+    return ReadGeorefJson(a.georef_path);
   }
+  if (a.world) {
+    *source = a.world_file;
+    return ReadWorldFile(a.world_file, a.world_crs.empty() ? frame.crs() : a.world_crs);
+  }
+  OFFSITE_REQUIRE(HasGeoTiffGeoref(a.image_path),
+                  "{}: no GeoTIFF georeferencing; give --georef FILE.json or --world-file FILE",
+                  a.image_path);
+  *source = a.image_path + " (GeoTIFF tags)";
+  return ReadGeoTiffGeoref(a.image_path);
+}
+
+// Stage 3: what is known of the sun: its angles, the date (and time) and the place.
+SunInput SunFromArgs(const HeightsArgs& a) {
   SunInput sun;
-  if (o_az->count()) sun.sun_azimuth_deg = sun_az;
-  if (o_el->count()) sun.sun_elevation_deg = sun_el;
-  if (o_date->count()) {
-    sun.date = ParseUtcDate(date_text);
-    if (o_time->count()) {
-      sun.date = WithUtcTime(*sun.date, time_text);
+  if (a.az) sun.sun_azimuth_deg = a.sun_az;
+  if (a.el) sun.sun_elevation_deg = a.sun_el;
+  if (a.date) {
+    sun.date = ParseUtcDate(a.date_text);
+    if (a.time) {
+      sun.date = WithUtcTime(*sun.date, a.time_text);
       sun.has_time = true;
     }
   }
-  if (o_lat->count()) sun.lat_deg = lat;
-  if (o_lon->count()) sun.lon_deg = lon;
-  spdlog::info("heights: {} footprints, image {} x {} ({}-bit, {} channel{}), georef {} ({})",
-               footprints.size(), image.pixels.width, image.pixels.height,
-               image.bits_per_sample, image.pixels.channels, image.pixels.channels > 1 ? "s" : "",
-               georef_source, georef.crs.empty() ? "no CRS" : georef.crs);
+  if (a.lat_given) sun.lat_deg = a.lat;
+  if (a.lon_given) sun.lon_deg = a.lon;
+  return sun;
+}
 
-  const ShadowHeightsRun run =
-      RunShadowHeights(image.pixels, georef, footprints, frame, sun, options, image_path);
-  const std::vector<GeoFootprint> with_heights = FootprintsWithHeights(footprints, run);
-  const ImageRgb8 picture =
-      RenderShadowPicture(run.mask, run.parts_px, run.parts,
-                          run.directions ? &*run.directions : nullptr);
-
-  // Outputs, each atomically.
-  const Stopwatch t_write;
-  MakeDirectories(out_dir);
-  const std::filesystem::path out(out_dir);
-  WriteFootprintsGeoJson((out / "footprints_with_heights.geojson").string(), with_heights, frame);
-  WriteImage((out / "shadows.png").string(), picture);
-
+// Stage 5: heights.json.
+Json HeightsSummary(const HeightsArgs& a, const HeightsOptions& options, const RasterImage& image,
+                    const Georef& georef, const std::string& georef_source, const GeoFrame& frame,
+                    const GeoJsonReadStats& stats, size_t num_footprints,
+                    const ShadowHeightsRun& run) {
   Json summary = Provenance(1);
   summary["command"] = "heights";
   summary["git_revision"] = GitRevision();
-  summary["input"] = {{"footprints", footprints_path},
-                      {"image", image_path},
+  summary["input"] = {{"footprints", a.footprints_path},
+                      {"image", a.image_path},
                       {"georef", georef_source},
                       {"image_crs", georef.crs},
                       {"footprints_crs", frame.crs()},
@@ -144,7 +155,7 @@ int Run(int argc, char** argv) {
   summary["shadows"] = run.mask.SummaryJson();
   if (run.directions) summary["hough"] = run.directions->SummaryJson();
   else summary["hough"] = {{"error", run.directions_error}};
-  summary["counts"] = {{"footprints", footprints.size()},
+  summary["counts"] = {{"footprints", num_footprints},
                        {"measured", run.features_measured},
                        {"outside_image", run.features_outside_image},
                        {"partly_outside_image", run.features_partly_outside_image},
@@ -152,6 +163,47 @@ int Run(int argc, char** argv) {
                        {"flagged_leaves_image", run.features_leaves_image},
                        {"parts", run.parts.SummaryJson()}};
   summary["buildings"] = FeatureHeightsJson(run);
+  return summary;
+}
+
+int Run(int argc, char** argv) {
+  HeightsArgs a;
+  if (int rc = ParseHeightsArgs(argc, argv, &a); rc >= 0) return rc;
+  const Stopwatch start;
+
+  OFFSITE_REQUIRE(!(a.georef && a.world), "heights: give --georef or --world-file, not both");
+  OFFSITE_REQUIRE(!a.time || a.date, "heights: --time-utc needs --date");
+  HeightsOptions options;
+  if (a.opts) options = HeightsOptions::FromJson(ReadJsonFile(a.options_path), a.options_path);
+
+  // Inputs. Everything is computed before anything is written.
+  GeoFrame frame;
+  GeoJsonReadStats stats;
+  const std::vector<GeoFootprint> footprints = ReadFootprints(a, &frame, &stats);
+  const RasterImage image = ReadRasterImage(a.image_path);
+  std::string georef_source;
+  const Georef georef = ReadImageGeoref(a, frame, &georef_source);
+  const SunInput sun = SunFromArgs(a);
+  spdlog::info("heights: {} footprints, image {} x {} ({}-bit, {} channel{}), georef {} ({})",
+               footprints.size(), image.pixels.width, image.pixels.height, image.bits_per_sample,
+               image.pixels.channels, image.pixels.channels > 1 ? "s" : "", georef_source,
+               georef.crs.empty() ? "no CRS" : georef.crs);
+
+  // Stage 4: the pipeline, its footprints with heights and its picture.
+  const ShadowHeightsRun run =
+      RunShadowHeights(image.pixels, georef, footprints, frame, sun, options, a.image_path);
+  const std::vector<GeoFootprint> with_heights = FootprintsWithHeights(footprints, run);
+  const ImageRgb8 picture = RenderShadowPicture(run.mask, run.parts_px, run.parts,
+                                                run.directions ? &*run.directions : nullptr);
+
+  // Outputs, each atomically.
+  const Stopwatch t_write;
+  MakeDirectories(a.out_dir);
+  const std::filesystem::path out(a.out_dir);
+  WriteFootprintsGeoJson((out / "footprints_with_heights.geojson").string(), with_heights, frame);
+  WriteImage((out / "shadows.png").string(), picture);
+  Json summary = HeightsSummary(a, options, image, georef, georef_source, frame, stats,
+                                footprints.size(), run);
   summary["timings_s"] = {{"detect", run.detect_s},
                           {"hough", run.direction_s},
                           {"measure", run.measure_s},
@@ -161,7 +213,7 @@ int Run(int argc, char** argv) {
   summary["outputs"] = {"footprints_with_heights.geojson", "shadows.png", "heights.json"};
   WriteJsonFile((out / "heights.json").string(), summary);
 
-  Json brief{{"out", out_dir},
+  Json brief{{"out", a.out_dir},
              {"footprints", footprints.size()},
              {"measured", run.features_measured},
              {"outside_image", run.features_outside_image},
