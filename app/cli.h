@@ -2,7 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
+#include <set>
 #include <string>
 
 namespace offsite {
@@ -19,6 +19,16 @@ inline int ParseCli(CLI::App& app, int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   return -1;
+}
+
+// The long names ("--lat") of the options the command line gave, so that the stages after
+// parsing can ask what was given as plain data.
+inline std::set<std::string> GivenOptions(const CLI::App& app) {
+  std::set<std::string> given;
+  for (const CLI::Option* o : app.get_options())
+    if (o->count() > 0)
+      for (const std::string& name : o->get_lnames()) given.insert("--" + name);
+  return given;
 }
 
 }  // namespace offsite

@@ -5,6 +5,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <set>
+#include <string>
 
 #include "app/cli.h"
 #include "app/command.h"
@@ -12,10 +14,10 @@
 #include "core/image.h"
 #include "core/json_io.h"
 #include "core/stopwatch.h"
-#include "proxy/geojson_footprints.h"
 #include "heights/georef_image.h"
 #include "heights/shadow_pipeline.h"
 #include "heights/solar_position.h"
+#include "proxy/geojson_footprints.h"
 
 namespace offsite {
 namespace {
@@ -25,9 +27,8 @@ struct HeightsArgs {
   std::string footprints_path, image_path, georef_path, world_file, world_crs, out_dir;
   std::string date_text, time_text, options_path, footprint_crs;
   double sun_az = 0, sun_el = 0, lat = 0, lon = 0;
-  // Which options were given.
-  bool georef = false, world = false, fcrs = false, date = false, time = false, lat_given = false,
-       lon_given = false, az = false, el = false, opts = false;
+  std::set<std::string> given;  // GivenOptions
+  bool Given(const char* name) const { return given.count(name) > 0; }
 };
 
 // Returns -1 to go on, or the exit code (--help, a usage error).
@@ -44,41 +45,30 @@ int ParseHeightsArgs(int argc, char** argv, HeightsArgs* a) {
       ->required();
   app.add_option("--image", a->image_path, "satellite image: GeoTIFF, TIFF, PNG or JPEG (8/16 bit)")
       ->required();
-  auto* o_georef = app.add_option("--georef", a->georef_path,
-                                  "georeferencing JSON (upper_left, pixel_size, crs); default: "
-                                  "the image's GeoTIFF tags");
-  auto* o_world = app.add_option("--world-file", a->world_file,
-                                 "world file (.tfw/.pgw/.wld) instead of GeoTIFF tags");
+  app.add_option("--georef", a->georef_path,
+                 "georeferencing JSON (upper_left, pixel_size, crs); default: "
+                 "the image's GeoTIFF tags");
+  app.add_option("--world-file", a->world_file,
+                 "world file (.tfw/.pgw/.wld) instead of GeoTIFF tags");
   app.add_option("--world-crs", a->world_crs,
                  "CRS of the world file's coordinates (default: that of the footprints)");
-  auto* o_fcrs = app.add_option("--footprints-crs", a->footprint_crs,
-                                "CRS of the GeoJSON coordinates (default: its crs member, else "
-                                "CRS84 lon/lat)");
-  auto* o_date = app.add_option("--date", a->date_text, "capture date YYYY-MM-DD (UTC)");
-  auto* o_time =
-      app.add_option("--time-utc", a->time_text, "capture time HH:MM[:SS] UTC (with --date)");
-  auto* o_lat = app.add_option("--lat", a->lat, "latitude, deg north (default: the image centre)");
-  auto* o_lon = app.add_option("--lon", a->lon, "longitude, deg east (default: the image centre)");
-  auto* o_az = app.add_option("--sun-azimuth-deg", a->sun_az,
-                              "direction towards the sun, deg clockwise from true north "
-                              "(default: from the shadows' Hough lines)");
-  auto* o_el =
-      app.add_option("--sun-elevation-deg", a->sun_el, "sun elevation above the horizon, deg");
-  auto* o_opts = app.add_option("--options", a->options_path,
-                                "options JSON: {detection, direction, heights, sun_search} "
-                                "(strict; see docs/readme/heights.md)");
+  app.add_option("--footprints-crs", a->footprint_crs,
+                 "CRS of the GeoJSON coordinates (default: its crs member, else "
+                 "CRS84 lon/lat)");
+  app.add_option("--date", a->date_text, "capture date YYYY-MM-DD (UTC)");
+  app.add_option("--time-utc", a->time_text, "capture time HH:MM[:SS] UTC (with --date)");
+  app.add_option("--lat", a->lat, "latitude, deg north (default: the image centre)");
+  app.add_option("--lon", a->lon, "longitude, deg east (default: the image centre)");
+  app.add_option("--sun-azimuth-deg", a->sun_az,
+                 "direction towards the sun, deg clockwise from true north "
+                 "(default: from the shadows' Hough lines)");
+  app.add_option("--sun-elevation-deg", a->sun_el, "sun elevation above the horizon, deg");
+  app.add_option("--options", a->options_path,
+                 "options JSON: {detection, direction, heights, sun_search} "
+                 "(strict; see docs/readme/heights.md)");
   app.add_option("--out", a->out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  a->georef = o_georef->count();
-  a->world = o_world->count();
-  a->fcrs = o_fcrs->count();
-  a->date = o_date->count();
-  a->time = o_time->count();
-  a->lat_given = o_lat->count();
-  a->lon_given = o_lon->count();
-  a->az = o_az->count();
-  a->el = o_el->count();
-  a->opts = o_opts->count();
+  a->given = GivenOptions(app);
   return -1;
 }
 
@@ -87,7 +77,7 @@ std::vector<GeoFootprint> ReadFootprints(const HeightsArgs& a, GeoFrame* frame,
                                          GeoJsonReadStats* stats) {
   GeoJsonOptions gj;
   gj.min_area_m2 = 0.5;
-  if (a.fcrs) gj.crs = a.footprint_crs;
+  if (a.Given("--footprints-crs")) gj.crs = a.footprint_crs;
   std::vector<GeoFootprint> footprints = ReadFootprintsGeoJson(a.footprints_path, gj, frame, stats);
   OFFSITE_REQUIRE(!footprints.empty(), "{}: no usable footprint ({} features, {} skipped)",
                   a.footprints_path, stats->features, stats->skipped_features);
@@ -97,11 +87,11 @@ std::vector<GeoFootprint> ReadFootprints(const HeightsArgs& a, GeoFrame* frame,
 // Stage 2: the image's georeferencing: --georef, else --world-file (in --world-crs, else
 // the footprints' CRS), else its GeoTIFF tags; `source` says which.
 Georef ReadImageGeoref(const HeightsArgs& a, const GeoFrame& frame, std::string* source) {
-  if (a.georef) {
+  if (a.Given("--georef")) {
     *source = a.georef_path;
     return ReadGeorefJson(a.georef_path);
   }
-  if (a.world) {
+  if (a.Given("--world-file")) {
     *source = a.world_file;
     return ReadWorldFile(a.world_file, a.world_crs.empty() ? frame.crs() : a.world_crs);
   }
@@ -115,17 +105,17 @@ Georef ReadImageGeoref(const HeightsArgs& a, const GeoFrame& frame, std::string*
 // Stage 3: what is known of the sun: its angles, the date (and time) and the place.
 SunInput SunFromArgs(const HeightsArgs& a) {
   SunInput sun;
-  if (a.az) sun.sun_azimuth_deg = a.sun_az;
-  if (a.el) sun.sun_elevation_deg = a.sun_el;
-  if (a.date) {
+  if (a.Given("--sun-azimuth-deg")) sun.sun_azimuth_deg = a.sun_az;
+  if (a.Given("--sun-elevation-deg")) sun.sun_elevation_deg = a.sun_el;
+  if (a.Given("--date")) {
     sun.date = ParseUtcDate(a.date_text);
-    if (a.time) {
+    if (a.Given("--time-utc")) {
       sun.date = WithUtcTime(*sun.date, a.time_text);
       sun.has_time = true;
     }
   }
-  if (a.lat_given) sun.lat_deg = a.lat;
-  if (a.lon_given) sun.lon_deg = a.lon;
+  if (a.Given("--lat")) sun.lat_deg = a.lat;
+  if (a.Given("--lon")) sun.lon_deg = a.lon;
   return sun;
 }
 
@@ -171,10 +161,12 @@ int Run(int argc, char** argv) {
   if (int rc = ParseHeightsArgs(argc, argv, &a); rc >= 0) return rc;
   const Stopwatch start;
 
-  OFFSITE_REQUIRE(!(a.georef && a.world), "heights: give --georef or --world-file, not both");
-  OFFSITE_REQUIRE(!a.time || a.date, "heights: --time-utc needs --date");
+  OFFSITE_REQUIRE(!(a.Given("--georef") && a.Given("--world-file")),
+                  "heights: give --georef or --world-file, not both");
+  OFFSITE_REQUIRE(!a.Given("--time-utc") || a.Given("--date"), "heights: --time-utc needs --date");
   HeightsOptions options;
-  if (a.opts) options = HeightsOptions::FromJson(ReadJsonFile(a.options_path), a.options_path);
+  if (a.Given("--options"))
+    options = HeightsOptions::FromJson(ReadJsonFile(a.options_path), a.options_path);
 
   // Inputs. Everything is computed before anything is written.
   GeoFrame frame;

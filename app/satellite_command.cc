@@ -5,6 +5,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <set>
+#include <string>
 
 #include "app/cli.h"
 #include "app/command.h"
@@ -32,9 +34,8 @@ struct SatelliteArgs {
   std::string scene_arg, out_dir, date_text, time_text, options_path;
   double sun_az = 135, sun_el = 45, gsd = 0.5, margin = 40, lat = kNominalLat, lon = kNominalLon;
   uint64_t seed = 1;
-  // Which options were given.
-  bool az = false, el = false, date = false, time = false, lat_given = false, lon_given = false,
-       gsd_given = false, margin_given = false, seed_given = false, opts = false;
+  std::set<std::string> given;  // GivenOptions
+  bool Given(const char* name) const { return given.count(name) > 0; }
 };
 
 // Returns -1 to go on, or the exit code (--help, a usage error).
@@ -47,39 +48,29 @@ int ParseSatelliteArgs(int argc, char** argv, SatelliteArgs* a) {
       "satellite_summary.json into --out."};
   app.add_option("scene", a->scene_arg, "scene name, scene.json (or its folder), or a mesh file")
       ->required();
-  auto* o_az = app.add_option("--sun-azimuth-deg", a->sun_az,
-                              "direction towards the sun, deg clockwise from north (default 135)");
-  auto* o_el = app.add_option("--sun-elevation-deg", a->sun_el, "sun elevation, deg (default 45)");
-  auto* o_date = app.add_option("--date", a->date_text,
-                                "date YYYY-MM-DD (UTC): with --time-utc, the sun from NOAA's "
-                                "solar position at --lat/--lon instead of the angles");
-  auto* o_time = app.add_option("--time-utc", a->time_text, "time HH:MM[:SS] UTC (with --date)");
-  auto* o_lat = app.add_option("--lat", a->lat,
-                               "latitude of the scene's origin, deg (default: the scene's "
-                               "origin, else 40.7484)");
-  auto* o_lon = app.add_option("--lon", a->lon,
-                               "longitude of the scene's origin, deg (default: the scene's "
-                               "origin, else -73.9857)");
-  auto* o_gsd =
-      app.add_option("--gsd", a->gsd, "ground sample distance, metres per pixel (default 0.5)");
-  auto* o_margin = app.add_option("--margin", a->margin,
-                                  "metres of ground shown around the region of interest, so "
-                                  "that shadows stay in the image (default 40)");
-  auto* o_seed = app.add_option("--seed", a->seed, "sensor-noise seed (default 1)");
-  auto* o_opts = app.add_option("--options", a->options_path,
-                                "satellite image options JSON (strict; command-line values win)");
+  app.add_option("--sun-azimuth-deg", a->sun_az,
+                 "direction towards the sun, deg clockwise from north (default 135)");
+  app.add_option("--sun-elevation-deg", a->sun_el, "sun elevation, deg (default 45)");
+  app.add_option("--date", a->date_text,
+                 "date YYYY-MM-DD (UTC): with --time-utc, the sun from NOAA's "
+                 "solar position at --lat/--lon instead of the angles");
+  app.add_option("--time-utc", a->time_text, "time HH:MM[:SS] UTC (with --date)");
+  app.add_option("--lat", a->lat,
+                 "latitude of the scene's origin, deg (default: the scene's "
+                 "origin, else 40.7484)");
+  app.add_option("--lon", a->lon,
+                 "longitude of the scene's origin, deg (default: the scene's "
+                 "origin, else -73.9857)");
+  app.add_option("--gsd", a->gsd, "ground sample distance, metres per pixel (default 0.5)");
+  app.add_option("--margin", a->margin,
+                 "metres of ground shown around the region of interest, so "
+                 "that shadows stay in the image (default 40)");
+  app.add_option("--seed", a->seed, "sensor-noise seed (default 1)");
+  app.add_option("--options", a->options_path,
+                 "satellite image options JSON (strict; command-line values win)");
   app.add_option("--out", a->out_dir, "output directory")->required();
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  a->az = o_az->count();
-  a->el = o_el->count();
-  a->date = o_date->count();
-  a->time = o_time->count();
-  a->lat_given = o_lat->count();
-  a->lon_given = o_lon->count();
-  a->gsd_given = o_gsd->count();
-  a->margin_given = o_margin->count();
-  a->seed_given = o_seed->count();
-  a->opts = o_opts->count();
+  a->given = GivenOptions(app);
   return -1;
 }
 
@@ -87,12 +78,12 @@ int ParseSatelliteArgs(int argc, char** argv, SatelliteArgs* a) {
 // sun's angles from their defaults unless an options file gives them).
 SatelliteImageOptions ResolveImageOptions(const SatelliteArgs& a) {
   SatelliteImageOptions options;
-  if (a.opts)
+  if (a.Given("--options"))
     options =
         SatelliteImageOptions::FromJson(ReadJsonFile(a.options_path), a.options_path, options);
-  if (a.gsd_given) options.gsd_m = a.gsd;
-  if (a.margin_given || !a.opts) options.margin_m = a.margin;
-  if (a.seed_given) options.seed = a.seed;
+  if (a.Given("--gsd")) options.gsd_m = a.gsd;
+  if (a.Given("--margin") || !a.Given("--options")) options.margin_m = a.margin;
+  if (a.Given("--seed")) options.seed = a.seed;
   return options;
 }
 
@@ -100,9 +91,10 @@ SatelliteImageOptions ResolveImageOptions(const SatelliteArgs& a) {
 // record for the summary.
 Json ResolveSun(const SatelliteArgs& a, double lat, double lon, SatelliteImageOptions* options) {
   Json sun_json;
-  if (a.date || a.time) {
-    OFFSITE_REQUIRE(a.date && a.time, "satellite: --date and --time-utc go together");
-    OFFSITE_REQUIRE(!a.az && !a.el,
+  if (a.Given("--date") || a.Given("--time-utc")) {
+    OFFSITE_REQUIRE(a.Given("--date") && a.Given("--time-utc"),
+                    "satellite: --date and --time-utc go together");
+    OFFSITE_REQUIRE(!a.Given("--sun-azimuth-deg") && !a.Given("--sun-elevation-deg"),
                     "satellite: give the sun's angles or a date and time, not both");
     const UtcDateTime t = WithUtcTime(ParseUtcDate(a.date_text), a.time_text);
     const SolarPosition s = ComputeSolarPosition(t, lat, lon);
@@ -116,8 +108,9 @@ Json ResolveSun(const SatelliteArgs& a, double lat, double lon, SatelliteImageOp
                 {"lon_deg", lon}, {"declination_deg", s.declination_deg},
                 {"equation_of_time_min", s.equation_of_time_min}};
   } else {
-    if (a.az || !a.opts) options->sun_azimuth_deg = a.sun_az;
-    if (a.el || !a.opts) options->sun_elevation_deg = a.sun_el;
+    if (a.Given("--sun-azimuth-deg") || !a.Given("--options")) options->sun_azimuth_deg = a.sun_az;
+    if (a.Given("--sun-elevation-deg") || !a.Given("--options"))
+      options->sun_elevation_deg = a.sun_el;
     sun_json = {{"source", "given"}};
   }
   sun_json["sun_azimuth_deg"] = options->sun_azimuth_deg;
@@ -182,11 +175,11 @@ int Run(int argc, char** argv) {
   SatelliteImageOptions options = ResolveImageOptions(a);
   const Scene scene = LoadScene(a.scene_arg);
   double lat = a.lat, lon = a.lon;
-  if (!a.lat_given && !a.lon_given && scene.config.origin_lat_lon_alt) {
+  if (!a.Given("--lat") && !a.Given("--lon") && scene.config.origin_lat_lon_alt) {
     lat = scene.config.origin_lat_lon_alt->x();
     lon = scene.config.origin_lat_lon_alt->y();
   }
-  OFFSITE_REQUIRE(a.lat_given == a.lon_given, "satellite: give both --lat and --lon");
+  OFFSITE_REQUIRE(a.Given("--lat") == a.Given("--lon"), "satellite: give both --lat and --lon");
   const Json sun_json = ResolveSun(a, lat, lon, &options);
   OFFSITE_REQUIRE(options.Check(), "satellite: invalid options {}", options.ToJson().dump());
 
