@@ -21,14 +21,20 @@ inline int ParseCli(CLI::App& app, int argc, char** argv) {
   return -1;
 }
 
-// The long names ("--lat") of the options the command line gave, so that the stages after
-// parsing can ask what was given as plain data.
-inline std::set<std::string> GivenOptions(const CLI::App& app) {
-  std::set<std::string> given;
-  for (const CLI::Option* o : app.get_options())
-    if (o->count() > 0)
-      for (const std::string& name : o->get_lnames()) given.insert("--" + name);
-  return given;
-}
+// Which options a parsed command line gave, by long name ("--lat"), for the stages that
+// take what was parsed as plain data.
+class GivenOptions {
+ public:
+  GivenOptions() = default;
+  explicit GivenOptions(const CLI::App& app) {
+    for (const CLI::Option* o : app.get_options())
+      if (o->count() > 0)
+        for (const std::string& name : o->get_lnames()) names_.insert("--" + name);
+  }
+  bool operator()(const std::string& name) const { return names_.count(name) > 0; }
+
+ private:
+  std::set<std::string> names_;
+};
 
 }  // namespace offsite

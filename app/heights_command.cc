@@ -5,7 +5,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <set>
 #include <string>
 
 #include "app/cli.h"
@@ -27,8 +26,7 @@ struct HeightsArgs {
   std::string footprints_path, image_path, georef_path, world_file, world_crs, out_dir;
   std::string date_text, time_text, options_path, footprint_crs;
   double sun_az = 0, sun_el = 0, lat = 0, lon = 0;
-  std::set<std::string> given;  // GivenOptions
-  bool Given(const char* name) const { return given.count(name) > 0; }
+  GivenOptions given;
 };
 
 // Returns -1 to go on, or the exit code (--help, a usage error).
@@ -77,7 +75,7 @@ std::vector<GeoFootprint> ReadFootprints(const HeightsArgs& a, GeoFrame* frame,
                                          GeoJsonReadStats* stats) {
   GeoJsonOptions gj;
   gj.min_area_m2 = 0.5;
-  if (a.Given("--footprints-crs")) gj.crs = a.footprint_crs;
+  if (a.given("--footprints-crs")) gj.crs = a.footprint_crs;
   std::vector<GeoFootprint> footprints = ReadFootprintsGeoJson(a.footprints_path, gj, frame, stats);
   OFFSITE_REQUIRE(!footprints.empty(), "{}: no usable footprint ({} features, {} skipped)",
                   a.footprints_path, stats->features, stats->skipped_features);
@@ -87,11 +85,11 @@ std::vector<GeoFootprint> ReadFootprints(const HeightsArgs& a, GeoFrame* frame,
 // Stage 2: the image's georeferencing: --georef, else --world-file (in --world-crs, else
 // the footprints' CRS), else its GeoTIFF tags; `source` says which.
 Georef ReadImageGeoref(const HeightsArgs& a, const GeoFrame& frame, std::string* source) {
-  if (a.Given("--georef")) {
+  if (a.given("--georef")) {
     *source = a.georef_path;
     return ReadGeorefJson(a.georef_path);
   }
-  if (a.Given("--world-file")) {
+  if (a.given("--world-file")) {
     *source = a.world_file;
     return ReadWorldFile(a.world_file, a.world_crs.empty() ? frame.crs() : a.world_crs);
   }
@@ -105,17 +103,17 @@ Georef ReadImageGeoref(const HeightsArgs& a, const GeoFrame& frame, std::string*
 // Stage 3: what is known of the sun: its angles, the date (and time) and the place.
 SunInput SunFromArgs(const HeightsArgs& a) {
   SunInput sun;
-  if (a.Given("--sun-azimuth-deg")) sun.sun_azimuth_deg = a.sun_az;
-  if (a.Given("--sun-elevation-deg")) sun.sun_elevation_deg = a.sun_el;
-  if (a.Given("--date")) {
+  if (a.given("--sun-azimuth-deg")) sun.sun_azimuth_deg = a.sun_az;
+  if (a.given("--sun-elevation-deg")) sun.sun_elevation_deg = a.sun_el;
+  if (a.given("--date")) {
     sun.date = ParseUtcDate(a.date_text);
-    if (a.Given("--time-utc")) {
+    if (a.given("--time-utc")) {
       sun.date = WithUtcTime(*sun.date, a.time_text);
       sun.has_time = true;
     }
   }
-  if (a.Given("--lat")) sun.lat_deg = a.lat;
-  if (a.Given("--lon")) sun.lon_deg = a.lon;
+  if (a.given("--lat")) sun.lat_deg = a.lat;
+  if (a.given("--lon")) sun.lon_deg = a.lon;
   return sun;
 }
 
@@ -161,11 +159,11 @@ int Run(int argc, char** argv) {
   if (int rc = ParseHeightsArgs(argc, argv, &a); rc >= 0) return rc;
   const Stopwatch start;
 
-  OFFSITE_REQUIRE(!(a.Given("--georef") && a.Given("--world-file")),
+  OFFSITE_REQUIRE(!(a.given("--georef") && a.given("--world-file")),
                   "heights: give --georef or --world-file, not both");
-  OFFSITE_REQUIRE(!a.Given("--time-utc") || a.Given("--date"), "heights: --time-utc needs --date");
+  OFFSITE_REQUIRE(!a.given("--time-utc") || a.given("--date"), "heights: --time-utc needs --date");
   HeightsOptions options;
-  if (a.Given("--options"))
+  if (a.given("--options"))
     options = HeightsOptions::FromJson(ReadJsonFile(a.options_path), a.options_path);
 
   // Inputs. Everything is computed before anything is written.

@@ -5,7 +5,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <set>
 #include <string>
 
 #include "app/cli.h"
@@ -34,8 +33,7 @@ struct SatelliteArgs {
   std::string scene_arg, out_dir, date_text, time_text, options_path;
   double sun_az = 135, sun_el = 45, gsd = 0.5, margin = 40, lat = kNominalLat, lon = kNominalLon;
   uint64_t seed = 1;
-  std::set<std::string> given;  // GivenOptions
-  bool Given(const char* name) const { return given.count(name) > 0; }
+  GivenOptions given;
 };
 
 // Returns -1 to go on, or the exit code (--help, a usage error).
@@ -78,12 +76,12 @@ int ParseSatelliteArgs(int argc, char** argv, SatelliteArgs* a) {
 // sun's angles from their defaults unless an options file gives them).
 SatelliteImageOptions ResolveImageOptions(const SatelliteArgs& a) {
   SatelliteImageOptions options;
-  if (a.Given("--options"))
+  if (a.given("--options"))
     options =
         SatelliteImageOptions::FromJson(ReadJsonFile(a.options_path), a.options_path, options);
-  if (a.Given("--gsd")) options.gsd_m = a.gsd;
-  if (a.Given("--margin") || !a.Given("--options")) options.margin_m = a.margin;
-  if (a.Given("--seed")) options.seed = a.seed;
+  if (a.given("--gsd")) options.gsd_m = a.gsd;
+  if (a.given("--margin") || !a.given("--options")) options.margin_m = a.margin;
+  if (a.given("--seed")) options.seed = a.seed;
   return options;
 }
 
@@ -91,10 +89,10 @@ SatelliteImageOptions ResolveImageOptions(const SatelliteArgs& a) {
 // record for the summary.
 Json ResolveSun(const SatelliteArgs& a, double lat, double lon, SatelliteImageOptions* options) {
   Json sun_json;
-  if (a.Given("--date") || a.Given("--time-utc")) {
-    OFFSITE_REQUIRE(a.Given("--date") && a.Given("--time-utc"),
+  if (a.given("--date") || a.given("--time-utc")) {
+    OFFSITE_REQUIRE(a.given("--date") && a.given("--time-utc"),
                     "satellite: --date and --time-utc go together");
-    OFFSITE_REQUIRE(!a.Given("--sun-azimuth-deg") && !a.Given("--sun-elevation-deg"),
+    OFFSITE_REQUIRE(!a.given("--sun-azimuth-deg") && !a.given("--sun-elevation-deg"),
                     "satellite: give the sun's angles or a date and time, not both");
     const UtcDateTime t = WithUtcTime(ParseUtcDate(a.date_text), a.time_text);
     const SolarPosition s = ComputeSolarPosition(t, lat, lon);
@@ -108,8 +106,8 @@ Json ResolveSun(const SatelliteArgs& a, double lat, double lon, SatelliteImageOp
                 {"lon_deg", lon}, {"declination_deg", s.declination_deg},
                 {"equation_of_time_min", s.equation_of_time_min}};
   } else {
-    if (a.Given("--sun-azimuth-deg") || !a.Given("--options")) options->sun_azimuth_deg = a.sun_az;
-    if (a.Given("--sun-elevation-deg") || !a.Given("--options"))
+    if (a.given("--sun-azimuth-deg") || !a.given("--options")) options->sun_azimuth_deg = a.sun_az;
+    if (a.given("--sun-elevation-deg") || !a.given("--options"))
       options->sun_elevation_deg = a.sun_el;
     sun_json = {{"source", "given"}};
   }
@@ -175,11 +173,11 @@ int Run(int argc, char** argv) {
   SatelliteImageOptions options = ResolveImageOptions(a);
   const Scene scene = LoadScene(a.scene_arg);
   double lat = a.lat, lon = a.lon;
-  if (!a.Given("--lat") && !a.Given("--lon") && scene.config.origin_lat_lon_alt) {
+  if (!a.given("--lat") && !a.given("--lon") && scene.config.origin_lat_lon_alt) {
     lat = scene.config.origin_lat_lon_alt->x();
     lon = scene.config.origin_lat_lon_alt->y();
   }
-  OFFSITE_REQUIRE(a.Given("--lat") == a.Given("--lon"), "satellite: give both --lat and --lon");
+  OFFSITE_REQUIRE(a.given("--lat") == a.given("--lon"), "satellite: give both --lat and --lon");
   const Json sun_json = ResolveSun(a, lat, lon, &options);
   OFFSITE_REQUIRE(options.Check(), "satellite: invalid options {}", options.ToJson().dump());
 
