@@ -73,6 +73,185 @@ struct Args {
 
 const char* YesNo(bool b) { return b ? "yes" : "no"; }
 
+// The scene's synthetic satellite image under the given sun, as the pipeline reads it, and
+// its truth.
+struct BenchImage {
+  SatelliteImageOptions options;
+  SatelliteImage sat;
+  ImageF32 image;                        // the same pixels as floats
+  Georef georef;                         // north up, no CRS
+  std::vector<GeoFootprint> footprints;  // GroundFootprintsOf the truth proxy
+  std::vector<double> truth_m;           // true height per footprint
+};
+
+// Stage 1: the truth proxy, the image and the footprints.
+BenchImage RenderBenchImage(const Scene& scene, const Args& args) {
+  BenchImage b;
+  const ProxyBuildResult proxy = BuildProxyFromScene(scene, TruthProxyOptions(scene));
+  b.options.sun_azimuth_deg = args.sun_az;
+  b.options.sun_elevation_deg = args.sun_el;
+  b.options.gsd_m = args.gsd;
+  b.options.margin_m = args.margin;
+  b.sat = RenderSatelliteImage(scene.mesh, scene.roi, scene.config.ground_z_m, b.options);
+  b.image = ImageF32(b.sat.image.width, b.sat.image.height, 3);
+  for (size_t i = 0; i < b.sat.image.data.size(); ++i) b.image.data[i] = b.sat.image.data[i];
+  b.georef = Georef::NorthUp(b.sat.upper_left, b.options.gsd_m, b.options.gsd_m, "");
+  GroundFootprints ground = GroundFootprintsOf(proxy.proxy);
+  for (const ProxyBuilding* building : ground.buildings)
+    b.truth_m.push_back(building->TopZ() - proxy.proxy.ground_z_m);
+  b.footprints = std::move(ground.footprints);
+  return b;
+}
+
+// Shadow mask against the renderer's exact shadow (ground pixels only).
+struct MaskScore {
+  int64_t tp = 0, fp = 0, fn = 0;
+  double Precision() const { return tp + fp > 0 ? double(tp) / (tp + fp) : 0.0; }
+  double Recall() const { return tp + fn > 0 ? double(tp) / (tp + fn) : 0.0; }
+};
+
+// Stage 3: the mask against the exact shadow.
+MaskScore ScoreMask(const ShadowHeightsRun& run, const SatelliteImage& sat) {
+  MaskScore m;
+  for (size_t i = 0; i < run.mask.mask.size(); ++i) {
+    if (run.building_index[i] >= 0) continue;
+    const bool truth_shadow = sat.shadow_truth.data[i] >= 0.5f;
+    if (run.mask.mask[i] && truth_shadow)
+      ++m.tp;
+    else if (run.mask.mask[i])
+      ++m.fp;
+    else if (truth_shadow)
+      ++m.fn;
+  }
+  return m;
+}
+
+// What the per-building table adds up to.
+struct HeightErrors {
+  std::vector<double> abs_all, abs_clean;  // |error| of the measured; of those not flagged
+  int within_scene = 0, within_default = 0, measured = 0;
+  int flag_tp = 0, flag_fp = 0, flag_fn = 0;  // the "cut" flag against the geometry
+};
+
+// Stage 4: true against estimated height per building, printed and as a table.
+HeightErrors CompareHeights(const Scene& scene, const BenchImage& b, const ShadowHeightsRun& run,
+                            double rb_scene, double rb_default, BenchJson* bench) {
+  const SatelliteImageOptions& so = b.options;
+  const std::vector<double>& truth = b.truth_m;
+  std::printf("\n| building | true H (m) | estimated H (m) | error (m) | confidence | flagged cut | "
+              "truly cut | leaves image |\n|---|---|---|---|---|---|---|---|\n");
+  BenchTable& per_building = bench->AddTable(
+      fmt::format("{}: true and estimated height per building", scene.config.name),
+      {"building", "true H (m)", "estimated H (m)", "error (m)", "confidence", "flagged cut",
+       "truly cut", "leaves image"},
+      fmt::format("{} buildings, image {} x {} px at {:.2f} m/px (ROI + {:.0f} m), sun azimuth "
+                  "{:.1f} deg, elevation {:.1f} deg; render {:.2f} s",
+                  b.footprints.size(), b.sat.image.width, b.sat.image.height, so.gsd_m, so.margin_m,
+                  so.sun_azimuth_deg, so.sun_elevation_deg, b.sat.time_s));
+  HeightErrors h;
+  for (size_t f = 0; f < b.footprints.size(); ++f) {
+    const FeatureHeight& fh = run.features[f];
+    const double true_len_px = truth[f] / std::tan(so.sun_elevation_deg * kPi / 180.0) / so.gsd_m;
+    const bool truly_cut = fh.part >= 0 && TrulyCut(run, fh.part, true_len_px);
+    if (fh.cut_by_building && truly_cut) ++h.flag_tp;
+    if (fh.cut_by_building && !truly_cut) ++h.flag_fp;
+    if (!fh.cut_by_building && truly_cut) ++h.flag_fn;
+    if (!fh.measured) {
+      std::printf("| %zu | %.1f | - (%s) | - | - | %s | %s | %s |\n", f, truth[f], fh.status.c_str(),
+                  fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
+                  fh.leaves_image ? "yes" : "no");
+      per_building.AddRow({f, Rounded(truth[f], 1), "- (" + fh.status + ")", "-", "-",
+                           YesNo(fh.cut_by_building), YesNo(truly_cut), YesNo(fh.leaves_image)});
+      continue;
+    }
+    ++h.measured;
+    const double err = fh.height_m - truth[f];
+    h.abs_all.push_back(std::abs(err));
+    if (!fh.cut_by_building && !fh.leaves_image) h.abs_clean.push_back(std::abs(err));
+    if (std::abs(err) <= rb_scene) ++h.within_scene;
+    if (std::abs(err) <= rb_default) ++h.within_default;
+    std::printf("| %zu | %.1f | %.1f | %+.1f | %.2f | %s | %s | %s |\n", f, truth[f], fh.height_m, err,
+                fh.confidence, fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
+                fh.leaves_image ? "yes" : "no");
+    per_building.AddRow({f, Rounded(truth[f], 1), Rounded(fh.height_m, 1), Rounded(err, 1),
+                         Rounded(fh.confidence, 2), YesNo(fh.cut_by_building), YesNo(truly_cut),
+                         YesNo(fh.leaves_image)});
+  }
+  return h;
+}
+
+// Stage 5: the errors, the flag and the mask in the summary.
+void SummariseErrors(const HeightErrors& h, int n, double rb_scene, double rb_default,
+                     const MaskScore& mask, BenchTable* summary) {
+  auto add = [&](const std::string& figure, Json value) { summary->AddRow({figure, value}); };
+  std::printf(
+      "\n- measured: %d of %d buildings; median |error| %.2f m (all measured), %.2f m "
+      "(%zu not flagged)\n",
+      h.measured, n, MedianOrNan(h.abs_all), MedianOrNan(h.abs_clean), h.abs_clean.size());
+  std::printf(
+      "- within the scene's no-fly radius r_b = %.0f m: %d of %d (%.0f%%); within the "
+      "default r_b = %.0f m: %d of %d (%.0f%%)\n",
+      rb_scene, h.within_scene, n, 100.0 * h.within_scene / n, rb_default, h.within_default, n,
+      100.0 * h.within_default / n);
+  std::printf(
+      "- 'cut by another building' flag vs geometry: %d flagged and truly cut, %d flagged "
+      "but not cut, %d cut but not flagged\n",
+      h.flag_tp, h.flag_fp, h.flag_fn);
+  std::printf("- shadow mask vs exact shadow (ground pixels): precision %.3f, recall %.3f\n",
+              mask.Precision(), mask.Recall());
+  add("buildings measured", fmt::format("{} of {}", h.measured, n));
+  add("median |error|, all measured (m)", Rounded(MedianOrNan(h.abs_all), 2));
+  add(fmt::format("median |error|, the {} not flagged (m)", h.abs_clean.size()),
+      Rounded(MedianOrNan(h.abs_clean), 2));
+  add(fmt::format("within the scene's r_b = {:.0f} m", rb_scene),
+      fmt::format("{} of {} ({:.0f}%)", h.within_scene, n, 100.0 * h.within_scene / n));
+  add(fmt::format("within the default r_b = {:.0f} m", rb_default),
+      fmt::format("{} of {} ({:.0f}%)", h.within_default, n, 100.0 * h.within_default / n));
+  add("flagged cut and truly cut", h.flag_tp);
+  add("flagged cut but not cut", h.flag_fp);
+  add("cut but not flagged", h.flag_fn);
+  add("shadow mask precision (ground pixels)", Rounded(mask.Precision(), 3));
+  add("shadow mask recall (ground pixels)", Rounded(mask.Recall(), 3));
+}
+
+// Stage 6: the automatic shadow azimuth (the best ranked direction) and the best Hough peak
+// alone against the truth, or why there is none.
+void SummariseAzimuth(const BenchImage& b, const ShadowHeightsRun& run,
+                      const std::vector<DirectionCandidate>& ranked, BenchTable* summary) {
+  auto add = [&](const std::string& figure, Json value) { summary->AddRow({figure, value}); };
+  if (ranked.empty()) {
+    std::printf("- Hough: %s\n", run.directions_error.c_str());
+    add("Hough", run.directions_error);
+    return;
+  }
+  const Vec2 centre(b.sat.image.width / 2.0, b.sat.image.height / 2.0);
+  const double hough_shadow_az =
+      PixelDirectionToAzimuth(b.georef, centre, ImageAngleToDirection(ranked[0].image_angle_deg));
+  double best_hough = -1, best_hough_az = 0;
+  for (const DirectionCandidate& c : ranked) {
+    if (c.origin == "hough" && c.score > best_hough) {
+      best_hough = c.score;
+      best_hough_az =
+          PixelDirectionToAzimuth(b.georef, centre, ImageAngleToDirection(c.image_angle_deg));
+    }
+  }
+  const double truth_az = WrapDeg360(b.options.sun_azimuth_deg + 180.0);
+  std::printf(
+      "- automatic shadow azimuth: %.2f deg (truth %.2f deg, error %+.2f deg; from %s, "
+      "score %.3f); best Hough peak alone: %.2f deg (error %+.2f deg); %zu dominant "
+      "Hough orientations\n",
+      hough_shadow_az, truth_az, WrapDeg180(hough_shadow_az - truth_az), ranked[0].origin.c_str(),
+      ranked[0].score, best_hough_az, WrapDeg180(best_hough_az - truth_az),
+      run.directions->dominant.size());
+  add("automatic shadow azimuth (deg)",
+      fmt::format("{:.2f} (truth {:.2f}, error {:+.2f}; from {}, score {:.3f})", hough_shadow_az,
+                  truth_az, WrapDeg180(hough_shadow_az - truth_az), ranked[0].origin,
+                  ranked[0].score));
+  add("best Hough peak alone (deg)",
+      fmt::format("{:.2f} (error {:+.2f})", best_hough_az, WrapDeg180(best_hough_az - truth_az)));
+  add("dominant Hough orientations", run.directions->dominant.size());
+}
+
 int RunScene(const std::string& name, const Args& args, BenchJson* bench) {
   Scene scene;
   try {
@@ -82,161 +261,44 @@ int RunScene(const std::string& name, const Args& args, BenchJson* bench) {
     bench->AddTable(name, {}, fmt::format("skipped: {}", e.what()));
     return 0;
   }
-  const ProxyBuildResult proxy = BuildProxyFromScene(scene, TruthProxyOptions(scene));
-  SatelliteImageOptions so;
-  so.sun_azimuth_deg = args.sun_az;
-  so.sun_elevation_deg = args.sun_el;
-  so.gsd_m = args.gsd;
-  so.margin_m = args.margin;
-  const SatelliteImage sat = RenderSatelliteImage(scene.mesh, scene.roi, scene.config.ground_z_m, so);
-  ImageF32 image(sat.image.width, sat.image.height, 3);
-  for (size_t i = 0; i < sat.image.data.size(); ++i) image.data[i] = sat.image.data[i];
-  const Georef georef = Georef::NorthUp(sat.upper_left, so.gsd_m, so.gsd_m, "");
-
-  const GroundFootprints ground = GroundFootprintsOf(proxy.proxy);
-  const std::vector<GeoFootprint>& footprints = ground.footprints;
-  std::vector<double> truth;
-  for (const ProxyBuilding* b : ground.buildings)
-    truth.push_back(b->TopZ() - proxy.proxy.ground_z_m);
+  const BenchImage b = RenderBenchImage(scene, args);
+  const SatelliteImageOptions& so = b.options;
   const double rb_scene = scene.config.nofly.radius_m, rb_default = NoFlyOptions().radius_m;
-
   std::printf("\n## %s\n\n", scene.config.name.c_str());
-  std::printf("%d buildings, image %d x %d px at %.2f m/px (ROI + %.0f m), sun azimuth %.1f deg, "
-              "elevation %.1f deg; render %.2f s\n",
-              static_cast<int>(footprints.size()), sat.image.width, sat.image.height, so.gsd_m,
-              so.margin_m, so.sun_azimuth_deg, so.sun_elevation_deg, sat.time_s);
+  std::printf(
+      "%d buildings, image %d x %d px at %.2f m/px (ROI + %.0f m), sun azimuth %.1f deg, "
+      "elevation %.1f deg; render %.2f s\n",
+      static_cast<int>(b.footprints.size()), b.sat.image.width, b.sat.image.height, so.gsd_m,
+      so.margin_m, so.sun_azimuth_deg, so.sun_elevation_deg, b.sat.time_s);
 
-  // The true sun is given; the Hough candidates are ranked as `heights` does without an
-  // azimuth, and the best one is compared with the truth.
+  // Stage 2: the true sun is given; the Hough candidates are ranked as `heights` does
+  // without an azimuth, and the best one is compared with the truth.
   SunInput given;
   given.sun_azimuth_deg = so.sun_azimuth_deg;
   given.sun_elevation_deg = so.sun_elevation_deg;
   const Stopwatch watch;
-  const ShadowHeightsRun run = RunShadowHeights(image, georef, footprints, GeoFrame(), given,
+  const ShadowHeightsRun run = RunShadowHeights(b.image, b.georef, b.footprints, GeoFrame(), given,
                                                 HeightsOptions{}, scene.config.name);
   const double run_s = watch.ElapsedS();
   std::vector<DirectionCandidate> ranked;
   if (run.directions)
-    ranked = RankShadowDirections(*run.directions, run.mask, run.parts_px, run.building_index,
-                                  HeightsOptions{}.heights, HeightsOptions{}.direction.scan_step_deg);
+    ranked =
+        RankShadowDirections(*run.directions, run.mask, run.parts_px, run.building_index,
+                             HeightsOptions{}.heights, HeightsOptions{}.direction.scan_step_deg);
+  const MaskScore mask = ScoreMask(run, b.sat);
 
-  // Shadow mask against the renderer's exact shadow (ground pixels only).
-  int64_t tp = 0, fp = 0, fn = 0;
-  for (size_t i = 0; i < run.mask.mask.size(); ++i) {
-    if (run.building_index[i] >= 0) continue;
-    const bool truth_shadow = sat.shadow_truth.data[i] >= 0.5f;
-    if (run.mask.mask[i] && truth_shadow) ++tp;
-    else if (run.mask.mask[i]) ++fp;
-    else if (truth_shadow) ++fn;
-  }
-
-  std::printf("\n| building | true H (m) | estimated H (m) | error (m) | confidence | flagged cut | "
-              "truly cut | leaves image |\n|---|---|---|---|---|---|---|---|\n");
-  BenchTable& per_building = bench->AddTable(
-      fmt::format("{}: true and estimated height per building", scene.config.name),
-      {"building", "true H (m)", "estimated H (m)", "error (m)", "confidence", "flagged cut",
-       "truly cut", "leaves image"},
-      fmt::format("{} buildings, image {} x {} px at {:.2f} m/px (ROI + {:.0f} m), sun azimuth "
-                  "{:.1f} deg, elevation {:.1f} deg; render {:.2f} s",
-                  footprints.size(), sat.image.width, sat.image.height, so.gsd_m, so.margin_m,
-                  so.sun_azimuth_deg, so.sun_elevation_deg, sat.time_s));
-  std::vector<double> abs_all, abs_clean;
-  int within_scene = 0, within_default = 0, measured = 0, flag_tp = 0, flag_fp = 0, flag_fn = 0;
-  for (size_t f = 0; f < footprints.size(); ++f) {
-    const FeatureHeight& fh = run.features[f];
-    const double true_len_px = truth[f] / std::tan(so.sun_elevation_deg * kPi / 180.0) / so.gsd_m;
-    const bool truly_cut = fh.part >= 0 && TrulyCut(run, fh.part, true_len_px);
-    if (fh.cut_by_building && truly_cut) ++flag_tp;
-    if (fh.cut_by_building && !truly_cut) ++flag_fp;
-    if (!fh.cut_by_building && truly_cut) ++flag_fn;
-    if (!fh.measured) {
-      std::printf("| %zu | %.1f | - (%s) | - | - | %s | %s | %s |\n", f, truth[f], fh.status.c_str(),
-                  fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
-                  fh.leaves_image ? "yes" : "no");
-      per_building.AddRow({f, Rounded(truth[f], 1), "- (" + fh.status + ")", "-", "-",
-                           YesNo(fh.cut_by_building), YesNo(truly_cut), YesNo(fh.leaves_image)});
-      continue;
-    }
-    ++measured;
-    const double err = fh.height_m - truth[f];
-    abs_all.push_back(std::abs(err));
-    if (!fh.cut_by_building && !fh.leaves_image) abs_clean.push_back(std::abs(err));
-    if (std::abs(err) <= rb_scene) ++within_scene;
-    if (std::abs(err) <= rb_default) ++within_default;
-    std::printf("| %zu | %.1f | %.1f | %+.1f | %.2f | %s | %s | %s |\n", f, truth[f], fh.height_m, err,
-                fh.confidence, fh.cut_by_building ? "yes" : "no", truly_cut ? "yes" : "no",
-                fh.leaves_image ? "yes" : "no");
-    per_building.AddRow({f, Rounded(truth[f], 1), Rounded(fh.height_m, 1), Rounded(err, 1),
-                         Rounded(fh.confidence, 2), YesNo(fh.cut_by_building), YesNo(truly_cut),
-                         YesNo(fh.leaves_image)});
-  }
-  BenchTable& summary = bench->AddTable(fmt::format("{}: summary", scene.config.name),
-                                        {"figure", "value"});
-  auto add = [&](const std::string& figure, Json value) { summary.AddRow({figure, value}); };
-  const int n = static_cast<int>(footprints.size());
-  std::printf("\n- measured: %d of %d buildings; median |error| %.2f m (all measured), %.2f m "
-              "(%zu not flagged)\n",
-              measured, n, MedianOrNan(abs_all), MedianOrNan(abs_clean), abs_clean.size());
-  std::printf("- within the scene's no-fly radius r_b = %.0f m: %d of %d (%.0f%%); within the "
-              "default r_b = %.0f m: %d of %d (%.0f%%)\n",
-              rb_scene, within_scene, n, 100.0 * within_scene / n, rb_default, within_default, n,
-              100.0 * within_default / n);
-  std::printf("- 'cut by another building' flag vs geometry: %d flagged and truly cut, %d flagged "
-              "but not cut, %d cut but not flagged\n",
-              flag_tp, flag_fp, flag_fn);
-  std::printf("- shadow mask vs exact shadow (ground pixels): precision %.3f, recall %.3f\n",
-              tp + fp > 0 ? double(tp) / (tp + fp) : 0.0, tp + fn > 0 ? double(tp) / (tp + fn) : 0.0);
-  add("buildings measured", fmt::format("{} of {}", measured, n));
-  add("median |error|, all measured (m)", Rounded(MedianOrNan(abs_all), 2));
-  add(fmt::format("median |error|, the {} not flagged (m)", abs_clean.size()),
-      Rounded(MedianOrNan(abs_clean), 2));
-  add(fmt::format("within the scene's r_b = {:.0f} m", rb_scene),
-      fmt::format("{} of {} ({:.0f}%)", within_scene, n, 100.0 * within_scene / n));
-  add(fmt::format("within the default r_b = {:.0f} m", rb_default),
-      fmt::format("{} of {} ({:.0f}%)", within_default, n, 100.0 * within_default / n));
-  add("flagged cut and truly cut", flag_tp);
-  add("flagged cut but not cut", flag_fp);
-  add("cut but not flagged", flag_fn);
-  add("shadow mask precision (ground pixels)",
-      Rounded(tp + fp > 0 ? double(tp) / (tp + fp) : 0.0, 3));
-  add("shadow mask recall (ground pixels)", Rounded(tp + fn > 0 ? double(tp) / (tp + fn) : 0.0, 3));
-  if (!ranked.empty()) {
-    const double hough_shadow_az =
-        PixelDirectionToAzimuth(georef, Vec2(sat.image.width / 2.0, sat.image.height / 2.0),
-                                ImageAngleToDirection(ranked[0].image_angle_deg));
-    double best_hough = -1, best_hough_az = 0;
-    for (const DirectionCandidate& c : ranked) {
-      if (c.origin == "hough" && c.score > best_hough) {
-        best_hough = c.score;
-        best_hough_az = PixelDirectionToAzimuth(
-            georef, Vec2(sat.image.width / 2.0, sat.image.height / 2.0),
-            ImageAngleToDirection(c.image_angle_deg));
-      }
-    }
-    const double truth_az = WrapDeg360(so.sun_azimuth_deg + 180.0);
-    std::printf("- automatic shadow azimuth: %.2f deg (truth %.2f deg, error %+.2f deg; from %s, "
-                "score %.3f); best Hough peak alone: %.2f deg (error %+.2f deg); %zu dominant "
-                "Hough orientations\n",
-                hough_shadow_az, truth_az, WrapDeg180(hough_shadow_az - truth_az),
-                ranked[0].origin.c_str(), ranked[0].score, best_hough_az,
-                WrapDeg180(best_hough_az - truth_az), run.directions->dominant.size());
-    add("automatic shadow azimuth (deg)",
-        fmt::format("{:.2f} (truth {:.2f}, error {:+.2f}; from {}, score {:.3f})", hough_shadow_az,
-                    truth_az, WrapDeg180(hough_shadow_az - truth_az), ranked[0].origin,
-                    ranked[0].score));
-    add("best Hough peak alone (deg)",
-        fmt::format("{:.2f} (error {:+.2f})", best_hough_az, WrapDeg180(best_hough_az - truth_az)));
-    add("dominant Hough orientations", run.directions->dominant.size());
-  } else {
-    std::printf("- Hough: %s\n", run.directions_error.c_str());
-    add("Hough", run.directions_error);
-  }
+  const HeightErrors errors = CompareHeights(scene, b, run, rb_scene, rb_default, bench);
+  BenchTable& summary =
+      bench->AddTable(fmt::format("{}: summary", scene.config.name), {"figure", "value"});
+  SummariseErrors(errors, static_cast<int>(b.footprints.size()), rb_scene, rb_default, mask,
+                  &summary);
+  SummariseAzimuth(b, run, ranked, &summary);
   std::printf("- pipeline %.2f s (detect %.2f, Hough %.2f, measure %.2f)\n", run_s, run.detect_s,
               run.direction_s, run.measure_s);
-  add("pipeline (s)", Rounded(run_s, 2));
-  add("detect (s)", Rounded(run.detect_s, 2));
-  add("Hough (s)", Rounded(run.direction_s, 2));
-  add("measure (s)", Rounded(run.measure_s, 2));
+  summary.AddRow({"pipeline (s)", Rounded(run_s, 2)});
+  summary.AddRow({"detect (s)", Rounded(run.detect_s, 2)});
+  summary.AddRow({"Hough (s)", Rounded(run.direction_s, 2)});
+  summary.AddRow({"measure (s)", Rounded(run.measure_s, 2)});
   return 0;
 }
 
