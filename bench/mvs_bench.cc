@@ -305,222 +305,244 @@ void GeometricFrom(const MvsDataset& d, const std::string& run, const MvsOptions
       correct(run_g), correct(run_f), correct(new_g), correct(new_f), wall.size());
 }
 
-int Main(int argc, char** argv) {
+// The command line as given.
+struct MvsBenchArgs {
   std::string render_dir, out_dir, options_file, synthetic_dir, geometric_from, json_path;
   int images = 0, threads = 0, every = 1;
   bool pm_only = false, covisibility_only = false, reselect = false;
   SyntheticRenderOptions so;
-  so.width_px = 1500;
-  so.height_px = 1000;
-  so.texture_cell_m = 0.08;
-  so.supersampling = 2;
+  MvsBenchArgs() {
+    so.width_px = 1500;
+    so.height_px = 1000;
+    so.texture_cell_m = 0.08;
+    so.supersampling = 2;
+  }
+};
+
+// Returns -1 to go on, or the exit code (--help, a usage error).
+int ParseMvsBenchArgs(int argc, char** argv, MvsBenchArgs* a) {
   CLI::App app{"MVS benchmark: the built-in MVS against rendered ground-truth depth (the share "
                "of textured pixels with an estimate and of those within 1% relative depth "
                "error), seconds per reference image, and memory. Give a render folder or "
                "--synthetic DIR."};
-  app.add_option("render-dir", render_dir, "a render folder (from `offsite render`)");
-  app.add_option("--out", out_dir, "output folder of the run (default: a temporary folder)");
-  app.add_option("--options", options_file, "a JSON file of MVS options");
-  app.add_option("--images", images, "with --patch-match-only: the first N images (default: all)");
-  app.add_option("--threads", threads, "worker threads (default: the options', every core)");
-  app.add_flag("--patch-match-only", pm_only, "raw depth maps only, before filtering, for tuning");
-  app.add_flag("--reselect", reselect, "with --patch-match-only: the first pass and the sources "
+  app.add_option("render-dir", a->render_dir, "a render folder (from `offsite render`)");
+  app.add_option("--out", a->out_dir, "output folder of the run (default: a temporary folder)");
+  app.add_option("--options", a->options_file, "a JSON file of MVS options");
+  app.add_option("--images", a->images,
+                 "with --patch-match-only: the first N images (default: all)");
+  app.add_option("--threads", a->threads, "worker threads (default: the options', every core)");
+  app.add_flag("--patch-match-only", a->pm_only,
+               "raw depth maps only, before filtering, for tuning");
+  app.add_flag("--reselect", a->reselect,
+               "with --patch-match-only: the first pass and the sources "
                "chosen again, as RunMvs does (needs --out)");
-  app.add_option("--every", every, "every K-th view (--patch-match-only, --geometric-from; "
+  app.add_option("--every", a->every,
+                 "every K-th view (--patch-match-only, --geometric-from; "
                  "default 1)");
-  app.add_flag("--covisibility-only", covisibility_only, "the covisibility diagnostic on the "
+  app.add_flag("--covisibility-only", a->covisibility_only,
+               "the covisibility diagnostic on the "
                "filtered maps of a finished run in --out");
-  app.add_option("--geometric-from", geometric_from, "the geometric pass alone, from RUN (a full "
-                 "run made with \"keep_photometric\": true)")->type_name("RUN");
-  app.add_option("--synthetic", synthetic_dir,
+  app.add_option("--geometric-from", a->geometric_from,
+                 "the geometric pass alone, from RUN (a full "
+                 "run made with \"keep_photometric\": true)")
+      ->type_name("RUN");
+  app.add_option("--synthetic", a->synthetic_dir,
                  "write the synthetic scene into DIR first and use it")
       ->type_name("DIR");
-  app.add_option("--width", so.width_px, "synthetic image width, px (default 1500)");
-  app.add_option("--height", so.height_px, "synthetic image height, px (default 1000)");
-  app.add_option("--texture-cell", so.texture_cell_m,
+  app.add_option("--width", a->so.width_px, "synthetic image width, px (default 1500)");
+  app.add_option("--height", a->so.height_px, "synthetic image height, px (default 1000)");
+  app.add_option("--texture-cell", a->so.texture_cell_m,
                  "synthetic finest texture cell, m (default 0.08)");
-  AddJsonOption(app, &json_path);
+  AddJsonOption(app, &a->json_path);
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
-  every = std::max(1, every);
-  BenchJson bench("mvs", argc, argv);
-  if (!synthetic_dir.empty()) {
-    std::printf("writing the synthetic scene at %dx%d into %s\n", so.width_px, so.height_px,
-                synthetic_dir.c_str());
-    WriteSyntheticRender(synthetic_dir, so);
-    render_dir = synthetic_dir;
-  }
-  OFFSITE_REQUIRE(!render_dir.empty(), "give a render folder or --synthetic DIR");
-  MvsOptions o;
-  if (!options_file.empty()) o = MvsOptions::FromJson(ReadJsonFile(options_file), options_file, o);
-  if (threads > 0) o.threads = threads;
+  a->every = std::max(1, a->every);
+  return -1;
+}
 
-  const int diag_threads = ResolveThreads(o.threads);
-  if (!geometric_from.empty()) {
-    GeometricFrom(ReadMvsDataset(render_dir, o.max_image_size_px), geometric_from, o, every,
-                  &bench);
-    bench.Write(json_path);
-    return 0;
+// Full mode, per image: the filtered maps against the rendered depth, then all of them
+// pooled (and the median seconds); then the pooled shares after each step.
+void PrintFullRunImages(const MvsResult& r, BenchJson* bench) {
+  BenchTable& per_image = bench->AddTable(
+      "Filtered depth maps against the rendered depth, per image", RowColumns("memory (MB)"),
+      fmt::format("{} views at {}x{}, {} threads, AVX2 {}; seconds: the first, photometric "
+                  "and geometric passes; all: the pooled shares and the median seconds{}",
+                  r.num_views, r.width, r.height, r.threads, r.uses_avx2 ? "yes" : "no",
+                  r.views_in_flight > 1
+                      ? fmt::format("; {} views side by side: an image's seconds overlap the "
+                                    "others', the stage totals are the throughput",
+                                    r.views_in_flight)
+                      : std::string()));
+  PrintHeader();
+  std::vector<double> wall, cpu;
+  for (const auto& im : r.images) {
+    if (!im.filtered_accuracy) continue;
+    // Depth map seconds: the first pass, the photometric and the geometric pass (those
+    // that ran).
+    const double wall_s = im.first_pass.time_s + im.patch_match.time_s + im.geometric.time_s;
+    const double cpu_s = im.first_pass.cpu_s + im.patch_match.cpu_s + im.geometric.cpu_s;
+    PrintRow(im.name, *im.filtered_accuracy, wall_s, cpu_s, im.working_set_bytes / 1048576.0,
+             &per_image, Rounded(im.working_set_bytes / 1048576.0, 0));
+    wall.push_back(wall_s);
+    cpu.push_back(cpu_s);
   }
-  if (covisibility_only) {
-    OFFSITE_REQUIRE(!out_dir.empty(), "--covisibility-only needs --out DIR (a finished run)");
+  if (!r.filtered_accuracy) return;
+  PrintRow("all", *r.filtered_accuracy, Median(wall), Median(cpu), 0, &per_image, nullptr);
+  std::printf("raw (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
+              100 * r.raw_accuracy->EstimatedShare(), 100 * r.raw_accuracy->WithinShare());
+  if (r.geometric_accuracy)
+    std::printf(
+        "after the geometric pass (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
+        100 * r.geometric_accuracy->EstimatedShare(), 100 * r.geometric_accuracy->WithinShare());
+  BenchTable& steps = bench->AddTable("Depth maps of every image, pooled, after each step",
+                                      {"maps", "estimated (%)", "within 1% (%)"});
+  auto add = [&](const char* name, const DepthAccuracy& a) {
+    steps.AddRow({name, Rounded(100 * a.EstimatedShare(), 1), Rounded(100 * a.WithinShare(), 1)});
+  };
+  add("raw (before filtering)", *r.raw_accuracy);
+  if (r.geometric_accuracy)
+    add("after the geometric pass (before filtering)", *r.geometric_accuracy);
+  add("filtered", *r.filtered_accuracy);
+}
+
+// Full mode: the stages' wall seconds and the run's totals.
+void PrintFullRunStages(const MvsResult& r, const std::string& out_dir, BenchJson* bench) {
+  std::printf(
+      "stages (wall s): view selection %.2f, first pass %.1f, reselection %.2f, "
+      "patch match %.1f, geometric pass %.1f, "
+      "filter %.1f, fusion %.1f, "
+      "workspace %.1f, total %.1f (%.2f per image); CPU %.1f s (%.2f per image)\n",
+      r.view_selection_s, r.first_pass_s, r.reselection_s, r.patch_match_s, r.geometric_s,
+      r.filter_s, r.fusion_s, r.write_s, r.total_s, r.total_s / std::max(1, r.num_views), r.cpu_s,
+      r.cpu_s / std::max(1, r.num_views));
+  std::printf("fused points %zu; peak RSS %.0f MB; outputs in %s\n", r.fused_points, r.peak_rss_mb,
+              out_dir.c_str());
+  BenchTable& stages =
+      bench->AddTable("Stages, wall seconds, and the run's totals", {"figure", "value"});
+  const std::vector<std::pair<std::string, Json>> stage_figures = {
+      {"view selection (s)", Rounded(r.view_selection_s, 2)},
+      {"first pass (s)", Rounded(r.first_pass_s, 1)},
+      {"reselection (s)", Rounded(r.reselection_s, 2)},
+      {"patch match (s)", Rounded(r.patch_match_s, 1)},
+      {"geometric pass (s)", Rounded(r.geometric_s, 1)},
+      {"filter (s)", Rounded(r.filter_s, 1)},
+      {"fusion (s)", Rounded(r.fusion_s, 1)},
+      {"workspace (s)", Rounded(r.write_s, 1)},
+      {"total (s)", Rounded(r.total_s, 1)},
+      {"total per image (s)", Rounded(r.total_s / std::max(1, r.num_views), 2)},
+      {"CPU (s)", Rounded(r.cpu_s, 1)},
+      {"CPU per image (s)", Rounded(r.cpu_s / std::max(1, r.num_views), 2)},
+      {"fused points", r.fused_points},
+      {"peak RSS (MB)", Rounded(r.peak_rss_mb, 0)}};
+  for (const auto& [name, value] : stage_figures) stages.AddRow({name, value});
+}
+
+// Full mode: RunMvs (as `offsite mvs` does) into out_dir, its filtered maps measured, and
+// the covisibility diagnostic.
+void BenchFullRun(const std::string& render_dir, const std::string& out_dir, const MvsOptions& o,
+                  int diag_threads, BenchJson* bench) {
+  const MvsResult r = RunMvs(render_dir, out_dir, o, true);
+  std::printf("\n%s: %d views at %dx%d, %d threads, AVX2 %s; filtered maps vs rendered depth\n",
+              render_dir.c_str(), r.num_views, r.width, r.height, r.threads,
+              r.uses_avx2 ? "yes" : "no");
+  if (r.views_in_flight > 1)
+    std::printf(
+        "(%d views side by side: an image's wall and CPU seconds overlap the others'; "
+        "the stage totals below are the throughput)\n",
+        r.views_in_flight);
+  PrintFullRunImages(r, bench);
+  PrintFullRunStages(r, out_dir, bench);
+  if (r.filtered_accuracy)
     PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads,
-                      &bench);
-    bench.Write(json_path);
-    return 0;
-  }
-  if (!pm_only) {
-    if (out_dir.empty())
-      out_dir = (std::filesystem::temp_directory_path() / "offsite_bench_mvs").string();
-    const MvsResult r = RunMvs(render_dir, out_dir, o, true);
-    std::printf("\n%s: %d views at %dx%d, %d threads, AVX2 %s; filtered maps vs rendered depth\n",
-                render_dir.c_str(), r.num_views, r.width, r.height, r.threads,
-                r.uses_avx2 ? "yes" : "no");
-    if (r.views_in_flight > 1)
-      std::printf("(%d views side by side: an image's wall and CPU seconds overlap the others'; "
-                  "the stage totals below are the throughput)\n",
-                  r.views_in_flight);
-    BenchTable& per_image = bench.AddTable(
-        "Filtered depth maps against the rendered depth, per image", RowColumns("memory (MB)"),
-        fmt::format("{} views at {}x{}, {} threads, AVX2 {}; seconds: the first, photometric "
-                    "and geometric passes; all: the pooled shares and the median seconds{}",
-                    r.num_views, r.width, r.height, r.threads, r.uses_avx2 ? "yes" : "no",
-                    r.views_in_flight > 1
-                        ? fmt::format("; {} views side by side: an image's seconds overlap the "
-                                      "others', the stage totals are the throughput",
-                                      r.views_in_flight)
-                        : std::string()));
-    PrintHeader();
-    std::vector<double> wall, cpu;
-    for (const auto& im : r.images) {
-      if (!im.filtered_accuracy) continue;
-      // Depth map seconds: the first pass, the photometric and the geometric pass (those
-      // that ran).
-      const double wall_s = im.first_pass.time_s + im.patch_match.time_s + im.geometric.time_s;
-      const double cpu_s = im.first_pass.cpu_s + im.patch_match.cpu_s + im.geometric.cpu_s;
-      PrintRow(im.name, *im.filtered_accuracy, wall_s, cpu_s, im.working_set_bytes / 1048576.0,
-               &per_image, Rounded(im.working_set_bytes / 1048576.0, 0));
-      wall.push_back(wall_s);
-      cpu.push_back(cpu_s);
-    }
-    if (r.filtered_accuracy) {
-      PrintRow("all", *r.filtered_accuracy, Median(wall), Median(cpu), 0, &per_image, nullptr);
-      std::printf("raw (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
-                  100 * r.raw_accuracy->EstimatedShare(), 100 * r.raw_accuracy->WithinShare());
-      if (r.geometric_accuracy)
-        std::printf("after the geometric pass (before filtering): %.1f%% estimated, %.1f%% within 1%%\n",
-                    100 * r.geometric_accuracy->EstimatedShare(),
-                    100 * r.geometric_accuracy->WithinShare());
-      BenchTable& steps = bench.AddTable("Depth maps of every image, pooled, after each step",
-                                         {"maps", "estimated (%)", "within 1% (%)"});
-      auto add = [&](const char* name, const DepthAccuracy& a) {
-        steps.AddRow(
-            {name, Rounded(100 * a.EstimatedShare(), 1), Rounded(100 * a.WithinShare(), 1)});
-      };
-      add("raw (before filtering)", *r.raw_accuracy);
-      if (r.geometric_accuracy)
-        add("after the geometric pass (before filtering)", *r.geometric_accuracy);
-      add("filtered", *r.filtered_accuracy);
-    }
-    std::printf("stages (wall s): view selection %.2f, first pass %.1f, reselection %.2f, "
-                "patch match %.1f, geometric pass %.1f, "
-                "filter %.1f, fusion %.1f, "
-                "workspace %.1f, total %.1f (%.2f per image); CPU %.1f s (%.2f per image)\n",
-                r.view_selection_s, r.first_pass_s, r.reselection_s, r.patch_match_s, r.geometric_s, r.filter_s, r.fusion_s, r.write_s, r.total_s,
-                r.total_s / std::max(1, r.num_views), r.cpu_s, r.cpu_s / std::max(1, r.num_views));
-    std::printf("fused points %zu; peak RSS %.0f MB; outputs in %s\n", r.fused_points,
-                r.peak_rss_mb, out_dir.c_str());
-    BenchTable& stages = bench.AddTable("Stages, wall seconds, and the run's totals",
-                                        {"figure", "value"});
-    const std::vector<std::pair<std::string, Json>> stage_figures = {
-        {"view selection (s)", Rounded(r.view_selection_s, 2)},
-        {"first pass (s)", Rounded(r.first_pass_s, 1)},
-        {"reselection (s)", Rounded(r.reselection_s, 2)},
-        {"patch match (s)", Rounded(r.patch_match_s, 1)},
-        {"geometric pass (s)", Rounded(r.geometric_s, 1)},
-        {"filter (s)", Rounded(r.filter_s, 1)},
-        {"fusion (s)", Rounded(r.fusion_s, 1)},
-        {"workspace (s)", Rounded(r.write_s, 1)},
-        {"total (s)", Rounded(r.total_s, 1)},
-        {"total per image (s)", Rounded(r.total_s / std::max(1, r.num_views), 2)},
-        {"CPU (s)", Rounded(r.cpu_s, 1)},
-        {"CPU per image (s)", Rounded(r.cpu_s / std::max(1, r.num_views), 2)},
-        {"fused points", r.fused_points},
-        {"peak RSS (MB)", Rounded(r.peak_rss_mb, 0)}};
-    for (const auto& [name, value] : stage_figures) stages.AddRow({name, value});
-    if (r.filtered_accuracy)
-      PrintCovisibility(ReadMvsDataset(render_dir, o.max_image_size_px), out_dir, diag_threads,
-                        &bench);
-    bench.Write(json_path);
-    return 0;
-  }
+                      bench);
+}
 
-  // Depth maps only, for tuning.
-  const MvsDataset d = ReadMvsDataset(render_dir, o.max_image_size_px);
-  // As RunMvs does: with --reselect the pose ranking keeps the candidates it rescores.
-  ViewSelection sel = SelectViews(
-      d, o.view_selection, o.depth_min_m, o.depth_max_m,
-      reselect ? std::max(o.filter.num_check_views, o.reselection.num_candidates) : 0);
-  const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
-  const int n = images > 0 ? std::min<int>(images, d.views.size()) : static_cast<int>(d.views.size());
-  std::vector<GreyPyramid> pyr(d.views.size());
-  std::vector<ImageRgb8> rgb(d.views.size());
-  auto load = [&](int v) {
+// The views' grey pyramids and colours, loaded when first asked for.
+struct ViewImages {
+  ViewImages(const MvsDataset& d, int levels)
+      : d(d), levels(levels), pyr(d.views.size()), rgb(d.views.size()) {}
+  void Load(int v) {
     if (pyr[v].levels.empty()) {
       rgb[v] = LoadViewImage(d, d.views[v]);
       pyr[v] = MakeGreyPyramid(rgb[v], levels);
     }
-  };
-  auto sources_of = [&](int i) {
+  }
+  // The PatchMatch sources of view i under `sel`, loaded.
+  std::vector<StereoView> SourcesOf(const ViewSelection& sel, int i, int num_sources) {
     std::vector<StereoView> src;
-    const int count = PatchMatchSourceCount(sel, i, o.view_selection.num_sources);
+    const int count = PatchMatchSourceCount(sel, i, num_sources);
     for (int s = 0; s < count; ++s) {
       const int v = sel.sources[i][s].view;
-      load(v);
+      Load(v);
       src.push_back({&pyr[v], d.camera, d.views[v].cam_from_world});
     }
     return src;
-  };
-  std::string reselected;
-  if (reselect) {
-    // The pipeline's first pass over every view (its maps kept in --out/first_pass and
-    // reused by the next run with the same dataset, options aside from reselection's
-    // scoring), then the sources chosen again, as RunMvs does.
-    OFFSITE_REQUIRE(!out_dir.empty(), "--reselect needs --out DIR (the first-pass maps)");
-    const std::filesystem::path fp_dir = std::filesystem::path(out_dir) / "first_pass";
-    std::filesystem::create_directories(fp_dir);
-    const int first_level = std::min(o.reselection.first_pass_level, levels - 1);
-    std::vector<ImageF32> first(d.views.size());
-    for (size_t i = 0; i < d.views.size(); ++i) {
-      const std::filesystem::path f = fp_dir / (d.views[i].name + ".pfm");
-      if (std::filesystem::exists(f)) {
-        first[i] = ReadPfm(f.string());
-        continue;
-      }
-      if (sel.sources[i].empty() || sel.depth_max_m[i] <= 0) continue;
-      load(static_cast<int>(i));
-      first[i] = RunPatchMatch({&pyr[i], d.camera, d.views[i].cam_from_world},
-                               sources_of(static_cast<int>(i)), sel.depth_min_m[i],
-                               sel.depth_max_m[i], o.patch_match, d.views[i].image_id, nullptr,
-                               first_level)
-                     .depth;
-      WritePfm(f.string() + ".tmp", first[i]);
-      std::filesystem::rename(f.string() + ".tmp", f);
-      if ((i + 1) % 50 == 0) std::fprintf(stderr, "first pass %zu/%zu\n", i + 1, d.views.size());
-    }
-    ReselectionStats rs;
-    sel = ReselectViews(d, sel, first, o.reselection, o.view_selection.num_sources,
-                        o.filter.num_check_views, &rs);
-    std::printf("reselected: %d views, %zu sources changed\n", rs.views_reselected,
-                rs.sources_changed);
-    reselected = fmt::format("; reselected: {} views, {} sources changed", rs.views_reselected,
-                             rs.sources_changed);
   }
+  const MvsDataset& d;
+  int levels;
+  std::vector<GreyPyramid> pyr;
+  std::vector<ImageRgb8> rgb;
+};
+
+// --reselect: the pipeline's first pass over every view (its maps kept in
+// out_dir/first_pass and reused by the next run with the same dataset, options aside from
+// reselection's scoring), then the sources chosen again, as RunMvs does. Returns what the
+// table's notes say of it.
+std::string FirstPassAndReselect(const MvsDataset& d, const MvsOptions& o,
+                                 const std::string& out_dir, ViewImages* images,
+                                 ViewSelection* sel) {
+  OFFSITE_REQUIRE(!out_dir.empty(), "--reselect needs --out DIR (the first-pass maps)");
+  const std::filesystem::path fp_dir = std::filesystem::path(out_dir) / "first_pass";
+  std::filesystem::create_directories(fp_dir);
+  const int first_level = std::min(o.reselection.first_pass_level, images->levels - 1);
+  std::vector<ImageF32> first(d.views.size());
+  for (size_t i = 0; i < d.views.size(); ++i) {
+    const std::filesystem::path f = fp_dir / (d.views[i].name + ".pfm");
+    if (std::filesystem::exists(f)) {
+      first[i] = ReadPfm(f.string());
+      continue;
+    }
+    if (sel->sources[i].empty() || sel->depth_max_m[i] <= 0) continue;
+    images->Load(static_cast<int>(i));
+    first[i] =
+        RunPatchMatch({&images->pyr[i], d.camera, d.views[i].cam_from_world},
+                      images->SourcesOf(*sel, static_cast<int>(i), o.view_selection.num_sources),
+                      sel->depth_min_m[i], sel->depth_max_m[i], o.patch_match, d.views[i].image_id,
+                      nullptr, first_level)
+            .depth;
+    WritePfm(f.string() + ".tmp", first[i]);
+    std::filesystem::rename(f.string() + ".tmp", f);
+    if ((i + 1) % 50 == 0) std::fprintf(stderr, "first pass %zu/%zu\n", i + 1, d.views.size());
+  }
+  ReselectionStats rs;
+  *sel = ReselectViews(d, *sel, first, o.reselection, o.view_selection.num_sources,
+                       o.filter.num_check_views, &rs);
+  std::printf("reselected: %d views, %zu sources changed\n", rs.views_reselected,
+              rs.sources_changed);
+  return fmt::format("; reselected: {} views, {} sources changed", rs.views_reselected,
+                     rs.sources_changed);
+}
+
+// Depth maps only, for tuning: the raw maps of every `every`-th of the first `images` views
+// against the rendered depth.
+void BenchPatchMatchOnly(const MvsBenchArgs& a, const MvsOptions& o, BenchJson* bench) {
+  const MvsDataset d = ReadMvsDataset(a.render_dir, o.max_image_size_px);
+  // As RunMvs does: with --reselect the pose ranking keeps the candidates it rescores.
+  ViewSelection sel = SelectViews(
+      d, o.view_selection, o.depth_min_m, o.depth_max_m,
+      a.reselect ? std::max(o.filter.num_check_views, o.reselection.num_candidates) : 0);
+  const int levels = PatchMatchLevels(d.camera.width, d.camera.height, o.patch_match);
+  const int n =
+      a.images > 0 ? std::min<int>(a.images, d.views.size()) : static_cast<int>(d.views.size());
+  ViewImages images(d, levels);
+  const std::string reselected =
+      a.reselect ? FirstPassAndReselect(d, o, a.out_dir, &images, &sel) : "";
   std::printf("%s: %zu views at %dx%d, %d levels; raw depth maps of every %d-th of the first %d\n",
-              render_dir.c_str(), d.views.size(), d.camera.width, d.camera.height, levels, every, n);
-  BenchTable& per_image = bench.AddTable(
+              a.render_dir.c_str(), d.views.size(), d.camera.width, d.camera.height, levels,
+              a.every, n);
+  BenchTable& per_image = bench->AddTable(
       fmt::format("Raw depth maps (patch match only) against the rendered depth, every {}-th of "
                   "the first {}",
-                  every, n),
+                  a.every, n),
       RowColumns("hypotheses per pixel"),
       fmt::format("{} views at {}x{}, {} levels; all: the pooled shares and the median "
                   "seconds{}",
@@ -528,26 +550,61 @@ int Main(int argc, char** argv) {
   PrintHeader();
   DepthAccuracy total;
   std::vector<double> wall, cpu;
-  for (int i = 0; i < n; i += every) {
+  for (int i = 0; i < n; i += a.every) {
     if (sel.sources[i].empty()) continue;
-    load(i);
-    const std::vector<StereoView> src = sources_of(i);
+    images.Load(i);
+    const std::vector<StereoView> src = images.SourcesOf(sel, i, o.view_selection.num_sources);
     PatchMatchStats st;
-    const DepthNormalMap m = RunPatchMatch({&pyr[i], d.camera, d.views[i].cam_from_world}, src,
-                                           sel.depth_min_m[i], sel.depth_max_m[i], o.patch_match,
-                                           d.views[i].image_id, &st, 0, TilesOf(sel, i));
+    const DepthNormalMap m = RunPatchMatch(
+        {&images.pyr[i], d.camera, d.views[i].cam_from_world}, src, sel.depth_min_m[i],
+        sel.depth_max_m[i], o.patch_match, d.views[i].image_id, &st, 0, TilesOf(sel, i));
     const auto gt = LoadGroundTruthDepth(d, d.views[i]);
-    OFFSITE_REQUIRE(gt.has_value(), "{}: no ground-truth depth for {}", render_dir, d.views[i].name);
-    const DepthAccuracy a = CompareDepth(m.depth, *gt, rgb[i], DepthAccuracyOptions());
-    PrintRow(d.views[i].name, a, st.time_s, st.cpu_s, 0, &per_image,
+    OFFSITE_REQUIRE(gt.has_value(), "{}: no ground-truth depth for {}", a.render_dir,
+                    d.views[i].name);
+    const DepthAccuracy acc = CompareDepth(m.depth, *gt, images.rgb[i], DepthAccuracyOptions());
+    PrintRow(d.views[i].name, acc, st.time_s, st.cpu_s, 0, &per_image,
              Rounded(double(st.hypotheses) / st.pixels, 1));
     std::printf("             %.1f hypotheses per pixel\n", double(st.hypotheses) / st.pixels);
-    total.Add(a);
+    total.Add(acc);
     wall.push_back(st.time_s);
     cpu.push_back(st.cpu_s);
   }
   PrintRow("all", total, Median(wall), Median(cpu), 0, &per_image, nullptr);
-  bench.Write(json_path);
+}
+
+int Main(int argc, char** argv) {
+  MvsBenchArgs a;
+  if (int rc = ParseMvsBenchArgs(argc, argv, &a); rc >= 0) return rc;
+  BenchJson bench("mvs", argc, argv);
+  if (!a.synthetic_dir.empty()) {
+    std::printf("writing the synthetic scene at %dx%d into %s\n", a.so.width_px, a.so.height_px,
+                a.synthetic_dir.c_str());
+    WriteSyntheticRender(a.synthetic_dir, a.so);
+    a.render_dir = a.synthetic_dir;
+  }
+  OFFSITE_REQUIRE(!a.render_dir.empty(), "give a render folder or --synthetic DIR");
+  MvsOptions o;
+  if (!a.options_file.empty())
+    o = MvsOptions::FromJson(ReadJsonFile(a.options_file), a.options_file, o);
+  if (a.threads > 0) o.threads = a.threads;
+
+  const int diag_threads = ResolveThreads(o.threads);
+  if (!a.geometric_from.empty()) {
+    GeometricFrom(ReadMvsDataset(a.render_dir, o.max_image_size_px), a.geometric_from, o, a.every,
+                  &bench);
+  } else if (a.covisibility_only) {
+    OFFSITE_REQUIRE(!a.out_dir.empty(), "--covisibility-only needs --out DIR (a finished run)");
+    PrintCovisibility(ReadMvsDataset(a.render_dir, o.max_image_size_px), a.out_dir, diag_threads,
+                      &bench);
+  } else if (!a.pm_only) {
+    const std::string out_dir =
+        a.out_dir.empty() ? (std::filesystem::temp_directory_path() / "offsite_bench_mvs").string()
+                          : a.out_dir;
+    BenchFullRun(a.render_dir, out_dir, o, diag_threads, &bench);
+  } else {
+    BenchPatchMatchOnly(a, o, &bench);
+  }
+  bench.Write(a.json_path);
   return 0;
 }
 
