@@ -50,7 +50,7 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
     if (used[i].empty()) used[i].assign(static_cast<size_t>(w) * h, 0);
     std::vector<int> js;
     for (int j : neighbours[i])
-      if (j >= 0 && j < num_views && !visited[j]) js.push_back(j);
+      if (j >= 0 && j < num_views && j != i && (o.revisit || !visited[j])) js.push_back(j);
     std::sort(js.begin(), js.end());
     js.erase(std::unique(js.begin(), js.end()), js.end());
     struct Nb {
@@ -157,6 +157,10 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
           const int count = 1 + static_cast<int>(accepted.size());
           if (count < o.min_views) {
             ++res.dropped_few_views;
+            if (o.revisit) {  // the pixels go back: a later view may fuse them with others
+              used[i][pi] = 0;
+              for (const Claim* c : accepted) (*nbs[c->neighbour].used)[c->pixel] = 0;
+            }
             continue;
           }
           const Eigen::Vector3d p_cam = ref.camera.Unproject(Eigen::Vector2d(x + 0.5, y + 0.5)) * d;
@@ -197,7 +201,7 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
           }
         }
     }
-    std::vector<uint8_t>().swap(used[i]);  // never touched again
+    if (!o.revisit) std::vector<uint8_t>().swap(used[i]);  // never touched again
     if (on_view_done) on_view_done(i);
   }
   while (res.tracks.size() > max_tracks) {

@@ -6,6 +6,9 @@
 // pixels becomes one point: mean position, normal and colour. Every pixel joins at most one
 // cluster. Claims are computed in parallel and accepted in pixel order, so the result is
 // the sequential one whatever the thread count.
+// With FusionOptions::revisit, neighbours visited before lend their unused pixels too, and
+// a cluster below min_views gives its pixels back (its views' masks are then kept to the
+// end: one byte per pixel of every view).
 #pragma once
 
 #include <Eigen/Core>

@@ -246,9 +246,16 @@ struct FusionOptions {
   double max_normal_error_deg = 15.0;      // deg
   int pixel_step = 1;                      // fuse every n-th pixel in x and y of each reference
   int max_sparse_points = 20000;           // points with tracks written to the workspace model
+  // false: a pixel joins only clusters started in views visited before its own, and a
+  // cluster below min_views still uses up the pixels it claimed. true: every neighbour
+  // lends its unused pixels whether visited or not, and a dropped cluster gives its pixels
+  // back, so that a point whose views do not all neighbour the first of them can still be
+  // fused from a later one (mvs/fusion.h).
+  bool revisit = false;
   template <class S, class V>
   static void Fields(S& s, V&& v) {
     v("min_views", s.min_views);
+    v("revisit", s.revisit);
     v("max_reproj_error_px", s.max_reproj_error_px);
     v("max_relative_depth_error", s.max_relative_depth_error);
     v("max_normal_error_deg", s.max_normal_error_deg);

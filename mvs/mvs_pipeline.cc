@@ -532,6 +532,7 @@ Json MvsResult::ToJson() const {
   for (const auto& im : images) {
     Json e = {{"name", im.name},
               {"sources", im.sources},
+              {"check_views", im.check_views},
               {"depth_range_m", {im.depth_min_m, im.depth_max_m}},
               {"pose_sources", im.pose_sources},
               {"pose_depth_range_m", {im.pose_depth_min_m, im.pose_depth_max_m}},
@@ -603,6 +604,8 @@ MvsResult RunMvs(const std::string& render_dir, const std::string& out_dir,
   res.geometric_s = t.Lap();
   const std::vector<std::vector<int>> check =
       CheckViews(sel, has_depth, o.filter.num_check_views);
+  for (size_t i = 0; i < check.size(); ++i)
+    for (int j : check[i]) res.images[i].check_views.push_back(d.views[j].name);
   FilterMaps(run, has_depth, check, geometric, &res);
   res.filter_s = t.Lap();
   const FusionResult fused = FuseMaps(run, has_depth, check, &res);

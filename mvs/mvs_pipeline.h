@@ -20,6 +20,7 @@ namespace offsite {
 struct MvsImageReport {
   std::string name;
   std::vector<std::string> sources;   // PatchMatch sources, best first
+  std::vector<std::string> check_views;  // the views its map was filtered and fused against
   double depth_min_m = 0, depth_max_m = 0;
   std::vector<std::string> pose_sources;  // as chosen from the poses (the first pass's)
   double pose_depth_min_m = 0, pose_depth_max_m = 0;

@@ -288,7 +288,7 @@ class Runner:
                     continue
                 os.unlink(link)
             os.symlink(target, link)
-        for name in STEPS + ["mvs-workspace", "satellite", "heights"]:
+        for name in STEPS + ["mvs-workspace", "mvs-maps", "satellite", "heights"]:
             link = os.path.join(job_dir, name)  # a step this job no longer has (e.g. --no-coverage)
             if name not in steps and os.path.islink(link):
                 os.unlink(link)

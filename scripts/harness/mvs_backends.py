@@ -23,7 +23,7 @@ The step's folder: what the job links as mvs/. The harness writes step.json ther
     command, its seconds, the revision, the environment it set, and what the back-end's
     finish callback adds, e.g. a tool's version). Of the mvs/ folder the summary reads only
     step.json's "seconds" (column "t mvs"; a step the back-end ran before it and returned
-    in extra_steps as "mvs-workspace" is added); every other figure of a report comes from
+    in extra_steps as "mvs-workspace" or "mvs-maps" is added); every other figure of a report comes from
     the evaluate step's metrics.json. A back-end should also write mvs.json for people:
     {"format_version": 1, "backend": NAME, "cloud": FILE relative to the folder, and for
     an outside tool its "version" and "command", and "counts": {"fused_points": N}}.
@@ -167,9 +167,16 @@ def share_workspaces(runner, specs):
 
 
 def _builtin(ctx):
-    shared = workspace_identity(ctx.spec) in getattr(ctx.runner, "mvs_workspace", ())
-    d = offsite_mvs_step(ctx, write_workspace=True if shared else None)
-    return MvsOutput(d, os.path.join(d, "fused.ply"))
+    """`offsite mvs`; a job with its own fusion minimum fuses the maps of the job without one
+    again (`offsite fuse --min-views N`), so fusion settings share one depth-map run."""
+    n = ctx.spec.fusion_min_views
+    maps_ctx = dataclasses.replace(ctx, spec=dataclasses.replace(ctx.spec, fusion_min_views=0)) if n else ctx
+    shared = workspace_identity(maps_ctx.spec) in getattr(ctx.runner, "mvs_workspace", ())
+    d = offsite_mvs_step(maps_ctx, write_workspace=True if shared else None)
+    if not n:
+        return MvsOutput(d, os.path.join(d, "fused.ply"))
+    f = ctx.step("fuse", lambda out: ["fuse", d, "--min-views", str(n), "--out", out], {"min_views": n}, reads=[d])
+    return MvsOutput(f, os.path.join(f, "fused.ply"), {"mvs-maps": d})
 
 
 # ---------------------------------------------------------------------- COLMAP

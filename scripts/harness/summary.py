@@ -92,9 +92,11 @@ def job_row(job_dir):
     metrics = _load(os.path.join(job_dir, "evaluate", "metrics.json")) or {}
     cov = _load(os.path.join(job_dir, "coverage", "coverage.json"))
     times = {s: _step_seconds(job_dir, s) for s in ("proxy", "plan", "render", "mvs", "evaluate", "coverage")}
-    ws = _step_seconds(job_dir, "mvs-workspace")  # colmap-fusion: the offsite mvs run before COLMAP's fusion
-    if ws is not None and times["mvs"] is not None:
-        times["mvs"] += ws
+    # The offsite mvs run before: colmap-fusion's workspace, or the maps a fusion setting fused again.
+    for before in ("mvs-workspace", "mvs-maps"):
+        ws = _step_seconds(job_dir, before)
+        if ws is not None and times["mvs"] is not None:
+            times["mvs"] += ws
     row = {
         "job": os.path.relpath(job_dir, os.path.dirname(os.path.dirname(job_dir))),
         "scene": spec.get("scene_name") or spec.get("scene"),

@@ -357,17 +357,23 @@ class HarnessTest(unittest.TestCase):
         fr = FakeRunner()
         fr.out = os.path.join(self.tmp, "out")
         os.makedirs(fr.out)
+        # A fusion minimum fuses the maps of the job without one again (offsite fuse): one
+        # depth-map run for every fusion setting.
         for n in (0, 2, 3):
+            calls.clear()
             spec = jobs.JobSpec("tiny", preset="quick", fusion_min_views=n)
             out = mvs_backends.run(fr, spec, preset, "/render")
-            self.assertEqual(out.cloud, "/cache/mvs-%d/fused.ply" % len(calls))
-        keys = [k for _, k, _ in calls]
-        self.assertEqual(keys[0]["options"], {"write_workspace": False})
-        self.assertEqual(keys[1]["options"], {"write_workspace": False, "fusion": {"min_views": 2}})
-        self.assertEqual(keys[2]["options"]["fusion"], {"min_views": 3})
-        args = calls[2][2]
-        opt = read_json(args[args.index("--options") + 1])
-        self.assertEqual(opt["fusion"]["min_views"], 3)
+            self.assertEqual(calls[0][0], "mvs")
+            self.assertEqual(calls[0][1]["options"], {"write_workspace": False})
+            if not n:
+                self.assertEqual(len(calls), 1)
+                self.assertEqual(out.cloud, "/cache/mvs-1/fused.ply")
+                continue
+            self.assertEqual([c[0] for c in calls], ["mvs", "fuse"])
+            self.assertEqual(calls[1][1], {"min_views": n})
+            self.assertEqual(calls[1][2], ["fuse", "/cache/mvs-1", "--min-views", str(n), "--out", fr.out])
+            self.assertEqual(out.cloud, "/cache/fuse-2/fused.ply")
+            self.assertEqual(out.extra_steps, {"mvs-maps": "/cache/mvs-1"})
         self.assertEqual(jobs.JobSpec("tiny", fusion_min_views=2).config, "detailed-e00-s0-fv2")
         self.assertEqual(jobs.JobSpec("tiny", fusion_min_views=2).recon_path, "builtin (fusion min_views 2)")
         self.assertEqual(jobs.JobSpec("tiny").config, "detailed-e00-s0")

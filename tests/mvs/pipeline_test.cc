@@ -14,12 +14,14 @@
 
 #include "core/atomic_file.h"
 #include "core/colmap_io.h"
+#include "core/error.h"
 #include "core/image.h"
 #include "core/json_io.h"
 #include "core/ply_io.h"
 #include "core/ray_caster.h"
 #include "mvs/mvs_dataset.h"
 #include "mvs/mvs_pipeline.h"
+#include "mvs/refusion.h"
 #include "mvs/synthetic_render.h"
 #include "tests/test_dirs.h"
 
@@ -272,6 +274,45 @@ TEST_F(MvsPipeline, WithoutTheWorkspaceNothingIsWrittenTwice) {
       for (const auto& e : fs::directory_iterator(without + sub)) files += e.is_regular_file();
     EXPECT_EQ(files, 0) << sub;
   }
+}
+
+// offsite fuse: the folder's maps fused again with its own options give the same cloud as
+// the run; fewer views needed give more points; revisit never fewer (it only gives pixels
+// back and lends more views); a bad folder is an error naming the file, nothing written.
+TEST_F(MvsPipeline, FusionAgainFromTheFolder) {
+  EXPECT_EQ(result_->images[0].check_views.size() > 0, true);
+  const std::string same = TempDir("refuse_same");
+  const RefusionResult r = RefuseMvsFolder(*out_, FolderFusionOptions(*out_), same, 1);
+  EXPECT_EQ(r.fused_points, result_->fused_points);
+  EXPECT_EQ(ReadFileToString(same + "/fused.ply"), ReadFileToString(*out_ + "/fused.ply"));
+  EXPECT_TRUE(FileExists(same + "/fuse.json"));
+  FusionOptions two = FolderFusionOptions(*out_);
+  two.min_views = 2;
+  const RefusionResult r2 = RefuseMvsFolder(*out_, two, TempDir("refuse_two"), 0);
+  EXPECT_GT(r2.fused_points, r.fused_points);
+  FusionOptions revisit = FolderFusionOptions(*out_);
+  revisit.revisit = true;
+  const RefusionResult rv = RefuseMvsFolder(*out_, revisit, TempDir("refuse_revisit"), 0);
+  EXPECT_GE(rv.fused_points, r.fused_points);
+  // Errors: not an mvs folder; a map missing.
+  const std::string bad_out = TempDir("refuse_bad");
+  try {
+    RefuseMvsFolder(*render_, two, bad_out, 0);
+    ADD_FAILURE() << "a render folder is not an mvs folder";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("mvs.json: not found"), std::string::npos) << e.what();
+  }
+  const std::string broken = TempDir("refuse_broken_in");
+  fs::copy(*out_ + "/mvs.json", broken + "/mvs.json");
+  fs::copy(*out_ + "/depth", broken + "/depth");
+  fs::create_directories(broken + "/normal");
+  try {
+    RefuseMvsFolder(broken, two, bad_out, 0);
+    ADD_FAILURE() << "missing normal maps";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("normal"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(FileExists(bad_out + "/fused.ply"));
 }
 
 }  // namespace
