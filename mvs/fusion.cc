@@ -39,16 +39,16 @@ struct Agreement {
   double cos_max, reproj_sq, max_relative_depth_error;
 };
 
-// Stage 1: the reference's neighbours not visited yet (each once, in view order) that have a
-// depth map, their used flags allocated on first use.
-std::vector<Neighbour> LoadNeighbours(const std::vector<int>& neighbours, int num_views,
-                                      const std::vector<char>& visited,
+// Stage 1: the reference's neighbours not visited yet (with revisit: all but itself; each
+// once, in view order) that have a depth map, their used flags allocated on first use.
+std::vector<Neighbour> LoadNeighbours(int self, const std::vector<int>& neighbours, int num_views,
+                                      const std::vector<char>& visited, bool revisit,
                                       const FusionViewProvider& provider,
                                       const Eigen::Isometry3d& ref_world_from_cam,
                                       std::vector<std::vector<uint8_t>>* used) {
   std::vector<int> js;
   for (int j : neighbours)
-    if (j >= 0 && j < num_views && !visited[j]) js.push_back(j);
+    if (j >= 0 && j < num_views && j != self && (revisit || !visited[j])) js.push_back(j);
   std::sort(js.begin(), js.end());
   js.erase(std::unique(js.begin(), js.end()), js.end());
   std::vector<Neighbour> nbs;
@@ -242,6 +242,10 @@ void FuseView(int i, const FusionView& ref, const std::vector<Neighbour>& nbs,
         const int count = 1 + static_cast<int>(accepted.size());
         if (count < o.min_views) {
           ++res->dropped_few_views;
+          if (o.revisit) {  // the pixels go back: a later view may fuse them with others
+            (*used_ref)[pi] = 0;
+            for (const Claim* c : accepted) (*nbs[c->neighbour].used)[c->pixel] = 0;
+          }
           continue;
         }
         res->pixels_fused += count;
@@ -273,10 +277,11 @@ FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& n
     if (ref.depth) {
       if (used[i].empty())
         used[i].assign(static_cast<size_t>(ref.depth->width) * ref.depth->height, 0);
-      const std::vector<Neighbour> nbs = LoadNeighbours(neighbours[i], num_views, visited, provider,
-                                                        ref.cam_from_world.inverse(), &used);
+      const std::vector<Neighbour> nbs =
+          LoadNeighbours(i, neighbours[i], num_views, visited, o.revisit, provider,
+                         ref.cam_from_world.inverse(), &used);
       FuseView(i, ref, nbs, o, &used[i], &track_stride, &res);
-      std::vector<uint8_t>().swap(used[i]);  // never touched again
+      if (!o.revisit) std::vector<uint8_t>().swap(used[i]);  // never touched again
     }
     if (on_view_done) on_view_done(i);
   }
