@@ -123,6 +123,129 @@ struct Seen {
   double theta_rad;
 };
 
+std::vector<ViewGeometry> MakeViewGeometry(const CoverageViews& views) {
+  std::vector<ViewGeometry> geometry(views.cam_from_world.size());
+  for (size_t v = 0; v < geometry.size(); ++v) {
+    const Eigen::Isometry3d& t = views.cam_from_world[v];
+    geometry[v].rotation = t.linear();
+    geometry[v].translation = t.translation();
+    geometry[v].centre = -t.linear().transpose() * t.translation();
+  }
+  return geometry;
+}
+
+// The samples by tile of kTileM, tiles in order of their first sample (deterministic).
+std::vector<std::vector<uint32_t>> SampleTiles(const std::vector<SurfacePoint>& samples) {
+  std::unordered_map<uint64_t, uint32_t> tile_index;
+  std::vector<std::vector<uint32_t>> tiles;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const Eigen::Vector3d& p = samples[i].position;
+    const int64_t tx = static_cast<int64_t>(std::floor(p.x() / kTileM));
+    const int64_t ty = static_cast<int64_t>(std::floor(p.y() / kTileM));
+    const uint64_t key = (static_cast<uint64_t>(tx) << 32) ^ static_cast<uint32_t>(ty);
+    const auto [it, added] = tile_index.emplace(key, static_cast<uint32_t>(tiles.size()));
+    if (added) tiles.emplace_back();
+    tiles[it->second].push_back(static_cast<uint32_t>(i));
+  }
+  return tiles;
+}
+
+// The views among `candidates` that see sample s: facing it, inside the image, and not
+// occluded by the mesh; each test counted in `st`.
+void SeenViews(const SurfacePoint& s, const std::vector<uint32_t>& candidates,
+               const std::vector<ViewGeometry>& geometry, const PinholeCamera& cam,
+               const RayCaster& caster, double surface_offset_m, SampleCoverage::Stats* st,
+               std::vector<Seen>* seen) {
+  const Eigen::Vector3d origin = s.position + surface_offset_m * s.normal;
+  seen->clear();
+  for (uint32_t v : candidates) {
+    ++st->tested;
+    const ViewGeometry& g = geometry[v];
+    const Eigen::Vector3d r = g.centre - s.position;
+    if (!(s.normal.dot(r) > 0)) {
+      ++st->back_facing;
+      continue;
+    }
+    const Eigen::Vector3d p_cam = g.rotation * s.position + g.translation;
+    if (!(p_cam.z() > 0) || !cam.InImage(cam.Project(p_cam))) {
+      ++st->outside_image;
+      continue;
+    }
+    if (caster.SegmentBlocked(origin, g.centre, 1e-3)) {
+      ++st->occluded;
+      continue;
+    }
+    const double d = r.norm();
+    const Eigen::Vector3d ray = r / d;
+    const double cos_theta = std::clamp(ray.dot(s.normal), -1.0, 1.0);
+    seen->push_back({v, ray, d, p_cam.z(), cos_theta, std::acos(cos_theta)});
+  }
+  st->visible += seen->size();
+}
+
+// Sample i's figures from the views that see it: count, GSD at the closest, the parallax
+// pairs, and h_GT over the pairs that can score (within d_max and 45 deg of the normal).
+void ScoreSample(size_t i, const std::vector<Seen>& seen, const PinholeCamera& cam, double d_max,
+                 std::vector<uint32_t>* eligible, SampleCoverage::Stats* st, SampleCoverage* out) {
+  const size_t k = seen.size();
+  out->views[i] = static_cast<uint32_t>(k);
+  if (k == 0) return;
+  size_t closest = 0;
+  for (size_t a = 1; a < k; ++a)
+    if (seen[a].distance_m < seen[closest].distance_m) closest = a;
+  out->gsd_m[i] = static_cast<float>(seen[closest].depth_m / cam.fx);
+  const double cos_parallax_min = std::cos(DegToRad(kCoverageParallaxMinDeg));
+  const double cos_parallax_max = std::cos(DegToRad(kCoverageParallaxMaxDeg));
+  bool p5 = false, p5_60 = false;
+  for (size_t a = 0; a < k && !(p5 && p5_60); ++a)
+    for (size_t b = a + 1; b < k && !(p5 && p5_60); ++b) {
+      const double c = seen[a].ray.dot(seen[b].ray);
+      if (c <= cos_parallax_min) {
+        p5 = true;
+        if (c >= cos_parallax_max) p5_60 = true;
+      }
+    }
+  out->pair_parallax_5[i] = p5;
+  out->pair_parallax_5_60[i] = p5_60;
+  // Pairs beyond these give q = 0 (PairReconstructability applies the exact cut-offs; the
+  // slack only keeps rounding from dropping a pair on the boundary).
+  const double cos_q_parallax = std::cos(kMaxParallaxRad) - 1e-9;
+  const double cos_q_view_angle = std::cos(kMaxViewAngleRad) - 1e-9;
+  eligible->clear();
+  for (size_t a = 0; a < k; ++a)
+    if (seen[a].distance_m < d_max && seen[a].cos_theta >= cos_q_view_angle)
+      eligible->push_back(static_cast<uint32_t>(a));
+  double h = 0, best_q = 0, best_alpha = 0;
+  for (size_t x = 0; x < eligible->size(); ++x)
+    for (size_t y = x + 1; y < eligible->size(); ++y) {
+      const Seen& a = seen[(*eligible)[x]];
+      const Seen& b = seen[(*eligible)[y]];
+      const double c = a.ray.dot(b.ray);
+      if (c < cos_q_parallax) continue;
+      const double alpha = std::acos(std::clamp(c, -1.0, 1.0));
+      const double q = PairReconstructability(alpha, std::max(a.distance_m, b.distance_m),
+                                              std::max(a.theta_rad, b.theta_rad), d_max);
+      ++st->pairs_scored;
+      h += q;
+      if (q > best_q) {
+        best_q = q;
+        best_alpha = alpha;
+      }
+    }
+  out->h_gt[i] = h;
+  if (best_q > 0) out->best_parallax_deg[i] = static_cast<float>(RadToDeg(best_alpha));
+}
+
+void AddStats(const SampleCoverage::Stats& st, SampleCoverage::Stats* total) {
+  total->tile_views += st.tile_views;
+  total->tested += st.tested;
+  total->back_facing += st.back_facing;
+  total->outside_image += st.outside_image;
+  total->occluded += st.occluded;
+  total->visible += st.visible;
+  total->pairs_scored += st.pairs_scored;
+}
+
 }  // namespace
 
 SampleCoverage ComputeSampleCoverage(const TriangleMesh& mesh,
@@ -147,40 +270,13 @@ SampleCoverage ComputeSampleCoverage(const TriangleMesh& mesh,
   if (n == 0) return out;
 
   const RayCaster caster(mesh);
-  std::vector<ViewGeometry> geometry(nv);
-  for (size_t v = 0; v < nv; ++v) {
-    const Eigen::Isometry3d& t = views.cam_from_world[v];
-    geometry[v].rotation = t.linear();
-    geometry[v].translation = t.translation();
-    geometry[v].centre = -t.linear().transpose() * t.translation();
-  }
-
-  // Tiles in order of their first sample (deterministic).
-  std::unordered_map<uint64_t, uint32_t> tile_index;
-  std::vector<std::vector<uint32_t>> tiles;
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d& p = samples[i].position;
-    const int64_t tx = static_cast<int64_t>(std::floor(p.x() / kTileM));
-    const int64_t ty = static_cast<int64_t>(std::floor(p.y() / kTileM));
-    const uint64_t key = (static_cast<uint64_t>(tx) << 32) ^ static_cast<uint32_t>(ty);
-    const auto [it, added] = tile_index.emplace(key, static_cast<uint32_t>(tiles.size()));
-    if (added) tiles.emplace_back();
-    tiles[it->second].push_back(static_cast<uint32_t>(i));
-  }
-
-  const double cos_parallax_min = std::cos(DegToRad(kCoverageParallaxMinDeg));
-  const double cos_parallax_max = std::cos(DegToRad(kCoverageParallaxMaxDeg));
-  // Pairs beyond these give q = 0 (PairReconstructability applies the exact cut-offs; the
-  // slack only keeps rounding from dropping a pair on the boundary).
-  const double cos_q_parallax = std::cos(kMaxParallaxRad) - 1e-9;
-  const double cos_q_view_angle = std::cos(kMaxViewAngleRad) - 1e-9;
-  const double d_max = o.d_max_m;
+  const std::vector<ViewGeometry> geometry = MakeViewGeometry(views);
+  const std::vector<std::vector<uint32_t>> tiles = SampleTiles(samples);
   std::vector<SampleCoverage::Stats> tile_stats(tiles.size());
   Progress progress("coverage", n);
   ParallelFor(tiles.size(), o.threads, 1, [&](size_t tb, size_t te) {
-    std::vector<uint32_t> candidates;
+    std::vector<uint32_t> candidates, eligible;
     std::vector<Seen> seen;
-    std::vector<uint32_t> eligible;
     for (size_t ti = tb; ti < te; ++ti) {
       const std::vector<uint32_t>& members = tiles[ti];
       SampleCoverage::Stats& st = tile_stats[ti];
@@ -191,91 +287,15 @@ SampleCoverage ComputeSampleCoverage(const TriangleMesh& mesh,
         if (BoxMeetsFrustum(box, geometry[v], cam)) candidates.push_back(static_cast<uint32_t>(v));
       st.tile_views = candidates.size();
       for (uint32_t i : members) {
-        const SurfacePoint& s = samples[i];
-        const Eigen::Vector3d origin = s.position + o.surface_offset_m * s.normal;
-        seen.clear();
-        for (uint32_t v : candidates) {
-          ++st.tested;
-          const ViewGeometry& g = geometry[v];
-          const Eigen::Vector3d r = g.centre - s.position;
-          if (!(s.normal.dot(r) > 0)) {
-            ++st.back_facing;
-            continue;
-          }
-          const Eigen::Vector3d p_cam = g.rotation * s.position + g.translation;
-          if (!(p_cam.z() > 0) || !cam.InImage(cam.Project(p_cam))) {
-            ++st.outside_image;
-            continue;
-          }
-          if (caster.SegmentBlocked(origin, g.centre, 1e-3)) {
-            ++st.occluded;
-            continue;
-          }
-          const double d = r.norm();
-          const Eigen::Vector3d ray = r / d;
-          const double cos_theta = std::clamp(ray.dot(s.normal), -1.0, 1.0);
-          seen.push_back({v, ray, d, p_cam.z(), cos_theta, std::acos(cos_theta)});
-        }
-        st.visible += seen.size();
-        const size_t k = seen.size();
-        out.views[i] = static_cast<uint32_t>(k);
-        if (k == 0) continue;
-        // GSD at the closest seeing view.
-        size_t closest = 0;
-        for (size_t a = 1; a < k; ++a)
-          if (seen[a].distance_m < seen[closest].distance_m) closest = a;
-        out.gsd_m[i] = static_cast<float>(seen[closest].depth_m / cam.fx);
-        // Parallax of the seeing pairs.
-        bool p5 = false, p5_60 = false;
-        for (size_t a = 0; a < k && !(p5 && p5_60); ++a)
-          for (size_t b = a + 1; b < k && !(p5 && p5_60); ++b) {
-            const double c = seen[a].ray.dot(seen[b].ray);
-            if (c <= cos_parallax_min) {
-              p5 = true;
-              if (c >= cos_parallax_max) p5_60 = true;
-            }
-          }
-        out.pair_parallax_5[i] = p5;
-        out.pair_parallax_5_60[i] = p5_60;
-        // h_GT: q over the pairs that can score (within d_max and 45 deg of the normal).
-        eligible.clear();
-        for (size_t a = 0; a < k; ++a)
-          if (seen[a].distance_m < d_max && seen[a].cos_theta >= cos_q_view_angle)
-            eligible.push_back(static_cast<uint32_t>(a));
-        double h = 0, best_q = 0, best_alpha = 0;
-        for (size_t x = 0; x < eligible.size(); ++x)
-          for (size_t y = x + 1; y < eligible.size(); ++y) {
-            const Seen& a = seen[eligible[x]];
-            const Seen& b = seen[eligible[y]];
-            const double c = a.ray.dot(b.ray);
-            if (c < cos_q_parallax) continue;
-            const double alpha = std::acos(std::clamp(c, -1.0, 1.0));
-            const double q = PairReconstructability(alpha, std::max(a.distance_m, b.distance_m),
-                                                    std::max(a.theta_rad, b.theta_rad), d_max);
-            ++st.pairs_scored;
-            h += q;
-            if (q > best_q) {
-              best_q = q;
-              best_alpha = alpha;
-            }
-          }
-        out.h_gt[i] = h;
-        if (best_q > 0) out.best_parallax_deg[i] = static_cast<float>(RadToDeg(best_alpha));
+        SeenViews(samples[i], candidates, geometry, cam, caster, o.surface_offset_m, &st, &seen);
+        ScoreSample(i, seen, cam, o.d_max_m, &eligible, &st, &out);
       }
       progress.Add(members.size());
     }
   });
   progress.Finish();
   out.stats.tiles = tiles.size();
-  for (const auto& st : tile_stats) {
-    out.stats.tile_views += st.tile_views;
-    out.stats.tested += st.tested;
-    out.stats.back_facing += st.back_facing;
-    out.stats.outside_image += st.outside_image;
-    out.stats.occluded += st.occluded;
-    out.stats.visible += st.visible;
-    out.stats.pairs_scored += st.pairs_scored;
-  }
+  for (const auto& st : tile_stats) AddStats(st, &out.stats);
   return out;
 }
 

@@ -205,120 +205,151 @@ void ApplyViewBudget(ReconstructabilityState* state, size_t budget, size_t* remo
   }
 }
 
+namespace {
+
+// Step 2's swap test: the gain in H of replacing the selected view `out` by the unselected
+// `in`, and whether every affected sample keeps its floors (or, below its h floor already,
+// does not drop); counts every evaluation in `c`. Scratch per sample, reset after each call.
+class SwapEvaluator {
+ public:
+  SwapEvaluator(const ReconstructabilityState& state, const SampleFloors& floors,
+                double threshold, const MaxiMinOptions& options, Step2Counts* c)
+      : state_(state), m_(state.model()), floors_(floors.h_floor), view_floor_(floors.view_floor),
+        threshold_(threshold), tol_(options.floor_tolerance), c_(c),
+        step2_floors_(floors.h_floor), dh_(m_.num_samples(), 0.0), dn_(m_.num_samples(), 0),
+        out_local_(m_.num_samples(), 0), is_touched_(m_.num_samples(), 0) {
+    // Ablation (not METHOD.md): weak samples (floor below t_h) may lose reconstructability.
+    if (!options.step2_keep_weak_floors)
+      for (double& f : step2_floors_)
+        if (f < threshold) f = 0;
+  }
+
+  bool Evaluate(uint32_t out, uint32_t in, double* gain_out) {
+    for (const uint32_t* it = m_.ViewEntriesBegin(out); it != m_.ViewEntriesEnd(out); ++it) {
+      const uint32_t s = m_.EntrySample(*it);
+      out_local_[s] = *it - m_.SampleBegin(s) + 1;  // +1; 0 when `out` does not see s
+      Touch(s);
+      dh_[s] -= state_.contrib(*it);
+      --dn_[s];
+    }
+    for (const uint32_t* it = m_.ViewEntriesBegin(in); it != m_.ViewEntriesEnd(in); ++it) {
+      const uint32_t s = m_.EntrySample(*it);
+      double d = state_.contrib(*it);
+      if (out_local_[s]) d -= m_.QRow(*it)[out_local_[s] - 1];
+      Touch(s);
+      dh_[s] += d;
+      ++dn_[s];
+    }
+    double gain = 0;
+    bool feasible = true, weak_blocks = false;
+    for (uint32_t s : touched_) {
+      gain += dh_[s];
+      const double h = state_.h(s);
+      if (h + dh_[s] < std::min(step2_floors_[s], h) - tol_) {
+        feasible = false;
+        weak_blocks |= floors_[s] < threshold_;
+      }
+      if (!view_floor_.empty() && static_cast<int>(state_.seen_by(s)) + dn_[s] <
+                                      static_cast<int>(std::min(view_floor_[s], state_.seen_by(s))))
+        feasible = false;
+    }
+    for (uint32_t s : touched_) {
+      dh_[s] = 0.0;
+      dn_[s] = 0;
+      is_touched_[s] = 0;
+      out_local_[s] = 0;
+    }
+    touched_.clear();
+    ++c_->evaluated;
+    if (gain > 1e-12) {
+      ++c_->positive;
+      if (!feasible) ++c_->blocked_by_floor;
+      if (weak_blocks) ++c_->blocked_by_weak_floor;
+    }
+    *gain_out = gain;
+    return feasible;
+  }
+
+ private:
+  void Touch(uint32_t s) {
+    if (!is_touched_[s]) {
+      is_touched_[s] = 1;
+      touched_.push_back(s);
+    }
+  }
+  const ReconstructabilityState& state_;
+  const VisibilityModel& m_;
+  const std::vector<double>& floors_;
+  const std::vector<uint32_t>& view_floor_;
+  const double threshold_, tol_;
+  Step2Counts* c_;
+  std::vector<double> step2_floors_, dh_;
+  std::vector<int> dn_;  // change of the number of selected views seeing the sample
+  std::vector<uint32_t> out_local_;
+  std::vector<char> is_touched_;
+  std::vector<uint32_t> touched_;
+};
+
+// The outgoing views a swap bringing in `in` may take out: the seed alone, or (the
+// neighbourhood search) the seed first and then every selected view sharing a sample with
+// `in`, ascending. `listed` is scratch, one mark per view, left cleared.
+void OutgoingViews(const ReconstructabilityState& state, uint32_t in, uint32_t seed,
+                   bool neighbourhood, std::vector<char>* listed, std::vector<uint32_t>* outs) {
+  outs->assign(1, seed);
+  if (!neighbourhood) return;
+  const VisibilityModel& m = state.model();
+  (*listed)[seed] = 1;
+  for (const uint32_t* it = m.ViewEntriesBegin(in); it != m.ViewEntriesEnd(in); ++it) {
+    const uint32_t s = m.EntrySample(*it);
+    for (uint32_t e = m.SampleBegin(s); e < m.SampleEnd(s); ++e) {
+      const uint32_t v = m.EntryView(e);
+      if (!(*listed)[v] && state.selected(v)) {
+        (*listed)[v] = 1;
+        outs->push_back(v);
+      }
+    }
+  }
+  for (uint32_t v : *outs) (*listed)[v] = 0;
+  std::sort(outs->begin() + 1, outs->end());
+}
+
+// Under weak_floor all_views, views that see a weak sample cannot leave: every view seeing
+// it is selected (its floor is h(s, V)), so nothing can make up for the loss. Their count.
+size_t CountFrozenViews(const ReconstructabilityState& state, const std::vector<double>& floors,
+                        double threshold, const MaxiMinOptions& options) {
+  if (options.weak_floor != "all_views") return 0;
+  const VisibilityModel& m = state.model();
+  size_t frozen = 0;
+  for (uint32_t v : state.SelectedViews())
+    for (const uint32_t* it = m.ViewEntriesBegin(v); it != m.ViewEntriesEnd(v); ++it) {
+      const uint32_t s = m.EntrySample(*it);
+      if (floors[s] < threshold && floors[s] > 0 && state.contrib(*it) > 0) {
+        ++frozen;
+        break;
+      }
+    }
+  return frozen;
+}
+
+}  // namespace
+
 Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
                                        const std::vector<View>& candidates,
-                                       const SampleFloors& sample_floors, double threshold,
+                                       const SampleFloors& floors, double threshold,
                                        double view_distance_m, const MaxiMinOptions& options) {
-  const std::vector<double>& floors = sample_floors.h_floor;
-  const std::vector<uint32_t>& view_floor = sample_floors.view_floor;
   const VisibilityModel& m = state->model();
   OFFSITE_CHECK(candidates.size() == m.num_views(), "step 2: {} candidates for {} model views",
                 candidates.size(), m.num_views());
   Step2Counts c;
   const Stopwatch start;
-  ViewSimilarityIndex index(candidates, 0.5 * view_distance_m,
-                            options.support_radius_factor * view_distance_m,
-                            options.similarity_eps_m);
-  const double tol = options.floor_tolerance;
-  // Ablation (not METHOD.md): weak samples (floor below t_h) may lose reconstructability.
-  std::vector<double> step2_floors = floors;
-  if (!options.step2_keep_weak_floors)
-    for (double& f : step2_floors)
-      if (f < threshold) f = 0;
-  // Scratch per sample: change of h under the swap being evaluated, and the local index of
-  // the outgoing view in that sample (+1; 0 when it does not see it).
-  std::vector<double> dh(m.num_samples(), 0.0);
-  std::vector<int> dn(m.num_samples(), 0);  // change of the number of selected views seeing it
-  std::vector<uint32_t> out_local(m.num_samples(), 0);
-  std::vector<char> is_touched(m.num_samples(), 0);
-  std::vector<uint32_t> touched;
-  auto touch = [&](uint32_t s) {
-    if (!is_touched[s]) {
-      is_touched[s] = 1;
-      touched.push_back(s);
-    }
-  };
-  // Gain in H of replacing the selected view `out` by the unselected `in`, and whether every
-  // affected sample keeps its floor (or, below it already, does not drop).
-  auto evaluate = [&](uint32_t out, uint32_t in, double* gain_out) {
-    for (const uint32_t* it = m.ViewEntriesBegin(out); it != m.ViewEntriesEnd(out); ++it) {
-      const uint32_t s = m.EntrySample(*it);
-      out_local[s] = *it - m.SampleBegin(s) + 1;
-      touch(s);
-      dh[s] -= state->contrib(*it);
-      --dn[s];
-    }
-    for (const uint32_t* it = m.ViewEntriesBegin(in); it != m.ViewEntriesEnd(in); ++it) {
-      const uint32_t s = m.EntrySample(*it);
-      double d = state->contrib(*it);
-      if (out_local[s]) d -= m.QRow(*it)[out_local[s] - 1];
-      touch(s);
-      dh[s] += d;
-      ++dn[s];
-    }
-    double gain = 0;
-    bool feasible = true, weak_blocks = false;
-    for (uint32_t s : touched) {
-      gain += dh[s];
-      const double h = state->h(s);
-      if (h + dh[s] < std::min(step2_floors[s], h) - tol) {
-        feasible = false;
-        weak_blocks |= floors[s] < threshold;
-      }
-      if (!view_floor.empty() && static_cast<int>(state->seen_by(s)) + dn[s] <
-                                     static_cast<int>(std::min(view_floor[s], state->seen_by(s))))
-        feasible = false;
-    }
-    for (uint32_t s : touched) {
-      dh[s] = 0.0;
-      dn[s] = 0;
-      is_touched[s] = 0;
-      out_local[s] = 0;
-    }
-    touched.clear();
-    ++c.evaluated;
-    if (gain > 1e-12) {
-      ++c.positive;
-      if (!feasible) ++c.blocked_by_floor;
-      if (weak_blocks) ++c.blocked_by_weak_floor;
-    }
-    *gain_out = gain;
-    return feasible;
-  };
-  // Selected views sharing a sample with `in` (the outgoing views of the neighbourhood
-  // search), ascending; scratch marks per view.
+  const ViewSimilarityIndex index(candidates, 0.5 * view_distance_m,
+                                  options.support_radius_factor * view_distance_m,
+                                  options.similarity_eps_m);
+  SwapEvaluator evaluator(*state, floors, threshold, options, &c);
+  const bool neighbourhood = options.step2_search == "neighbourhood";
   std::vector<char> listed(m.num_views(), 0);
   std::vector<uint32_t> outs;
-  auto overlapping_selected = [&](uint32_t in, uint32_t seed) {
-    outs.clear();
-    outs.push_back(seed);
-    listed[seed] = 1;
-    for (const uint32_t* it = m.ViewEntriesBegin(in); it != m.ViewEntriesEnd(in); ++it) {
-      const uint32_t s = m.EntrySample(*it);
-      for (uint32_t e = m.SampleBegin(s); e < m.SampleEnd(s); ++e) {
-        const uint32_t v = m.EntryView(e);
-        if (!listed[v] && state->selected(v)) {
-          listed[v] = 1;
-          outs.push_back(v);
-        }
-      }
-    }
-    for (uint32_t v : outs) listed[v] = 0;
-    std::sort(outs.begin() + 1, outs.end());
-  };
-  const bool neighbourhood = options.step2_search == "neighbourhood";
-  // Under weak_floor all_views, views that see a weak sample cannot leave: every view seeing
-  // it is selected (its floor is h(s, V)), so nothing can make up for the loss.
-  if (options.weak_floor == "all_views") {
-    for (uint32_t v : state->SelectedViews())
-      for (const uint32_t* it = m.ViewEntriesBegin(v); it != m.ViewEntriesEnd(v); ++it) {
-        const uint32_t s = m.EntrySample(*it);
-        if (floors[s] < threshold && floors[s] > 0 && state->contrib(*it) > 0) {
-          ++c.frozen_views;
-          break;
-        }
-      }
-  }
+  c.frozen_views = CountFrozenViews(*state, floors.h_floor, threshold, options);
   c.stop = "max_sweeps";
   Progress progress("MaxiMin step 2 (reconstructability maximisation)",
                     static_cast<size_t>(options.max_sweeps));
@@ -337,14 +368,10 @@ Step2Counts MaximizeReconstructability(ReconstructabilityState* state,
       double best_gain = 0;
       uint32_t best_in = UINT32_MAX, best_out = UINT32_MAX;
       for (uint32_t vj : omega) {
-        if (neighbourhood) {
-          overlapping_selected(vj, vi);
-        } else {
-          outs.assign(1, vi);
-        }
+        OutgoingViews(*state, vj, vi, neighbourhood, &listed, &outs);
         for (uint32_t vo : outs) {
           double gain = 0;
-          if (evaluate(vo, vj, &gain) && gain > best_gain + 1e-12) {
+          if (evaluator.Evaluate(vo, vj, &gain) && gain > best_gain + 1e-12) {
             best_gain = gain;
             best_in = vj;
             best_out = vo;
