@@ -30,20 +30,26 @@ def _canonical(obj):
     return json.dumps(obj, sort_keys=True, separators=(",", ":"))
 
 
-def budget_settings(planner, own_views=None):
+def budget_settings(planner, own_views=None, max_views=None):
     """The budget ablation's settings of one planner family, in increasing image count:
     [{"setting": text, "views": N} or {"setting": text, "planner_options": JSON}].
     A planner that takes a view budget (offsite, offsite+) runs at multiples of own_views, the
-    view count of its default plan; the grids at their overlaps."""
+    view count of its default plan, at most max_views (its candidate count: a larger budget
+    is impossible, so it becomes every candidate); the grids at their overlaps."""
     if planner not in ("oblique", "nadir") and jobs.check_planner(planner)["takes_view_budget"]:
         if not own_views or own_views < 1:
             raise HarnessError("budget: %s's own view count is needed (got %r)" % (planner, own_views))
         out, seen = [], set()
         for f in BUDGET_OFFSITE_FACTORS:
             n = max(1, int(math.floor(f * own_views + 0.5)))
+            if max_views and n > max_views:
+                n = max_views
             if n not in seen:  # a small plan can round two factors to one count
                 seen.add(n)
-                out.append({"setting": "%.2f x %d views" % (f, own_views), "factor": f, "views": n})
+                setting = "%.2f x %d views" % (f, own_views)
+                if n == max_views and f * own_views > max_views:
+                    setting += " (all %d candidates)" % max_views
+                out.append({"setting": setting, "factor": f, "views": n})
         return out
     grids = {"oblique": BUDGET_OBLIQUE_OVERLAPS, "nadir": BUDGET_NADIR_OVERLAPS}
     if planner not in grids:
@@ -109,14 +115,15 @@ def main(argv=None):
                     specs.append(jobs.JobSpec(**named, planner="offsite", detail=d, seed=seeds[0], **common))
             elif args.kind == "budget":
                 for family in families:
-                    own = None
+                    own = most = None
                     if family not in ("oblique", "nadir"):  # its own count: the views of its default plan
                         base = jobs.JobSpec(**named, planner=family, seed=seeds[0],
                                             **dict(common, stop_after="plan"))
                         plan = util.read_json(os.path.join(runner.run_steps(base)["plan"], "plan.json"))
                         own = summary._get(plan, "counts.selected_views")
-                        log("budget: %s: the default %s plan has %s views" % (scene, family, own))
-                    for k, st in enumerate(budget_settings(family, own)):
+                        most = summary._get(plan, "counts.candidates")
+                        log("budget: %s: the default %s plan has %s views of %s candidates" % (scene, family, own, most))
+                    for k, st in enumerate(budget_settings(family, own, most)):
                         spec = jobs.JobSpec(**named, planner=family, seed=seeds[0], views=st.get("views", 0),
                                             planner_options=st.get("planner_options", ""), **common)
                         specs.append(spec)

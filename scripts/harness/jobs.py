@@ -358,6 +358,16 @@ class Runner:
                     lambda out: ["coverage", spec.scene, steps["plan"], "--out", out,
                                  "--render-dir", steps["render"], "--evaluation", steps["evaluate"]],
                     dict(scene_key), reads=[steps["plan"], steps["render"], steps["evaluate"]])
+        elif spec.coverage and self.has_command("coverage"):
+            # A job stopped before its evaluation: the plan's view set alone, at the preset's
+            # image size and thresholds (no cells: nothing was reconstructed).
+            steps["coverage"] = self.step(
+                "coverage",
+                lambda out: ["coverage", spec.scene, steps["plan"], "--out", out,
+                             "--width", str(p["width"]), "--height", str(p["height"]),
+                             "--thresholds", ",".join("%g" % t for t in p["thresholds_m"])],
+                dict(scene_key, width=p["width"], height=p["height"], thresholds=p["thresholds_m"]),
+                reads=[steps["plan"]])
         return steps
 
     def _shadow_proxy_steps(self, spec, scene_key):

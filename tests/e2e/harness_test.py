@@ -534,6 +534,11 @@ class HarnessTest(unittest.TestCase):
         off = ablate.budget_settings("offsite", 99)
         self.assertEqual([s["views"] for s in off], [59, 79, 99, 124, 149])
         self.assertEqual([s["views"] for s in ablate.budget_settings("offsite+", 120)], [72, 96, 120, 150, 180])
+        # A budget above the candidate count is every candidate (once).
+        capped = ablate.budget_settings("offsite+", 120, 160)
+        self.assertEqual([s["views"] for s in capped], [72, 96, 120, 150, 160])
+        self.assertEqual(capped[-1]["setting"], "1.50 x 120 views (all 160 candidates)")
+        self.assertEqual([s["views"] for s in ablate.budget_settings("offsite", 100, 120)], [60, 80, 100, 120])
         obl = ablate.budget_settings("oblique")
         self.assertEqual([json.loads(s["planner_options"]) for s in obl], [
             {"oblique": {"forward_overlap": f, "side_overlap": sd}}
