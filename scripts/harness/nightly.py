@@ -155,3 +155,6 @@ def main(argv=None):
     except HarnessError as e:
         sys.stderr.write("error: %s\n" % e)
         return 1
+    except OSError as e:  # e.g. the disk filled up while writing a summary
+        sys.stderr.write("error: %s\n" % util.describe_os_error(e))
+        return 1

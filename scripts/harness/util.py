@@ -1,4 +1,6 @@
 """Small shared helpers: paths, hashing, atomic writes, logging, progress."""
+import contextlib
+import errno
 import hashlib
 import json
 import os
@@ -37,19 +39,34 @@ def sha256_json(obj):
     return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
 
 
-def write_atomic(path, text):
-    """Writes text to a temporary file beside path, then renames it into place."""
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix=""):
+    """A temporary file name beside path to write to; renamed into place when the block
+    ends without an error (with the permissions a plain open() would give it, not mkstemp's
+    0600), removed when it raises."""
     d = os.path.dirname(path) or "."
     os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".partial-", dir=d)
+    fd, tmp = tempfile.mkstemp(prefix=".partial-", suffix=suffix, dir=d)
+    os.fchmod(fd, 0o666 & ~_UMASK)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_atomic(path, text):
+    """Writes text to a temporary file beside path, then renames it into place."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write(text)
 
 
 def write_json(path, obj):
@@ -112,3 +129,12 @@ class Progress:
                 sys.stderr.write("[progress] %s: %d/%d (%.0f%%) %.0fs %s\n" % (
                     self.label, self.done, self.total, 100 * frac, now - self.start, note))
             sys.stderr.flush()
+
+
+def describe_os_error(e):
+    """One line for an OSError that reached a command's top: the file, what failed, and that
+    finished steps are kept (the cache renames a step's folder only when it succeeded)."""
+    where = e.filename or "?"
+    hint = " (free some space, e.g. delete results/cache/, then run the same command again)" \
+        if e.errno == errno.ENOSPC else ""
+    return "%s: %s; finished steps are kept%s" % (where, e.strerror or e, hint)
