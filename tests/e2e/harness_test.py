@@ -654,7 +654,11 @@ class HarnessTest(unittest.TestCase):
         # One proxy, plan and render for both jobs.
         cache = os.listdir(os.path.join(self.tmp, "cache"))
         self.assertEqual(sum(d.startswith("render-") for d in cache), 1)
-        self.assertEqual(sum(d.startswith("mvs-") for d in cache), 2)  # with and without the workspace
+        # One MVS step too: the builtin job writes the workspace its colmap-fusion sibling fuses.
+        self.assertEqual(sum(d.startswith("mvs-") for d in cache), 1)
+        builtin_job = os.path.join(run, rows["builtin"]["job"])
+        self.assertEqual(os.path.realpath(os.path.join(builtin_job, "mvs")),
+                         os.path.realpath(os.path.join(job, "mvs-workspace")))
         self.assertIn("| tiny | offsite | detailed-e00-s0-v40-colmap-fusion | colmap-fusion |",
                       read_text(os.path.join(run, "summary.md")))
         if offsite_has("coverage"):  # the coverage step, when the binary has it
