@@ -91,8 +91,8 @@ def budget_panels(path, scenes, threshold_label):
                 ax_e.plot([x for x, _ in e], [y for _, y in e], marker="o", color=color, label=family)
                 drawn_e = True
         ax_c.set_xlabel("images")
-        ax_c.set_ylabel("completeness %s (MVS), seen by >= 2 views (%%)" % threshold_label)
-        ax_c.set_title("%s: completeness" % title)
+        ax_c.set_ylabel("share of the surface (%)")
+        ax_c.set_title("%s: completeness %s (MVS) / seen by >= 2 views" % (title, threshold_label), fontsize=10)
         ax_e.set_xlabel("images")
         ax_e.set_ylabel("Error 90% (m)")
         ax_e.set_title("%s: error" % title)
