@@ -258,6 +258,29 @@ void FuseView(int i, const FusionView& ref, const std::vector<Neighbour>& nbs,
 
 }  // namespace
 
+FusionView MakeFusionView(const PinholeCamera& camera, const Eigen::Isometry3d& cam_from_world,
+                          std::shared_ptr<const DepthNormalMaps> maps,
+                          std::shared_ptr<const ImageRgb8> color) {
+  FusionView fv;
+  fv.camera = camera;
+  fv.cam_from_world = cam_from_world;
+  if (!maps) return fv;
+  fv.depth = std::shared_ptr<const ImageF32>(maps, &maps->depth);
+  fv.normal = std::shared_ptr<const ImageF32>(maps, &maps->normal);
+  fv.color = std::move(color);
+  return fv;
+}
+
+std::vector<std::vector<int>> NeighboursBothWays(const std::vector<std::vector<int>>& check) {
+  std::vector<std::vector<int>> neighbours(check.size());
+  for (size_t i = 0; i < check.size(); ++i)
+    for (int j : check[i]) {
+      neighbours[i].push_back(j);
+      neighbours[j].push_back(static_cast<int>(i));
+    }
+  return neighbours;
+}
+
 FusionResult FuseDepthMaps(int num_views, const std::vector<std::vector<int>>& neighbours,
                            const FusionViewProvider& provider, const FusionOptions& o,
                            const std::function<void(int)>& on_view_done) {

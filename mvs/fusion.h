@@ -34,6 +34,22 @@ struct FusionView {
 };
 using FusionViewProvider = std::function<FusionView(int view)>;
 
+// A view's depth and normal maps (camera frame), as the filter writes them and fusion
+// reads them.
+struct DepthNormalMaps {
+  ImageF32 depth, normal;
+  size_t Bytes() const { return (depth.data.size() + normal.data.size()) * sizeof(float); }
+};
+
+// The FusionView of a view with its maps and colour image (null maps: no depth); the view
+// keeps both alive.
+FusionView MakeFusionView(const PinholeCamera& camera, const Eigen::Isometry3d& cam_from_world,
+                          std::shared_ptr<const DepthNormalMaps> maps,
+                          std::shared_ptr<const ImageRgb8> color);
+
+// FuseDepthMaps' neighbour lists from each view's check views: every pair both ways.
+std::vector<std::vector<int>> NeighboursBothWays(const std::vector<std::vector<int>>& check);
+
 // A fused point seen in several views (pixel centres in continuous coordinates).
 struct FusedTrack {
   int point = -1;  // index into the cloud

@@ -38,10 +38,7 @@ struct ViewData {
   size_t Bytes() const { return rgb.data.size() + pyramid.Bytes(); }
 };
 
-struct Maps {
-  ImageF32 depth, normal;
-  size_t Bytes() const { return (depth.data.size() + normal.data.size()) * sizeof(float); }
-};
+using Maps = DepthNormalMaps;
 
 Json AccuracyJson(const std::optional<DepthAccuracy>& a) { return a ? a->ToJson() : Json(nullptr); }
 
@@ -124,7 +121,7 @@ struct MvsRun {
 
   // The filter's outputs: depth/ and normal/ PFMs (kind: depth or normal).
   std::string PfmPath(const char* kind, const MvsView& v) const {
-    return out_dir + "/" + kind + "/" + v.stem + ".pfm";
+    return FilteredMapPath(out_dir, kind, v.stem);
   }
 
   // A stage's maps of view i: written into the workspace under `kind` and cached (the
@@ -200,12 +197,7 @@ struct MvsRun {
       return std::shared_ptr<const Maps>(std::move(m));
     };
   }
-  std::shared_ptr<const Maps> LoadPfms(int i) const {
-    auto m = std::make_shared<Maps>();
-    m->depth = ReadPfm(PfmPath("depth", d.views[i]));
-    m->normal = ReadPfm(PfmPath("normal", d.views[i]));
-    return m;
-  }
+  std::shared_ptr<const Maps> LoadPfms(int i) const { return ReadFilteredMaps(out_dir, d.views[i].stem); }
 };
 
 // The sources and depth ranges of every view from the poses; throws when no view has one.
@@ -444,28 +436,16 @@ FusionResult FuseMaps(MvsRun& run, const std::vector<char>& has_depth,
                       const std::vector<std::vector<int>>& check, MvsResult* res) {
   const MvsDataset& d = run.d;
   const int n = static_cast<int>(d.views.size());
-  std::vector<std::vector<int>> neighbours(n);
-  for (int i = 0; i < n; ++i)
-    for (int j : check[i]) {
-      neighbours[i].push_back(j);
-      neighbours[j].push_back(i);
-    }
   FusionResult fused;
   {
     Progress progress("mvs fusion", n);
     fused = FuseDepthMaps(
-        n, neighbours,
+        n, NeighboursBothWays(check),
         [&](int i) {
-          FusionView fv;
-          fv.camera = d.camera;
-          fv.cam_from_world = d.views[i].cam_from_world;
-          if (!has_depth[i]) return fv;
-          const auto m = run.filtered.Get(i);
-          fv.depth = std::shared_ptr<const ImageF32>(m, &m->depth);
-          fv.normal = std::shared_ptr<const ImageF32>(m, &m->normal);
+          if (!has_depth[i]) return MakeFusionView(d.camera, d.views[i].cam_from_world, nullptr, nullptr);
           const auto img = run.images.Get(i);
-          fv.color = std::shared_ptr<const ImageRgb8>(img, &img->rgb);
-          return fv;
+          return MakeFusionView(d.camera, d.views[i].cam_from_world, run.filtered.Get(i),
+                                std::shared_ptr<const ImageRgb8>(img, &img->rgb));
         },
         run.o.fusion, [&](int) { progress.Add(); });
   }
@@ -477,6 +457,18 @@ FusionResult FuseMaps(MvsRun& run, const std::vector<char>& has_depth,
 }
 
 }  // namespace
+
+std::string FilteredMapPath(const std::string& mvs_dir, const char* kind, const std::string& stem) {
+  return mvs_dir + "/" + kind + "/" + stem + ".pfm";
+}
+
+std::shared_ptr<const DepthNormalMaps> ReadFilteredMaps(const std::string& mvs_dir,
+                                                        const std::string& stem) {
+  auto m = std::make_shared<DepthNormalMaps>();
+  m->depth = ReadPfm(FilteredMapPath(mvs_dir, "depth", stem));
+  m->normal = ReadPfm(FilteredMapPath(mvs_dir, "normal", stem));
+  return m;
+}
 
 Json MvsResult::ToJson() const {
   Json j = Provenance(1);

@@ -5,12 +5,14 @@
 #pragma once
 
 #include <optional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/json_io.h"
 #include "mvs/consistency_filter.h"
 #include "mvs/depth_metrics.h"
+#include "mvs/fusion.h"
 #include "mvs/mvs_options.h"
 #include "mvs/patch_match.h"
 #include "mvs/view_selection.h"
@@ -57,6 +59,13 @@ struct MvsResult {
   std::optional<DepthAccuracy> geometric_accuracy;
   Json ToJson() const;
 };
+
+// Where an `offsite mvs` folder keeps a view's filtered map: DIR/<kind>/<stem>.pfm, kind
+// "depth" or "normal".
+std::string FilteredMapPath(const std::string& mvs_dir, const char* kind, const std::string& stem);
+// A view's filtered depth and normal maps read from an `offsite mvs` folder.
+std::shared_ptr<const DepthNormalMaps> ReadFilteredMaps(const std::string& mvs_dir,
+                                                        const std::string& stem);
 
 // Runs everything; `out_dir` is created. Inputs are validated before anything is written.
 // `check_ground_truth`: compare with the render's depth/ when present (measurement only).

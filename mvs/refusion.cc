@@ -14,6 +14,7 @@
 #include "core/stopwatch.h"
 #include "mvs/lru_cache.h"
 #include "mvs/mvs_dataset.h"
+#include "mvs/mvs_pipeline.h"
 
 namespace offsite {
 
@@ -53,10 +54,6 @@ FolderRun ReadFolderRun(const std::string& mvs_dir) {
   }
   return r;
 }
-
-struct Maps {
-  ImageF32 depth, normal;
-};
 
 }  // namespace
 
@@ -100,9 +97,7 @@ RefusionResult RefuseMvsFolder(const std::string& mvs_dir, const FusionOptions& 
     index[d.views[i].name] = i;
   }
   // The maps present (a view without sources has none), checked before anything is written.
-  auto pfm = [&](const char* kind, int i) {
-    return mvs_dir + "/" + kind + "/" + d.views[i].stem + ".pfm";
-  };
+  auto pfm = [&](const char* kind, int i) { return FilteredMapPath(mvs_dir, kind, d.views[i].stem); };
   std::vector<char> has_depth(n, 0);
   RefusionResult res;
   for (int i = 0; i < n; ++i) {
@@ -111,7 +106,7 @@ RefusionResult RefuseMvsFolder(const std::string& mvs_dir, const FusionOptions& 
                     pfm("normal", i));
     res.views_with_depth += has_depth[i];
   }
-  std::vector<std::vector<int>> neighbours(n);
+  std::vector<std::vector<int>> check(n);
   for (int i = 0; i < n; ++i)
     for (const std::string& name : run.check_views[i]) {
       auto it = index.find(name);
@@ -119,23 +114,20 @@ RefusionResult RefuseMvsFolder(const std::string& mvs_dir, const FusionOptions& 
                       mvs_dir, name, run.names[i]);
       OFFSITE_REQUIRE(has_depth[it->second], "{}: missing (a check view of {})",
                       pfm("depth", it->second), run.names[i]);
-      neighbours[i].push_back(it->second);
-      neighbours[it->second].push_back(i);
+      check[i].push_back(it->second);
     }
 
-  LruCache<Maps> maps(
+  LruCache<DepthNormalMaps> maps(
       run.cache_bytes / 2,
       [&](int i) {
-        auto m = std::make_shared<Maps>();
-        m->depth = ReadPfm(pfm("depth", i));
-        m->normal = ReadPfm(pfm("normal", i));
+        std::shared_ptr<const DepthNormalMaps> m = ReadFilteredMaps(mvs_dir, d.views[i].stem);
         OFFSITE_REQUIRE(m->depth.width == d.camera.width && m->depth.height == d.camera.height &&
                             m->normal.width == d.camera.width && m->normal.channels == 3,
                         "{}: {} x {}, not the working resolution {} x {}", pfm("depth", i),
                         m->depth.width, m->depth.height, d.camera.width, d.camera.height);
-        return std::shared_ptr<const Maps>(std::move(m));
+        return m;
       },
-      [](const Maps& m) { return (m.depth.data.size() + m.normal.data.size()) * sizeof(float); });
+      [](const DepthNormalMaps& m) { return m.Bytes(); });
   LruCache<ImageRgb8> images(
       run.cache_bytes / 4,
       [&](int i) { return std::make_shared<const ImageRgb8>(LoadViewImage(d, d.views[i])); },
@@ -146,17 +138,10 @@ RefusionResult RefuseMvsFolder(const std::string& mvs_dir, const FusionOptions& 
   {
     Progress progress("fuse", n);
     fused = FuseDepthMaps(
-        n, neighbours,
+        n, NeighboursBothWays(check),
         [&](int i) {
-          FusionView fv;
-          fv.camera = d.camera;
-          fv.cam_from_world = d.views[i].cam_from_world;
-          if (!has_depth[i]) return fv;
-          const auto m = maps.Get(i);
-          fv.depth = std::shared_ptr<const ImageF32>(m, &m->depth);
-          fv.normal = std::shared_ptr<const ImageF32>(m, &m->normal);
-          fv.color = images.Get(i);
-          return fv;
+          if (!has_depth[i]) return MakeFusionView(d.camera, d.views[i].cam_from_world, nullptr, nullptr);
+          return MakeFusionView(d.camera, d.views[i].cam_from_world, maps.Get(i), images.Get(i));
         },
         options, [&](int) { progress.Add(); });
   }
