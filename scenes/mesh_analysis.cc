@@ -129,6 +129,54 @@ int AssignBuildingsByComponents(TriangleMesh* mesh) {
   return n;
 }
 
+int AssignBuildingsByObjects(TriangleMesh* mesh, const std::vector<int32_t>& triangle_object,
+                             double* widest_m) {
+  const size_t n = mesh->triangles.size();
+  if (triangle_object.size() != n) return -1;
+  const bool has_labels = mesh->triangle_labels.size() == n;
+  auto is_building = [&](size_t t) {
+    if (triangle_object[t] < 0) return false;
+    if (!has_labels) return true;
+    const SurfaceLabel l = mesh->triangle_labels[t];
+    return l != SurfaceLabel::kGround && l != SurfaceLabel::kBridge && l != SurfaceLabel::kVegetation;
+  };
+  // Dense building ids in order of first triangle, and each object's x/y bounds.
+  std::map<int32_t, int32_t> building_of_object;
+  std::vector<Eigen::AlignedBox2f> bounds;
+  std::vector<size_t> triangles_of;
+  Eigen::AlignedBox2f scene_bounds;
+  for (const auto& v : mesh->vertices) scene_bounds.extend(Eigen::Vector2f(v.x(), v.y()));
+  std::vector<int32_t> ids(n, -1);
+  for (size_t t = 0; t < n; ++t) {
+    if (!is_building(t)) continue;
+    auto it = building_of_object.emplace(triangle_object[t], static_cast<int32_t>(bounds.size())).first;
+    if (it->second == static_cast<int32_t>(bounds.size())) {
+      bounds.emplace_back();
+      triangles_of.push_back(0);
+    }
+    ids[t] = it->second;
+    ++triangles_of[it->second];
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3f& v = mesh->vertices[mesh->triangles[t][k]];
+      bounds[it->second].extend(Eigen::Vector2f(v.x(), v.y()));
+    }
+  }
+  if (bounds.empty()) return -1;
+  const double limit_m = std::max(150.0, 0.3 * scene_bounds.diagonal().norm());
+  size_t wide = 0, total = 0;
+  double widest = 0;
+  for (size_t b = 0; b < bounds.size(); ++b) {
+    const double d = bounds[b].diagonal().norm();
+    widest = std::max(widest, d);
+    total += triangles_of[b];
+    if (d > limit_m) wide += triangles_of[b];
+  }
+  if (widest_m) *widest_m = widest;
+  if (wide > 0.05 * total) return -1;
+  mesh->triangle_building_ids = std::move(ids);
+  return static_cast<int>(bounds.size());
+}
+
 MeshStats ComputeMeshStats(const TriangleMesh& mesh) {
   MeshStats s;
   const bool has_labels = mesh.triangle_labels.size() == mesh.triangles.size();

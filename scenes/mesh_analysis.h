@@ -32,6 +32,17 @@ std::vector<int32_t> ConnectedComponents(const TriangleMesh& mesh, const std::ve
 // triangle_building_ids (ground -1) and returns their number.
 int AssignBuildingsByComponents(TriangleMesh* mesh);
 
+// Buildings from a file's own objects (scenes/mesh_file_io.h MeshObjects): each object's
+// non-ground triangles (not ground, bridge or vegetation) are one building, numbered in
+// order of their first triangle. Objects are buildings only where they are compact: when
+// more than 5% of the building triangles lie in objects wider (x/y bounds' diagonal) than
+// max(150 m, 30% of the scene's diagonal), the objects are not buildings (a file with a
+// node per material, say) and nothing is written: returns -1, with the widest object's
+// diagonal in *widest_m. Else writes triangle_building_ids (ground -1) and returns the
+// number of buildings.
+int AssignBuildingsByObjects(TriangleMesh* mesh, const std::vector<int32_t>& triangle_object,
+                             double* widest_m = nullptr);
+
 struct BuildingStats {
   int id = -1;
   double top_z_m = 0;     // highest vertex of the building

@@ -93,11 +93,28 @@ std::string MaterialTexture(const aiMaterial* m, const fs::path& dir) {
   return p.lexically_normal().string();
 }
 
-// Walks the node tree applying each node's transform to its meshes.
+// The object a node's triangles belong to (MeshObjects): its name less a trailing
+// "_<number>"; "" for an unnamed node.
+std::string ObjectKey(const std::string& name) {
+  static const std::regex part("(.+)_[0-9]+");
+  std::smatch m;
+  return std::regex_match(name, m, part) ? m[1].str() : name;
+}
+
+// Walks the node tree applying each node's transform to its meshes; records each
+// triangle's object (by ObjectKey) in `objects`.
 void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent,
                  TriangleMesh* out, size_t* dropped_primitives, bool* any_colors, bool* any_uvs,
-                 bool* any_groups) {
+                 bool* any_groups, std::map<std::string, int>* object_of_key, MeshObjects* objects) {
   const aiMatrix4x4 world = parent * node->mTransformation;
+  int object = -1;
+  if (node->mNumMeshes > 0) {
+    std::string key = ObjectKey(node->mName.C_Str());
+    if (key.empty()) key = "(unnamed node " + std::to_string(objects->names.size()) + ")";
+    auto it = object_of_key->emplace(key, static_cast<int>(objects->names.size())).first;
+    if (it->second == static_cast<int>(objects->names.size())) objects->names.push_back(key);
+    object = it->second;
+  }
   int node_building = -1;
   SurfaceLabel node_label = SurfaceLabel::kUnknown;
   const bool node_group = ParseGroupName(node->mName.C_Str(), &node_building, &node_label);
@@ -144,14 +161,15 @@ void CollectNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& pa
       out->triangle_materials.push_back(static_cast<int32_t>(am->mMaterialIndex));
       out->triangle_labels.push_back(label);
       out->triangle_building_ids.push_back(building);
+      objects->triangle_object.push_back(object);
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c)
     CollectNode(scene, node->mChildren[c], world, out, dropped_primitives, any_colors, any_uvs,
-                any_groups);
+                any_groups, object_of_key, objects);
 }
 
-TriangleMesh MeshFromAssimp(const std::string& path) {
+TriangleMesh MeshFromAssimp(const std::string& path, MeshObjects* objects) {
   Assimp::Importer importer;
   // No JoinIdenticalVertices (slow on large shared buffers); no FindInvalidData (it would
   // hide NaNs that Validate must report).
@@ -169,8 +187,11 @@ TriangleMesh MeshFromAssimp(const std::string& path) {
   }
   size_t dropped = 0;
   bool any_colors = false, any_uvs = false, any_groups = false;
+  std::map<std::string, int> object_of_key;
+  MeshObjects found;
   CollectNode(scene, scene->mRootNode, aiMatrix4x4(), &mesh, &dropped, &any_colors, &any_uvs,
-              &any_groups);
+              &any_groups, &object_of_key, &found);
+  if (objects) *objects = any_groups || found.names.size() < 2 ? MeshObjects{} : std::move(found);
   if (!any_colors) {
     mesh.vertex_colors.clear();
   } else {
@@ -330,13 +351,15 @@ void ExportWithAssimp(const std::string& path, const TriangleMesh& mesh, const c
 }  // namespace
 
 TriangleMesh ReadMeshFileWithPositions(const std::string& path,
-                                       std::vector<Eigen::Vector3d>* positions) {
+                                       std::vector<Eigen::Vector3d>* positions,
+                                       MeshObjects* objects) {
+  if (objects) *objects = MeshObjects{};
   std::error_code ec;
   if (!fs::exists(path, ec)) ThrowFileError(path, "no such file");
   if (!fs::is_regular_file(path, ec)) ThrowFileError(path, "not a regular file");
   if (fs::file_size(path, ec) == 0) ThrowFileError(path, "empty file");
   const std::string ext = LowerExtension(path);
-  TriangleMesh mesh = ext == ".ply" ? MeshFromPly(path, positions) : MeshFromAssimp(path);
+  TriangleMesh mesh = ext == ".ply" ? MeshFromPly(path, positions) : MeshFromAssimp(path, objects);
   if (mesh.triangles.empty()) ThrowFileError(path, "the mesh has no faces (triangles)");
   mesh.Validate(path);
   if (positions && positions->size() != mesh.vertices.size()) {

@@ -31,6 +31,27 @@ constexpr double kImplausibleWidth_m = 100e3;
 constexpr double kImplausibleHeight_m = 3e3;
 }  // namespace
 
+namespace {
+// Buildings of a file without building ids: its own objects where it has them and they are
+// compact (AssignBuildingsByObjects), else the connected components of the non-ground faces.
+int BuildingsFromObjectsOrComponents(TriangleMesh* mesh, const MeshObjects& objects,
+                                     const std::string& context) {
+  if (!objects.names.empty()) {
+    double widest_m = 0;
+    const int n = AssignBuildingsByObjects(mesh, objects.triangle_object, &widest_m);
+    if (n > 0) {
+      spdlog::info("{}: {} buildings from the file's {} objects (nodes or groups)", context, n,
+                   objects.names.size());
+      return n;
+    }
+    spdlog::info("{}: the file's {} objects are not buildings (one is {:.0f} m wide): buildings "
+                 "are the connected components of the faces", context, objects.names.size(),
+                 widest_m);
+  }
+  return AssignBuildingsByComponents(mesh);
+}
+}  // namespace
+
 Scene LoadScene(const SceneConfig& config) {
   const std::string context = !config.path.empty() ? config.path
                               : !config.mesh_path.empty() ? config.mesh_path
@@ -40,6 +61,7 @@ Scene LoadScene(const SceneConfig& config) {
   TriangleMesh mesh;
   std::vector<Eigen::Vector3d> file_positions;
   int generator_buildings = -1;
+  MeshObjects objects;
   if (!config.generator.empty()) {
     ProceduralScene g =
         GenerateProceduralScene(config.generator, config.seed, config.generator_params, context);
@@ -52,7 +74,7 @@ Scene LoadScene(const SceneConfig& config) {
   } else {
     OFFSITE_REQUIRE(!config.mesh_path.empty(), "{}: the scene has neither a mesh nor a generator",
                     context);
-    mesh = ReadMeshFileWithPositions(config.mesh_path, &file_positions);
+    mesh = ReadMeshFileWithPositions(config.mesh_path, &file_positions, &objects);
   }
 
   // File -> input frame, in double.
@@ -102,7 +124,8 @@ Scene LoadScene(const SceneConfig& config) {
     std::set<int32_t> ids;
     for (int32_t id : mesh.triangle_building_ids)
       if (id >= 0) ids.insert(id);
-    scene.num_buildings = ids.empty() ? AssignBuildingsByComponents(&mesh) : static_cast<int>(ids.size());
+    scene.num_buildings = static_cast<int>(ids.size());
+    if (ids.empty()) scene.num_buildings = BuildingsFromObjectsOrComponents(&mesh, objects, context);
   }
 
   // Region of interest.

@@ -316,6 +316,48 @@ TEST(Scenes, LabelsAreInferredWhenAFileHasNone) {
   EXPECT_EQ(s.num_buildings, 1);
 }
 
+// Row houses that share a party wall's vertices: one connected component, but two objects
+// of the file (OBJ "o" and "g" names; glTF nodes alike), so two buildings. A file whose
+// objects span the scene (a node per material) falls back to components.
+TEST(Scenes, BuildingsAreTheFileObjectsWhereItHasThem) {
+  const fs::path dir = TempDir("objects");
+  const char* houses =
+      "v 0 0 0\nv 10 0 0\nv 10 0 6\nv 0 0 6\n"     // house a, front wall
+      "v 10 8 0\nv 10 8 6\n"                           // the party wall x = 10 (shared)
+      "v 20 0 0\nv 20 0 6\n"                           // house b, front wall
+      "v 0 8 6\nv 20 8 6\n";
+  const char* faces_a = "f 1 2 3\nf 1 3 4\nf 2 5 6\nf 2 6 3\nf 4 3 6\nf 4 6 9\n";
+  const char* faces_b = "f 2 7 8\nf 2 8 3\nf 3 8 10\nf 3 10 6\n";
+  for (const char* kw : {"o", "g"}) {
+    const fs::path obj = dir / (std::string("rows_") + kw + ".obj");
+    {
+      std::ofstream out(obj.string());
+      out << houses << kw << " house_a\n" << faces_a << kw << " house_b\n" << faces_b;
+    }
+    const Scene s = LoadScene(obj.string());
+    EXPECT_EQ(s.num_buildings, 2) << kw;
+    // The party wall belongs to house a, house b's front wall to b.
+    EXPECT_NE(s.mesh.triangle_building_ids[2], s.mesh.triangle_building_ids[6]) << kw;
+    EXPECT_EQ(s.mesh.triangle_building_ids[0], s.mesh.triangle_building_ids[2]) << kw;
+  }
+  {
+    // The same houses without object names: one component.
+    std::ofstream out((dir / "rows_plain.obj").string());
+    out << houses << faces_a << faces_b;
+  }
+  EXPECT_EQ(LoadScene((dir / "rows_plain.obj").string()).num_buildings, 1);
+  {
+    // Two far-apart houses split by material-like objects spanning both ("walls", "roofs"):
+    // not buildings, so the components count.
+    std::ofstream out((dir / "materials.obj").string());
+    out << "v 0 0 0\nv 10 0 0\nv 10 0 6\nv 0 0 6\nv 0 8 6\nv 10 8 6\n"
+           "v 400 0 0\nv 410 0 0\nv 410 0 6\nv 400 0 6\nv 400 8 6\nv 410 8 6\n"
+           "o walls\nf 1 2 3\nf 1 3 4\nf 7 8 9\nf 7 9 10\n"
+           "o roofs\nf 4 3 6\nf 4 6 5\nf 10 9 12\nf 10 12 11\n";
+  }
+  EXPECT_EQ(LoadScene((dir / "materials.obj").string()).num_buildings, 2);
+}
+
 TEST(DenHaag, LoadsWithHundredsOfBuildings) {
   const fs::path data = testing_dirs::DataPath("denhaag/DenHaag_01.gltf");
   ASSERT_TRUE(fs::exists(data)) << "missing from the checkout: " << data;
