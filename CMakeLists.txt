@@ -17,6 +17,25 @@ if(OFFSITE_CCACHE)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${OFFSITE_CCACHE})
 endif()
 
+# Sanitizers for every target (scripts/test --sanitize builds build-sanitize with
+# "address,undefined"): GCC's -fsanitize list, UBSan findings fatal.
+set(OFFSITE_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+if(OFFSITE_SANITIZE)
+  add_compile_options(-fsanitize=${OFFSITE_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${OFFSITE_SANITIZE})
+endif()
+
+# libFuzzer binaries of tests/fuzz (scripts/fuzz builds build-fuzz with clang, this and
+# OFFSITE_SANITIZE=address,undefined): every target compiled with fuzzer coverage.
+option(OFFSITE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(OFFSITE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "OFFSITE_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(OffsiteHelpers)
 

@@ -11,7 +11,7 @@
 #include "app/command.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/options_problem.h"
+#include "core/json_io.h"
 #include "core/plan_io.h"
 #include "render/dataset.h"
 #include "render/view_subset.h"

@@ -13,7 +13,6 @@
 #include "core/atomic_file.h"
 #include "core/image.h"
 #include "core/json_io.h"
-#include "core/options_problem.h"
 #include "core/stopwatch.h"
 #include "heights/georef_image.h"
 #include "heights/satellite_image.h"

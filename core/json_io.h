@@ -150,16 +150,6 @@ T ReadFields(const Json& j, const std::string& context, const T& defaults) {
   return o;
 }
 
-// ReadFields, then T::Check(); a failed check throws "<context>: <requirement>", e.g. the
-// requirement "needs 0 <= overlap_ratio < 1 and oversampling >= 1".
-template <class T>
-T ReadCheckedFields(const Json& j, const std::string& context, const T& defaults,
-                    const char* requirement) {
-  T o = ReadFields(j, context, defaults);
-  if (!o.Check()) throw Error(context + ": " + requirement);
-  return o;
-}
-
 // Every field T::Fields names, as a JSON object.
 template <class T>
 Json WriteFields(const T& o) {
@@ -175,6 +165,58 @@ Json WriteFields(const T& o) {
     }
   });
   return j;
+}
+
+// Which key of an options struct makes its Check() fail, for messages that name the key
+// instead of printing the whole options object.
+// The keys of `o` (as T::Fields names them) that alone make o.Check() fail: those that, set
+// back to T's default, let Check() hold; each as `"key": value`, comma-separated. "" when
+// no single key does (then the values fail together).
+template <class T>
+std::string FailingKeys(const T& o) {
+  const T defaults{};
+  const Json values = WriteFields(o);
+  int count = 0;
+  T::Fields(defaults, [&](const char*, const auto&) { ++count; });
+  std::string keys;
+  for (int k = 0; k < count; ++k) {
+    T c = o;
+    const char* name = nullptr;
+    int i = 0;
+    T::Fields(c, [&](const char* key, auto& field) {
+      if (i++ != k) return;
+      name = key;
+      int j = 0;
+      T::Fields(defaults, [&](const char*, const auto& d) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(d)>, std::decay_t<decltype(field)>>)
+          if (j == k) field = d;
+        ++j;
+      });
+    });
+    if (c.Check())
+      keys += (keys.empty() ? "" : ", ") + ("\"" + std::string(name) + "\": " + values[name].dump());
+  }
+  return keys;
+}
+
+// 'invalid "key": value (<requirement>)' for a failed Check(), naming each key that alone
+// fails, else "invalid values together (<requirement>)".
+template <class T>
+std::string OptionsProblem(const T& o, const std::string& requirement) {
+  const std::string keys = FailingKeys(o);
+  return (keys.empty() ? std::string("invalid values together") : "invalid " + keys) + " (" +
+         requirement + ")";
+}
+
+// ReadFields, then T::Check(); a failed check throws "<context>: <problem>", the problem
+// naming the failing keys (OptionsProblem), e.g. 'invalid "overlap_ratio": 1.5 (needs
+// 0 <= overlap_ratio < 1 and oversampling >= 1)'.
+template <class T>
+T ReadCheckedFields(const Json& j, const std::string& context, const T& defaults,
+                    const char* requirement) {
+  T o = ReadFields(j, context, defaults);
+  if (!o.Check()) throw Error(context + ": " + OptionsProblem(o, requirement));
+  return o;
 }
 
 // Fields every output JSON carries: format_version and the offsite revision. No time

@@ -213,8 +213,9 @@ TriangleMesh ProxySurfaceMesh(const Proxy& proxy) {
 }
 
 std::string NoFlyOptions::Problem() const {
-  if (!(radius_m >= 0 && std::isfinite(radius_m)))
-    return fmt::format("no-fly radius must be finite and >= 0, got {}", radius_m);
+  if (!(radius_m >= kMinNoFlyRadiusM && std::isfinite(radius_m)))
+    return fmt::format("no-fly radius must be finite and >= {} m (a drone's own size and "
+                       "position error), got {}", kMinNoFlyRadiusM, radius_m);
   if (min_altitude_m && !(*min_altitude_m >= 0 && std::isfinite(*min_altitude_m)))
     return fmt::format("minimum altitude must be finite and >= 0 (null = the no-fly radius), got {}",
                        *min_altitude_m);

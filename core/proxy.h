@@ -62,6 +62,10 @@ Proxy ReadProxyJson(const std::string& path);
 // Triangle labels say which; building ids are set for walls and roofs.
 TriangleMesh ProxySurfaceMesh(const Proxy& proxy);
 
+// The smallest no-fly radius a plan may use, metres: closer than this to a wall is within a
+// drone's own size and its position error, so a smaller r_b (0 by a typo) is refused.
+inline constexpr double kMinNoFlyRadiusM = 1.0;
+
 // Heights of the no-fly zone (METHOD.md, "No-fly zone").
 struct NoFlyOptions {
   double radius_m = 20.0;       // r_b: footprint offset and roof clearance, metres
@@ -78,7 +82,7 @@ struct NoFlyOptions {
     v("min_altitude_m", s.min_altitude_m);
     v("max_altitude_m", s.max_altitude_m);
   }
-  // Radius finite and >= 0; a minimum altitude, when set, finite and >= 0; a ceiling, when
+  // Radius finite and >= kMinNoFlyRadiusM; a minimum altitude, when set, finite and >= 0; a ceiling, when
   // set, finite and above the minimum altitude.
   bool Check() const;
   // What is wrong, for error messages ("" when Check() holds).

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "core/options_problem.h"
+#include "core/json_io.h"
 #include "core/parallel.h"
 #include "core/random.h"
 #include "core/ray_caster.h"

@@ -11,7 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/options_problem.h"
+#include "core/json_io.h"
 #include "core/stopwatch.h"
 #include "proxy/footprint_extract.h"
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "core/options_problem.h"
+#include "core/json_io.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/stopwatch.h"

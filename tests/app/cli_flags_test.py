@@ -181,7 +181,8 @@ class CliFlagsTest(unittest.TestCase):
         # `tiny` scene: the flags are checked before the scene's size matters.
         bad = {
             "--max-altitude": ["-120", "nan", "abc", "", "inf"],
-            "--nofly-radius": ["-3", "nan", "abc", "", "inf"],
+            # 0 and 0.5: a clearance below a drone's own size and position error (1 m).
+            "--nofly-radius": ["-3", "0", "0.5", "nan", "abc", "", "inf"],
             "--min-altitude": ["-120", "nan", "abc", "", "inf"],
         }
         for flag, values in bad.items():

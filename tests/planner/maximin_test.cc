@@ -251,8 +251,9 @@ TEST_F(MaxiMinTest, FixedViewsStayAndTheRestIsSelectedAroundThem) {
         RunMaxiMin(m, town_->candidates.views, town_->threshold, town_->d_gsd, 0, true, o, fixed);
     std::vector<char> selected(m.num_views(), 0);
     for (uint32_t v : r.selected) selected[v] = 1;
-    for (uint32_t v = 0; v < m.num_views(); ++v)
+    for (uint32_t v = 0; v < m.num_views(); ++v) {
       if (fixed[v]) ASSERT_TRUE(selected[v]) << search << ": fixed view " << v << " left";
+    }
     EXPECT_EQ(r.step2.below_floor, 0u) << search;
     EXPECT_GT(r.selected.size(), num_fixed) << search;  // the fixed views alone fall short
     EXPECT_LT(r.selected.size() - num_fixed, free_run.selected.size()) << search;
