@@ -1,5 +1,6 @@
 // `offsite proxy`: the 2.5D proxy of a scene (from its ground-truth mesh) or of real 2D
-// footprints (GeoJSON), with its surface mesh, no-fly zone and a top-view picture.
+// footprints (GeoJSON, Shapefile, GeoPackage, FlatGeobuf, OSM: any GDAL vector file), with its
+// surface mesh, no-fly zone and a top-view picture.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -44,12 +45,15 @@ std::vector<GeoFootprint> ProxyFootprints(const Proxy& proxy) {
 int Run(int argc, char** argv) {
   CLI::App app{
       "Builds the 2.5D proxy of a scene (footprints from its ground-truth mesh: height map, "
-      "building regions, layers) or of a GeoJSON footprint file, and writes proxy.json, "
+      "building regions, layers) or of a footprint file (GeoJSON, Shapefile, GeoPackage, "
+      "FlatGeobuf, OpenStreetMap XML/PBF: any vector format GDAL reads), and writes proxy.json, "
       "proxy.ply, nofly.ply, footprints.png and proxy_summary.json into --out."};
   std::string scene_arg, footprints, out_dir;
   KeyFlags flags(app);
   app.add_option("scene", scene_arg, "scene name, scene.json (or its folder), or a mesh file");
-  app.add_option("--footprints", footprints, "GeoJSON footprints instead of a scene");
+  app.add_option("--footprints", footprints,
+                 "footprint file instead of a scene: GeoJSON, Shapefile, GeoPackage, FlatGeobuf, "
+                 "OSM XML/PBF (any GDAL vector format)");
   flags.Text("--detail", "detail",
              "footprint detail: bbox | hull | detailed (scene; default detailed) or footprints | "
              "bbox | hull (GeoJSON; default footprints)",
@@ -67,11 +71,12 @@ int Run(int argc, char** argv) {
   auto* o_min_height = flags.Number(
       "--min-height", "min_height_m",
       "height above ground that makes a cell a building, m, >= 0 (default 2.5)", "proxy");
-  auto* o_hprop = flags.Text("--height-property", "height_property",
-                             "GeoJSON property holding the height in metres (default height)",
-                             "proxy");
-  auto* o_lprop = flags.Text("--levels-property", "levels_property",
-                             "GeoJSON property holding the storey count (default levels)", "proxy");
+  auto* o_hprop = flags.Text(
+      "--height-property", "height_property",
+      "property holding the height in metres, or text with m / ft / ' (default height)", "proxy");
+  auto* o_lprop = flags.Text(
+      "--levels-property", "levels_property",
+      "property holding the storey count (default levels; then building:levels)", "proxy");
   auto* o_storey = flags.Number("--storey-height", "storey_height_m",
                                 "metres per storey, > 0 (default 3)", "proxy");
   auto* o_default = flags.Number("--default-height", "default_height_m",
@@ -79,8 +84,8 @@ int Run(int argc, char** argv) {
                                  "them)",
                                  "proxy");
   auto* o_crs = flags.Text("--crs", "crs",
-                           "CRS of the GeoJSON coordinates, e.g. EPSG:32616 (default: the file's "
-                           "crs member, else CRS84 lon/lat)",
+                           "CRS of the footprint coordinates, e.g. EPSG:32616 (default: the file's "
+                           "crs member or layer CRS, else CRS84 lon/lat)",
                            "proxy");
   auto* o_threads =
       flags.Number("--threads", "threads", "worker threads, >= 0 (0 = all cores)", "proxy");
@@ -89,7 +94,7 @@ int Run(int argc, char** argv) {
   const Stopwatch start;
 
   OFFSITE_REQUIRE(scene_arg.empty() != footprints.empty(),
-                  "proxy: give either a scene or --footprints FILE.geojson (exactly one)");
+                  "proxy: give either a scene or --footprints FILE (exactly one)");
   const bool from_geojson = !footprints.empty();
   if (!from_geojson) {
     for (const CLI::Option* o : {o_hprop, o_lprop, o_storey, o_default, o_crs})
@@ -169,6 +174,7 @@ int Run(int argc, char** argv) {
              {"skipped_small_regions", result.skipped_small_regions},
              {"skipped_polygons", result.skipped_polygons},
              {"skipped_no_height", result.skipped_no_height},
+             {"invalid_heights", result.invalid_heights},
              {"height_noise", result.proxy.height_noise},
              {"seed", result.proxy.seed},
              {"time_s", start.ElapsedS()}};

@@ -1,13 +1,20 @@
 #include "proxy/geojson_footprints.h"
 
+#include <cpl_conv.h>
+#include <cpl_error.h>
+#include <gdal.h>
+#include <ogr_api.h>
+#include <ogr_srs_api.h>
 #include <proj.h>
 #include <spdlog/spdlog.h>
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <limits>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -196,6 +203,19 @@ void Note(GeoJsonReadStats* st, const std::string& msg) {
   if (st->messages.size() < 20) st->messages.push_back(msg);
 }
 
+// Adds ring k (positions in the input CRS) to a polygon: the repeated closing position is
+// removed; a ring of 3 or more positions that does not repeat its first is closed, counted.
+void AddRing(Ring r, int feature, size_t k, RawPolygon* out, GeoJsonReadStats* st) {
+  if (r.size() >= 2 && r.front() == r.back()) {
+    r.pop_back();
+  } else if (r.size() >= 3) {
+    out->closed_ring = true;
+    ++st->closed_rings;
+    Note(st, fmt::format("feature {}: ring {} was not closed (closed)", feature, k));
+  }
+  out->rings.push_back(std::move(r));
+}
+
 // Parses one polygon's coordinate array; false (with a message) when it is malformed.
 bool ParsePolygon(const Json& coords, int feature, RawPolygon* out, GeoJsonReadStats* st) {
   if (!coords.is_array() || coords.empty()) {
@@ -226,14 +246,7 @@ bool ParsePolygon(const Json& coords, int feature, RawPolygon* out, GeoJsonReadS
       ++st->skipped_holes;
       continue;
     }
-    if (r.size() >= 2 && r.front() == r.back()) {
-      r.pop_back();
-    } else if (r.size() >= 3) {
-      out->closed_ring = true;
-      ++st->closed_rings;
-      Note(st, fmt::format("feature {}: ring {} was not closed (closed)", feature, k));
-    }
-    out->rings.push_back(std::move(r));
+    AddRing(std::move(r), feature, k, out, st);
   }
   return true;
 }
@@ -330,28 +343,108 @@ std::optional<double> NumberProperty(const Json& props, const std::string& key) 
   return d;
 }
 
-}  // namespace
+// A length in metres, >= 0: digits with an optional fraction and an optional unit (m, ft,
+// ', feet and inches 40'6"); nullopt for anything else.
+std::optional<double> ParseLengthM(const std::string& text) {
+  const char* s = text.c_str();
+  auto skip_space = [&] {
+    while (*s == ' ' || *s == '\t') ++s;
+  };
+  auto number = [&](double* v) {
+    // Digits with an optional fraction only: no sign, exponent, "inf" or "nan".
+    const char* b = s;
+    while (std::isdigit(static_cast<unsigned char>(*s))) ++s;
+    if (*s == '.') {
+      ++s;
+      while (std::isdigit(static_cast<unsigned char>(*s))) ++s;
+    }
+    if (s == b || (s == b + 1 && *b == '.')) return false;
+    *v = std::strtod(std::string(b, s).c_str(), nullptr);
+    return true;
+  };
+  constexpr double kFoot_m = 0.3048, kInch_m = 0.0254;
+  skip_space();
+  double v = 0;
+  if (!number(&v)) return std::nullopt;
+  skip_space();
+  const std::string unit(s);
+  double m = -1;
+  if (unit.empty() || unit == "m" || unit == "metre" || unit == "metres" || unit == "meter" ||
+      unit == "meters") {
+    m = v;
+  } else if (unit == "ft" || unit == "feet" || unit == "foot" || unit == "'") {
+    m = v * kFoot_m;
+  } else if (unit[0] == '\'') {  // 40'6" : feet and inches
+    ++s;
+    skip_space();
+    double inches = 0;
+    if (!number(&inches) || std::string(s) != "\"" || inches >= 12) return std::nullopt;
+    m = v * kFoot_m + inches * kInch_m;
+  }
+  if (!(m >= 0) || !std::isfinite(m)) return std::nullopt;
+  return m;
+}
 
-std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
-                                                const GeoJsonOptions& options, GeoFrame* frame_out,
-                                                GeoJsonReadStats* stats_out) {
-  OFFSITE_REQUIRE(options.Check(), "{}: GeoJSON options: {}", path,
-                  OptionsProblem(options, "see docs/proxy.md"));
-  OFFSITE_REQUIRE(FileExists(path), "{}: no such file", path);
+// A height-like property: absent (no key, null or ""), a value, or present but unusable.
+struct PropertyValue {
+  bool present = false;
+  std::optional<double> value;  // set when present and usable
+};
+
+// `length`: metres (ParseLengthM for text); otherwise a plain number (storeys).
+PropertyValue ReadProperty(const Json& props, const std::string& key, bool length) {
+  PropertyValue p;
+  if (key.empty() || !props.is_object() || !props.contains(key)) return p;
+  const Json& v = props[key];
+  if (v.is_null() || (v.is_string() && v.get<std::string>().empty())) return p;
+  p.present = true;
+  if (v.is_string() && length) {
+    p.value = ParseLengthM(v.get<std::string>());
+  } else if (v.is_number() || v.is_string()) {
+    p.value = NumberProperty(props, key);
+  }
+  return p;
+}
+
+// The file's features before the local frame: rings in the input CRS.
+struct RawInput {
+  std::string crs;         // the file's CRS ("" = none given)
+  std::string crs_source;  // where it came from, for messages
+  std::vector<RawFeature> features;
+};
+
+// A feature's polygon parts, each read by `parse` (false: skipped, counted), into `in`; a
+// feature with no part left is skipped and counted.
+template <class Part, class Parse>
+void AddFeature(RawFeature rf, const std::vector<Part>& parts, Parse parse, RawInput* in,
+                GeoJsonReadStats* st) {
+  for (const Part& p : parts) {
+    ++st->polygons;
+    RawPolygon rp;
+    if (!parse(p, &rp)) {
+      ++st->skipped_polygons;
+      continue;
+    }
+    rf.polygons.push_back(std::move(rp));
+  }
+  if (rf.polygons.empty()) {
+    ++st->skipped_features;
+    return;
+  }
+  in->features.push_back(std::move(rf));
+}
+
+RawInput ReadGeoJsonFeatures(const std::string& path, GeoJsonReadStats* st) {
   const Json doc = ReadJsonFile(path);
   OFFSITE_REQUIRE(doc.is_object() && doc.value("type", "") == "FeatureCollection",
                   "{}: not a GeoJSON FeatureCollection", path);
   OFFSITE_REQUIRE(doc.contains("features") && doc["features"].is_array(),
                   "{}: FeatureCollection without a \"features\" array", path);
-  GeoJsonReadStats st;
-  std::string crs = options.crs.empty() ? FileCrs(doc, path) : options.crs;
-  if (crs.empty()) crs = "OGC:CRS84";  // RFC 7946
-
-  // Pass 1: raw rings in the input CRS, and their bounds for the origin.
-  std::vector<RawFeature> raw;
-  Vec2 lo = Vec2::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  RawInput in;
+  in.crs = FileCrs(doc, path);
+  in.crs_source = "its \"crs\" member";
   const Json& features = doc["features"];
-  st.features = static_cast<int>(features.size());
+  st->features = static_cast<int>(features.size());
   for (size_t i = 0; i < features.size(); ++i) {
     const int fi = static_cast<int>(i);
     const Json& f = features[i];
@@ -363,9 +456,9 @@ std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
     const Json* g = f.is_object() && f.contains("geometry") ? &f["geometry"] : nullptr;
     const std::string type = g && g->is_object() ? g->value("type", "") : "";
     if (type != "Polygon" && type != "MultiPolygon") {
-      ++st.skipped_features;
-      Note(&st, fmt::format("feature {}: geometry \"{}\" is not a Polygon or MultiPolygon", fi,
-                            type.empty() ? "none" : type));
+      ++st->skipped_features;
+      Note(st, fmt::format("feature {}: geometry \"{}\" is not a Polygon or MultiPolygon", fi,
+                           type.empty() ? "none" : type));
       continue;
     }
     const Json& coords = g->contains("coordinates") ? (*g)["coordinates"] : Json();
@@ -375,26 +468,260 @@ std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
     } else if (coords.is_array()) {
       for (const Json& p : coords) parts.push_back(&p);
     }
-    for (const Json* p : parts) {
-      ++st.polygons;
-      RawPolygon rp;
-      if (!ParsePolygon(*p, fi, &rp, &st)) {
-        ++st.skipped_polygons;
+    AddFeature(
+        std::move(rf), parts,
+        [&](const Json* p, RawPolygon* rp) { return ParsePolygon(*p, fi, rp, st); }, &in, st);
+  }
+  return in;
+}
+
+// ---- OGR
+
+// GDAL's messages go to the Error thrown (naming the file), not to stderr.
+class QuietGdal {
+ public:
+  QuietGdal() {
+    static std::once_flag once;
+    std::call_once(once, [] { GDALAllRegister(); });
+    CPLPushErrorHandler(CPLQuietErrorHandler);
+    CPLErrorReset();
+  }
+  ~QuietGdal() { CPLPopErrorHandler(); }
+  static std::string LastMessage() {
+    const char* m = CPLGetLastErrorMsg();
+    return m && *m ? m : "no message from GDAL";
+  }
+};
+
+// "EPSG:4326" when the spatial reference has an authority code, else its WKT2.
+std::string SrsName(OGRSpatialReferenceH srs) {
+  const char* auth = OSRGetAuthorityName(srs, nullptr);
+  const char* code = OSRGetAuthorityCode(srs, nullptr);
+  if (auth && code) return fmt::format("{}:{}", auth, code);
+  char* wkt = nullptr;
+  const char* opts[] = {"FORMAT=WKT2_2019", nullptr};
+  std::string s;
+  if (OSRExportToWktEx(srs, &wkt, opts) == OGRERR_NONE && wkt) s = wkt;
+  CPLFree(wkt);
+  return s;
+}
+
+// OSM's other_tags field, an HSTORE text: "key"=>"value","key2"=>"value2" with \" and \\.
+void AddHstoreTags(const std::string& text, Json* props) {
+  size_t i = 0;
+  auto quoted = [&](std::string* out) {
+    while (i < text.size() && text[i] != '"') ++i;
+    if (i >= text.size()) return false;
+    ++i;
+    out->clear();
+    for (; i < text.size() && text[i] != '"'; ++i) {
+      if (text[i] == '\\' && i + 1 < text.size()) ++i;
+      out->push_back(text[i]);
+    }
+    if (i >= text.size()) return false;
+    ++i;
+    return true;
+  };
+  std::string key, value;
+  while (quoted(&key)) {
+    const size_t arrow = text.find("=>", i);
+    if (arrow == std::string::npos) return;
+    i = arrow + 2;
+    if (!quoted(&value)) return;
+    (*props)[key] = value;
+  }
+}
+
+Json FieldJson(OGRFeatureH f, int i) {
+  if (OGR_F_IsFieldNull(f, i)) return nullptr;
+  OGRFieldDefnH d = OGR_F_GetFieldDefnRef(f, i);
+  switch (OGR_Fld_GetType(d)) {
+    case OFTInteger:
+      if (OGR_Fld_GetSubType(d) == OFSTBoolean) return OGR_F_GetFieldAsInteger(f, i) != 0;
+      return OGR_F_GetFieldAsInteger(f, i);
+    case OFTInteger64:
+      return static_cast<int64_t>(OGR_F_GetFieldAsInteger64(f, i));
+    case OFTReal:
+      return OGR_F_GetFieldAsDouble(f, i);
+    case OFTString:
+      if (OGR_Fld_GetSubType(d) == OFSTJSON) {
+        Json j = Json::parse(OGR_F_GetFieldAsString(f, i), nullptr, false);
+        if (!j.is_discarded()) return j;
+      }
+      return OGR_F_GetFieldAsString(f, i);
+    case OFTIntegerList: {
+      int n = 0;
+      const int* v = OGR_F_GetFieldAsIntegerList(f, i, &n);
+      return Json(std::vector<int>(v, v + n));
+    }
+    case OFTRealList: {
+      int n = 0;
+      const double* v = OGR_F_GetFieldAsDoubleList(f, i, &n);
+      return Json(std::vector<double>(v, v + n));
+    }
+    case OFTStringList: {
+      Json a = Json::array();
+      for (char** s = OGR_F_GetFieldAsStringList(f, i); s && *s; ++s) a.push_back(*s);
+      return a;
+    }
+    default:
+      return OGR_F_GetFieldAsString(f, i);
+  }
+}
+
+// One OGR polygon (outer ring then holes) in the input CRS; false when it has no usable
+// outer ring (empty or a non-finite position).
+bool OgrPolygon(OGRGeometryH poly, int feature, RawPolygon* out, GeoJsonReadStats* st) {
+  const int n = OGR_G_GetGeometryCount(poly);
+  if (n == 0) {
+    Note(st, fmt::format("feature {}: polygon without rings", feature));
+    return false;
+  }
+  for (int k = 0; k < n; ++k) {
+    OGRGeometryH ring = OGR_G_GetGeometryRef(poly, k);
+    Ring r;
+    bool bad = false;
+    for (int p = 0; p < OGR_G_GetPointCount(ring); ++p) {
+      const Vec2 v(OGR_G_GetX(ring, p), OGR_G_GetY(ring, p));
+      bad |= !v.allFinite();
+      r.push_back(v);
+    }
+    if (bad) {
+      Note(st, fmt::format("feature {}: ring {} has a non-finite position", feature, k));
+      if (k == 0) return false;
+      ++st->skipped_holes;
+      continue;
+    }
+    AddRing(std::move(r), feature, static_cast<size_t>(k), out, st);
+  }
+  return true;
+}
+
+RawInput ReadOgrFeatures(const std::string& path, GeoJsonReadStats* st) {
+  QuietGdal quiet;
+  GDALDatasetH ds =
+      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR, nullptr,
+                 nullptr, nullptr);
+  if (!ds)
+    ThrowFileError(
+        path, fmt::format("GDAL/OGR cannot open it as vector data ({})", QuietGdal::LastMessage()));
+  std::unique_ptr<void, void (*)(void*)> close(ds, [](void* d) { GDALClose(d); });
+  OFFSITE_REQUIRE(GDALDatasetGetLayerCount(ds) > 0, "{}: no vector layer (GDAL driver {})", path,
+                  GDALGetDriverShortName(GDALGetDatasetDriver(ds)));
+  const bool osm = std::string(GDALGetDriverShortName(GDALGetDatasetDriver(ds))) == "OSM";
+  RawInput in;
+  in.crs_source = "its layer's spatial reference";
+  OGRSpatialReferenceH crs_srs = nullptr;
+  std::string crs_layer;
+  // Dataset-level reading: the order the OSM driver needs (it builds multipolygons from
+  // relations after their ways), and layer after layer for the others.
+  GDALDatasetResetReading(ds);
+  int index = 0;
+  for (;;) {
+    OGRLayerH layer = nullptr;
+    OGRFeatureH f = GDALDatasetGetNextFeature(ds, &layer, nullptr, nullptr, nullptr);
+    if (!f) break;
+    std::unique_ptr<void, void (*)(void*)> feature(f, [](void* p) { OGR_F_Destroy(p); });
+    const std::string layer_name = OGR_L_GetName(layer);
+    if (osm && layer_name != "multipolygons") continue;
+    const int building = OGR_F_GetFieldIndex(f, "building");
+    if (osm && (building < 0 || !OGR_F_IsFieldSetAndNotNull(f, building) ||
+                std::string(OGR_F_GetFieldAsString(f, building)) == "no"))
+      continue;
+    const int fi = index++;
+    ++st->features;
+    RawFeature rf;
+    rf.index = fi;
+    rf.properties = Json::object();
+    // A named FID column (a GeoPackage's "id", say) is an attribute of the data too.
+    const char* fid_column = OGR_L_GetFIDColumn(layer);
+    if (fid_column && *fid_column && OGR_F_GetFID(f) != OGRNullFID)
+      rf.properties[fid_column] = static_cast<int64_t>(OGR_F_GetFID(f));
+    for (int i = 0; i < OGR_F_GetFieldCount(f); ++i) {
+      if (!OGR_F_IsFieldSet(f, i)) continue;
+      const std::string name = OGR_Fld_GetNameRef(OGR_F_GetFieldDefnRef(f, i));
+      if (osm && name == "other_tags") {
+        if (!OGR_F_IsFieldNull(f, i)) AddHstoreTags(OGR_F_GetFieldAsString(f, i), &rf.properties);
         continue;
       }
+      rf.properties[name] = FieldJson(f, i);
+    }
+    OGRGeometryH g = OGR_F_GetGeometryRef(f);
+    OGRwkbGeometryType type = g ? wkbFlatten(OGR_G_GetGeometryType(g)) : wkbNone;
+    std::unique_ptr<void, void (*)(void*)> linear(nullptr,
+                                                  [](void* p) { OGR_G_DestroyGeometry(p); });
+    if (type == wkbCurvePolygon || type == wkbMultiSurface) {  // arcs as segments
+      linear.reset(OGR_G_GetLinearGeometry(g, 0, nullptr));
+      g = linear.get();
+      type = g ? wkbFlatten(OGR_G_GetGeometryType(g)) : wkbNone;
+    }
+    if (type != wkbPolygon && type != wkbMultiPolygon) {
+      ++st->skipped_features;
+      Note(st, fmt::format("feature {}: geometry \"{}\" is not a Polygon or MultiPolygon", fi,
+                           g ? OGRGeometryTypeToName(type) : "none"));
+      continue;
+    }
+    if (OGRSpatialReferenceH srs = OGR_L_GetSpatialRef(layer)) {
+      if (!crs_srs) {
+        crs_srs = srs;
+        crs_layer = layer_name;
+        in.crs = SrsName(srs);
+      } else {
+        OFFSITE_REQUIRE(OSRIsSame(crs_srs, srs), "{}: layers \"{}\" and \"{}\" have different CRSs",
+                        path, crs_layer, layer_name);
+      }
+    }
+    std::vector<OGRGeometryH> parts;
+    if (type == wkbPolygon) {
+      parts.push_back(g);
+    } else {
+      for (int i = 0; i < OGR_G_GetGeometryCount(g); ++i)
+        parts.push_back(OGR_G_GetGeometryRef(g, i));
+    }
+    AddFeature(
+        std::move(rf), parts,
+        [&](OGRGeometryH p, RawPolygon* rp) { return OgrPolygon(p, fi, rp, st); }, &in, st);
+  }
+  return in;
+}
+
+bool IsGeoJsonName(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  return ext == ".geojson" || ext == ".json";
+}
+
+}  // namespace
+
+std::optional<double> ParseHeightM(const std::string& text) {
+  const std::optional<double> m = ParseLengthM(text);
+  if (m && *m > 0) return m;
+  return std::nullopt;
+}
+
+std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
+                                                const GeoJsonOptions& options, GeoFrame* frame_out,
+                                                GeoJsonReadStats* stats_out) {
+  OFFSITE_REQUIRE(options.Check(), "{}: footprint options: {}", path,
+                  OptionsProblem(options, "see docs/proxy.md"));
+  OFFSITE_REQUIRE(FileExists(path), "{}: no such file", path);
+  GeoJsonReadStats st;
+  // Pass 1: raw rings in the input CRS.
+  const RawInput in =
+      IsGeoJsonName(path) ? ReadGeoJsonFeatures(path, &st) : ReadOgrFeatures(path, &st);
+  const std::vector<RawFeature>& raw = in.features;
+  std::string crs = options.crs.empty() ? in.crs : options.crs;
+  if (crs.empty()) crs = "OGC:CRS84";  // RFC 7946
+  // Their bounds for the origin.
+  Vec2 lo = Vec2::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const RawFeature& rf : raw)
+    for (const RawPolygon& rp : rf.polygons)
       for (const auto& r : rp.rings)
         for (const auto& v : r) {
           lo = lo.cwiseMin(v);
           hi = hi.cwiseMax(v);
         }
-      rf.polygons.push_back(std::move(rp));
-    }
-    if (rf.polygons.empty()) {
-      ++st.skipped_features;
-      continue;
-    }
-    raw.push_back(std::move(rf));
-  }
   const Vec2 origin = options.origin ? *options.origin
                                      : (raw.empty() ? Vec2::Zero() : Vec2(0.5 * (lo + hi)));
   GeoFrame frame;
@@ -402,7 +729,7 @@ std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
     frame = GeoFrame::Make(crs, origin);
   } catch (const Error& e) {
     ThrowFileError(path, fmt::format("{} (from {})", e.what(),
-                                     options.crs.empty() ? "its \"crs\" member" : "the crs option"));
+                                     options.crs.empty() ? in.crs_source : "the crs option"));
   }
 
   // Pass 2: to the local frame, repaired, with heights.
@@ -445,20 +772,50 @@ std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
       ++st.skipped_features;
       continue;
     }
-    const std::optional<double> height = NumberProperty(rf.properties, options.height_property);
-    const std::optional<double> levels = NumberProperty(rf.properties, options.levels_property);
-    if (height && *height > 0) {
-      fp.height_m = *height;
-    } else if (levels && *levels > 0) {
-      fp.height_m = *levels * options.storey_height_m;
+    // Heights: the height property, else storeys (levels_property, then
+    // building_levels_property) x storey height; min_height lifts the base. A value present
+    // but unusable makes the feature one without a height (counted), never a guess.
+    const PropertyValue height = ReadProperty(rf.properties, options.height_property, true);
+    const PropertyValue min_height = ReadProperty(rf.properties, options.min_height_property, true);
+    const PropertyValue levels = ReadProperty(rf.properties, options.levels_property, false);
+    const PropertyValue osm_levels =
+        ReadProperty(rf.properties, options.building_levels_property, false);
+    std::string bad, source;
+    const PropertyValue* storeys = levels.present ? &levels : &osm_levels;
+    const std::string& storeys_key =
+        levels.present ? options.levels_property : options.building_levels_property;
+    if (height.present) {
+      if (height.value && *height.value > 0)
+        fp.height_m = *height.value;
+      else
+        bad = options.height_property;
+      source = options.height_property;
+    } else if (storeys->present) {
+      if (storeys->value && *storeys->value > 0)
+        fp.height_m = *storeys->value * options.storey_height_m;
+      else
+        bad = storeys_key;
+      source = storeys_key;
+    }
+    if (bad.empty() && min_height.present) {
+      if (min_height.value && *min_height.value >= 0)
+        fp.min_height_m = *min_height.value;
+      else
+        bad = options.min_height_property;
+      if (bad.empty() && fp.height_m && fp.min_height_m >= *fp.height_m)
+        bad = options.min_height_property + " at or above the height";
+    }
+    if (!bad.empty()) {
+      ++st.invalid_heights;
+      Note(&st, fmt::format("feature {}: unusable {} ({}); read as without a height", rf.index, bad,
+                            rf.properties.value(bad.substr(0, bad.find(' ')), Json()).dump()));
+      fp.height_m.reset();
+      fp.min_height_m = 0;
     }
     if (fp.height_m && *fp.height_m > kMaxBuildingHeight_m)
       ThrowFileError(path, fmt::format("feature {}: a height of {:g} m (\"{}\") is implausible for "
                                        "a building (at most {:g} m; check the property's unit)",
-                                       rf.index, *fp.height_m,
-                                       height && *height > 0 ? options.height_property
-                                                             : options.levels_property,
-                                       kMaxBuildingHeight_m));
+                                       rf.index, *fp.height_m, source, kMaxBuildingHeight_m));
     if (const auto conf = NumberProperty(rf.properties, options.confidence_property))
       fp.confidence = std::clamp(*conf, 0.0, 1.0);
     out.push_back(std::move(fp));
@@ -519,6 +876,7 @@ ProxyBuildResult ProxyFromGeoJson(const std::string& path, const GeoJsonOptions&
   result.features = st.features;
   result.skipped_polygons = st.skipped_polygons;
   result.repaired_polygons = st.repaired_polygons;
+  result.invalid_heights = st.invalid_heights;
   result.crs = frame.crs();
   result.local_frame = frame.local_definition();
   result.origin = Eigen::Vector3d(frame.origin().x(), frame.origin().y(), 0.0);
@@ -543,7 +901,7 @@ ProxyBuildResult ProxyFromGeoJson(const std::string& path, const GeoJsonOptions&
       ProxyLayer l;
       if (options.detail == "footprints") l.footprint = p;
       else l.footprint = FootprintAtDetail(p, ParseFootprintDetail(options.detail), 0.0);
-      l.z_base_m = options.ground_z_m;
+      l.z_base_m = options.ground_z_m + (fp.height_m ? fp.min_height_m : 0.0);
       l.z_top_m = options.ground_z_m + height;
       Vec2 a, c;
       BoundsOf(l.footprint.outer, &a, &c);
@@ -554,9 +912,10 @@ ProxyBuildResult ProxyFromGeoJson(const std::string& path, const GeoJsonOptions&
     proxy.buildings.push_back(std::move(b));
   }
   OFFSITE_REQUIRE(!proxy.buildings.empty(),
-                  "{}: no building with a footprint and a height ({} features, {} skipped "
-                  "polygons, {} without height)",
-                  path, st.features, st.skipped_polygons, result.skipped_no_height);
+                  "{}: no building with a footprint and a height ({} features, {} without a "
+                  "polygon, {} skipped polygons, {} without height)",
+                  path, st.features, st.skipped_features, st.skipped_polygons,
+                  result.skipped_no_height);
   proxy.roi.min = lo - Vec2::Constant(options.roi_margin_m);
   proxy.roi.max = hi + Vec2::Constant(options.roi_margin_m);
   if (!proxy.roi.valid()) proxy.roi.max = proxy.roi.min + Vec2::Constant(1.0);

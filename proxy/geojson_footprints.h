@@ -1,6 +1,9 @@
-// Real 2D building footprints from GeoJSON (FeatureCollection of Polygon / MultiPolygon with
-// holes), in WGS84 lon/lat (CRS84, the default) or a projected CRS, converted with PROJ to a
-// local metric frame (x east, y north, metres), and lifted into a 2.5D proxy.
+// Real 2D building footprints from a map file, converted with PROJ to a local metric frame
+// (x east, y north, metres) and lifted into a 2.5D proxy. GeoJSON (.geojson, .json: a
+// FeatureCollection of Polygon / MultiPolygon with holes, in CRS84 lon/lat by default or the
+// CRS of its "crs" member) is read here; every other vector format GDAL/OGR opens
+// (Shapefile, GeoPackage, FlatGeobuf, OpenStreetMap XML / PBF, ...) is read through OGR,
+// with the layer's spatial reference as the CRS. Both feed the same ring repair.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,12 +22,16 @@ namespace offsite {
 
 struct GeoJsonOptions {
   std::string crs;                            // input CRS, e.g. "EPSG:32616"; "" = the file's
-                                              // "crs" member, else CRS84 lon/lat
+                                              // (GeoJSON "crs" member, OGR layer spatial
+                                              // reference), else CRS84 lon/lat
   std::optional<Vec2> origin;                 // input-CRS coordinates of the local origin
                                               // (lon/lat degrees for geographic input);
                                               // unset = centre of the data's bounding box
-  std::string height_property = "height";     // metres
+  std::string height_property = "height";     // metres (a number, or text with m / ft / ')
+  std::string min_height_property = "min_height";  // metres, base of a part above the ground
   std::string levels_property = "levels";     // storeys, used when the height is absent
+  // Storeys (OSM), used when the height and levels_property are absent.
+  std::string building_levels_property = "building:levels";
   double storey_height_m = 3.0;               // metres per storey
   double default_height_m = -1;               // metres for buildings with neither; < 0 = skip
   std::string confidence_property = "confidence";  // in [0, 1]; absent = 1
@@ -42,7 +49,9 @@ struct GeoJsonOptions {
     v("crs", s.crs);
     v("origin", s.origin);  // [x, y], or null for the centre of the data
     v("height_property", s.height_property);
+    v("min_height_property", s.min_height_property);
     v("levels_property", s.levels_property);
+    v("building_levels_property", s.building_levels_property);
     v("storey_height_m", s.storey_height_m);
     v("default_height_m", s.default_height_m);
     v("confidence_property", s.confidence_property);
@@ -96,7 +105,10 @@ struct GeoFootprint {
   int feature_index = -1;            // position in the FeatureCollection
   Json properties = Json::object();  // the feature's properties, verbatim
   std::vector<Polygon> polygons;     // local metres, simple, normalised (MultiPolygon: several)
-  std::optional<double> height_m;    // height property, or levels x storey height
+  std::optional<double> height_m;    // height property, or levels x storey height (top,
+                                     // metres above the ground)
+  double min_height_m = 0;           // min_height property: metres from the ground to the
+                                     // part's base (0 = standing on the ground)
   double confidence = 1.0;           // confidence property, clamped to [0, 1]
   bool repaired = false;             // a ring was closed or a self-intersection split
 };
@@ -111,14 +123,25 @@ struct GeoJsonReadStats {
   int skipped_holes = 0;       // hole rings that were invalid or outside their polygon
   int skipped_features = 0;    // no usable polygon (or not a polygon geometry)
   int dropped_fragments = 0;   // pieces of a repaired polygon below min_area_m2
+  int invalid_heights = 0;     // a height, min_height or levels value that is no length /
+                               // number (or min_height >= height): read as without a height
   std::vector<std::string> messages;  // "feature 12: ring with 2 points", at most 20
 };
 
-// Reads footprints (heights optional) from a GeoJSON FeatureCollection. `frame` (if not
-// null) receives the local frame; `stats` the counts. Throws naming the file for an
-// unreadable file, invalid JSON, a non-FeatureCollection or an unknown CRS; invalid
-// polygons are repaired when unambiguous (closing a ring, splitting self-intersections by
-// non-zero fill) or skipped and counted, never thrown.
+// A height as OpenStreetMap writes it, in metres: a number ("12", "12.5") in metres, or with
+// a unit: "12 m", "12m", "40 ft", "40'", "40'6\"" (feet and inches). nullopt for anything
+// else ("tall", "12;15", "12 storeys", "", "-3", "inf"): never guessed.
+std::optional<double> ParseHeightM(const std::string& text);
+
+// Reads footprints (heights optional) from a map file: GeoJSON (.geojson / .json) by this
+// file's reader, any other vector format through GDAL/OGR (every layer's Polygon and
+// MultiPolygon features; for OpenStreetMap files the `multipolygons` layer's features with a
+// `building` tag other than "no", their other tags as properties). `frame` (if not null)
+// receives the local frame; `stats` the counts. Throws naming the file for an unreadable
+// file, invalid JSON, a non-FeatureCollection, a file GDAL cannot open as vector data, no
+// vector layer, or an unknown CRS; invalid polygons are repaired when unambiguous (closing
+// a ring, splitting self-intersections by non-zero fill) or skipped and counted, never
+// thrown.
 std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
                                                 const GeoJsonOptions& options,
                                                 GeoFrame* frame = nullptr,
@@ -130,8 +153,9 @@ std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
 void WriteFootprintsGeoJson(const std::string& path, const std::vector<GeoFootprint>& footprints,
                             const GeoFrame& frame);
 
-// The proxy of a footprint file: each feature with a height becomes a building (a
-// MultiPolygon's parts are layers of one building, all from the ground); buildings without
+// The proxy of a footprint file (any format ReadFootprintsGeoJson reads): each feature with
+// a height becomes a building (a MultiPolygon's parts are layers of one building, from the
+// ground or from its min_height up to its height); buildings without
 // one are skipped and counted unless options.default_height_m >= 0. Height noise applied
 // when options.height_noise > 0.
 ProxyBuildResult ProxyFromGeoJson(const std::string& path, const GeoJsonOptions& options);

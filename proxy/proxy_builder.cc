@@ -62,6 +62,7 @@ Json ProxyBuildResult::SummaryJson() const {
   j["skipped_polygons"] = skipped_polygons;
   j["repaired_polygons"] = repaired_polygons;
   j["skipped_no_height"] = skipped_no_height;
+  j["invalid_heights"] = invalid_heights;
   j["height_noise"] = {{"e_r", proxy.height_noise},
                        {"seed", proxy.seed},
                        {"buildings", noise.buildings},

@@ -103,6 +103,8 @@ struct ProxyBuildResult {
   int skipped_polygons = 0;         // GeoJSON: invalid polygons skipped
   int repaired_polygons = 0;        // GeoJSON: self-intersecting rings split, unclosed closed
   int skipped_no_height = 0;        // GeoJSON: buildings without a usable height
+  int invalid_heights = 0;          // GeoJSON: height / min_height / levels values that are
+                                    // no length or number (those buildings have no height)
   HeightNoiseStats noise;           // what ApplyHeightNoise did
 
   bool used_building_ids = false;   // regions followed the mesh's building ids

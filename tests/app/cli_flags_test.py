@@ -17,6 +17,9 @@ wrong"). Runs the real `offsite` binary (OFFSITE_BIN) on the `tiny` scene.
 - HarnessFlags: run_benchmark, ablate and nightly refuse bad numbers in one line, exit 2.
 - SatelliteWorldFile: `satellite` writes its world file's CRS beside it (satellite.prj), and
   `heights --world-file` reads it: the heights equal those with --georef georef.json.
+- ProxyFormats: `proxy --footprints` on the Kawasaki GeoPackage writes the proxy.json of the
+  GeoJSON (but for its source); a file GDAL cannot read is `error: <file>: ...`, exit 1,
+  no output folder.
 """
 
 import json
@@ -326,6 +329,27 @@ class CliFlagsTest(unittest.TestCase):
         shutil.copy(os.path.join(sat, "satellite.pgw"), lone)
         r = run(common + ["--world-file", lone, "--out", os.path.join(self.tmp, "lone")])
         self.assertIn("has no %s beside it" % os.path.join(self.tmp, "lone.prj"), r.stderr)
+
+    def test_ProxyFormats(self):
+        data = os.path.join(os.environ.get("OFFSITE_SOURCE_DIR", ""), "data", "kawasaki-footprints")
+        proxies = {}
+        for name in ("bd_demo.json", "bd_demo.gpkg"):
+            out = os.path.join(self.tmp, name)
+            r = run(["proxy", "--footprints", os.path.join(data, name), "--out", out])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(json.loads(r.stdout)["buildings"], 1374)
+            with open(os.path.join(out, "proxy.json")) as f:
+                proxies[name] = json.load(f)
+            proxies[name].pop("source")
+        self.assertEqual(proxies["bd_demo.gpkg"], proxies["bd_demo.json"])
+        bad = os.path.join(self.tmp, "broken.gpkg")
+        with open(bad, "w") as f:
+            f.write("not a GeoPackage\n")
+        out = os.path.join(self.tmp, "bad")
+        r = run(["proxy", "--footprints", bad, "--out", out])
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn("error: %s: " % bad, r.stderr)
+        self.assertFalse(os.path.exists(out))
 
 
 if __name__ == "__main__":
