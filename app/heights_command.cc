@@ -40,7 +40,8 @@ int ParseHeightsArgs(int argc, char** argv, HeightsArgs* a) {
       "per footprint. Writes footprints_with_heights.geojson, shadows.png and heights.json "
       "into --out."};
   app.add_option("--footprints", a->footprints_path,
-                 "building footprints (GeoJSON, no heights needed)")
+                 "building footprints (GeoJSON, or any vector format GDAL reads; no heights "
+                 "needed)")
       ->required();
   app.add_option("--image", a->image_path, "satellite image: GeoTIFF, TIFF, PNG or JPEG (8/16 bit)")
       ->required();
@@ -53,8 +54,8 @@ int ParseHeightsArgs(int argc, char** argv, HeightsArgs* a) {
                  "CRS of the world file's coordinates (default: the .prj file beside it, else "
                  "that of the footprints)");
   app.add_option("--footprints-crs", a->footprint_crs,
-                 "CRS of the GeoJSON coordinates (default: its crs member, else "
-                 "CRS84 lon/lat)");
+                 "CRS of the footprint coordinates (default: its crs member or layer CRS, "
+                 "else CRS84 lon/lat)");
   app.add_option("--date", a->date_text, "capture date YYYY-MM-DD (UTC)");
   app.add_option("--time-utc", a->time_text, "capture time HH:MM[:SS] UTC (with --date)");
   app.add_option("--lat", a->lat, "latitude, deg north, [-90, 90] (default: the image centre)")

@@ -116,7 +116,7 @@ std::string OsmFixture() {
       {110, R"(<tag k="building" v="no"/><tag k="height" v="5"/>)"},
       {111, R"(<tag k="building" v="yes"/>)"},
       {112,
-       R"(<tag k="building" v="yes"/><tag k="height" v="40'6&quot;"/><tag k="name" v="Feet &amp; inches"/>)"},
+       R"(<tag k="building" v="yes"/><tag k="height" v="40'6&quot;"/><tag k="name" v="Feet &amp; inches"/><tag k="description" v="a &quot;quoted&quot;, =&gt; \ value"/>)"},
   };
   std::string way_xml;
   for (size_t i = 0; i < ways.size(); ++i) {
@@ -164,6 +164,8 @@ TEST(OgrFootprints, OsmHeightTagsUnitsMinHeightAndGarbage) {
   EXPECT_FALSE(h("111").has_value());
   EXPECT_NEAR(*h("112"), 40 * 0.3048 + 6 * 0.0254, 1e-12);
   EXPECT_EQ(by_way.at("112")->properties.value("name", ""), "Feet & inches");
+  // OSM's other_tags (HSTORE text) unescaped: quotes, separators and a backslash in a value.
+  EXPECT_EQ(by_way.at("112")->properties.value("description", ""), "a \"quoted\", => \\ value");
   EXPECT_EQ(by_way.at("104")->properties.value("building", ""), "apartments");
   // The relation: one polygon with its courtyard, 8/9 of the outer square's area.
   ASSERT_NE(relation, nullptr);
