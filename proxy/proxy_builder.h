@@ -78,14 +78,14 @@ struct ProxyOptions {
 struct ProxyBuildResult {
   Proxy proxy;
   // Height above ground per cell (metres, row 0 = north; 0 where empty). From a mesh: the
-  // rasterised height map; from GeoJSON: the footprints filled with their heights.
+  // rasterised height map; from map footprints: the footprints filled with their heights.
   ImageF32 height_map;
   Vec2 map_origin = Vec2::Zero();  // local (x, y) of the map's south-west corner, metres
   double cell_m = 0.5;             // metres per map cell
 
   // Frame: input coordinates of the local origin, p_input = origin + p_local (for a mesh the
-  // scene's origin; for lon/lat GeoJSON (lon_deg, lat_deg, 0) of the local transverse
-  // Mercator's centre; for projected GeoJSON the CRS coordinates of the local origin).
+  // scene's origin; for lon/lat footprints (lon_deg, lat_deg, 0) of the local transverse
+  // Mercator's centre; for projected footprints the CRS coordinates of the local origin).
   std::string crs;                  // input CRS ("" = local only)
   std::string local_frame;          // PROJ definition of the local frame when it is derived
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
@@ -99,11 +99,11 @@ struct ProxyBuildResult {
   int dropped_holes = 0;            // courtyards below min_hole_area_m2, filled
   int degenerate_outlines = 0;      // outlines lost to tracing/simplification (counted)
   int64_t empty_cells = 0;          // cells where no surface was hit (treated as ground)
-  int features = 0;                 // GeoJSON: features read
-  int skipped_polygons = 0;         // GeoJSON: invalid polygons skipped
-  int repaired_polygons = 0;        // GeoJSON: self-intersecting rings split, unclosed closed
-  int skipped_no_height = 0;        // GeoJSON: buildings without a usable height
-  int invalid_heights = 0;          // GeoJSON: height / min_height / levels values that are
+  int features = 0;                 // footprints: features read
+  int skipped_polygons = 0;         // footprints: invalid polygons skipped
+  int repaired_polygons = 0;        // footprints: self-intersecting rings split, unclosed closed
+  int skipped_no_height = 0;        // footprints: buildings without a usable height
+  int invalid_heights = 0;          // footprints: height / min_height / levels values that are
                                     // no length or number (those buildings have no height)
   HeightNoiseStats noise;           // what ApplyHeightNoise did
 
@@ -111,7 +111,7 @@ struct ProxyBuildResult {
   std::string ground_model;         // "terrain" or "plane": what heights were measured from
   double terrain_min_z_m = 0, terrain_max_z_m = 0;  // range of the terrain (terrain model)
 
-  // Timings, seconds (read_s: GeoJSON parsing and repair; raster_s: the height map).
+  // Timings, seconds (read_s: footprint reading and repair; raster_s: the height map).
   double read_s = 0, raster_s = 0, regions_s = 0, outlines_s = 0, total_s = 0;
 
   int num_buildings() const { return static_cast<int>(proxy.buildings.size()); }
