@@ -82,7 +82,7 @@ def cell_of(spec):
 
 def env_prefix():
     """The variables a task must see as this process does: a cluster task's environment may
-    differ, and the binary (its hash is in every cache key) and the results must be these."""
+    differ, and the binary (its code is in every cache key) and the results must be these."""
     env = {"OFFSITE_RESULTS": os.path.abspath(util.RESULTS), "OFFSITE_BUILD_DIR": os.path.abspath(util.BUILD)}
     for name in ("OFFSITE_SCENES", "OFFSITE_LOG"):
         if os.environ.get(name):
@@ -526,7 +526,7 @@ def run_task(run_dir, list_name, index):
             ", Slurm job %s" % state["slurm_job"] if state["slurm_job"] else "", line))
         logf.flush()
         if list_name != "collect" and util.sha256_file(manifest["binary"]) != manifest["binary_sha256"]:
-            msg = ("error: %s is not the binary this run was emitted with (its hash is in every cache key); "
+            msg = ("error: %s is not the binary this run was emitted with (its code is in every cache key); "
                    "emit the run again\n" % manifest["binary"])
             logf.write(msg)
             record(state="failed", exit=1, error=msg.strip())

@@ -196,6 +196,7 @@ class Runner:
         self.cache_dir = cache_dir or os.path.join(util.RESULTS, "cache")
         os.makedirs(self.cache_dir, exist_ok=True)
         self.binary_hash = util.sha256_file(util.OFFSITE)
+        self.code_hash = util.code_identity(util.OFFSITE)
         self.revision = util.git_revision()
         self._locks = {}
         self._locks_mu = threading.Lock()
@@ -347,9 +348,9 @@ class Runner:
 
     def step_dir(self, kind, key, reads=()):
         """The cache folder of a step: its kind and a hash of its key, the folders it reads
-        and the binary."""
+        and the binary's code (util.code_identity: the binary less its revision string)."""
         h = util.sha256_json({"kind": kind, "key": key, "reads": [os.path.basename(r) for r in reads],
-                              "binary": self.binary_hash})[:16]
+                              "binary": self.code_hash})[:16]
         return os.path.join(self.cache_dir, "%s-%s" % (kind, h))
 
     def has_command(self, name):

@@ -51,6 +51,20 @@ def sha256_file(path, chunk=1 << 20):
     return h.hexdigest()
 
 
+def code_identity(binary):
+    """The sha256 of an offsite binary with the git revision it carries blanked out (the one
+    `offsite --version` prints): builds of the same code at different commits, such as a
+    commit that changes only docs or scripts, share it, so cached steps outlive them."""
+    r = subprocess.run([binary, "--version"], capture_output=True, text=True)
+    words = r.stdout.split()
+    with open(binary, "rb") as f:
+        data = f.read()
+    rev = words[-1].encode() if r.returncode == 0 and words else b""
+    if len(rev) >= 7 and rev != b"unknown":
+        data = data.replace(rev, b"\0" * len(rev))
+    return hashlib.sha256(data).hexdigest()
+
+
 def sha256_json(obj):
     return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
 
