@@ -7,7 +7,7 @@ option(OFFSITE_E2E_FULL "Run the whole-loop end-to-end benchmark tests" ON)
 set(e2e_env "OFFSITE_BUILD_DIR=${CMAKE_BINARY_DIR};OFFSITE_SOURCE_DIR=${OFFSITE_SOURCE_DIR}")
 foreach(case RunBenchmarkQuick Resume NightlyRegression HeightsFromShadows EmitAndCollect Ceiling BadInput
         MvsRegistry FusionMinViews RankingTable CoverageColumns CoverageStep BudgetSettings BudgetPlan
-        ColmapFusion)
+        ColmapFusion CacheKeyCode)
   add_test(NAME e2e/${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.py HarnessTest.test_${case})
   # A case that skips itself (unittest prints "skipped '<why>'") is reported as skipped.

@@ -375,6 +375,27 @@ class HarnessTest(TmpDirTest):
         self.assertIn("argument --max-altitude: '-3' must be >= 0", r.stderr)
         self.assertEqual(r.returncode, 2)
 
+    def test_CacheKeyCode(self):
+        """Cache keys carry the binary's code: two builds of the same code at different commits
+        (the revision string differs) share it; a change of code does not; the cache folder of
+        a step follows it."""
+        from harness import util
+
+        def fake(name, rev, code):
+            path = os.path.join(self.tmp, name)
+            with open(path, "w") as f:
+                f.write("#!/bin/sh\necho offsite %s\n# %s\n" % (rev, code))
+            os.chmod(path, 0o755)
+            return path
+        a = fake("a", "0123456789ab", "code one")
+        b = fake("b", "ba9876543210", "code one")
+        c = fake("c", "0123456789ab", "code two")
+        self.assertEqual(util.code_identity(a), util.code_identity(b))
+        self.assertNotEqual(util.code_identity(a), util.code_identity(c))
+        self.assertNotEqual(util.sha256_file(a), util.sha256_file(b))
+        # The real binary: its identity is not its plain hash (the revision is blanked).
+        self.assertNotEqual(util.code_identity(util.OFFSITE), util.sha256_file(util.OFFSITE))
+
     def test_BadInput(self):
         r = self.run_script(["run_benchmark", "no-such-scene", "--preset", "quick", "--no-setup",
                              "--planners", "offsite", "--run-id", "bad", "--no-history"])
