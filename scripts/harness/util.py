@@ -52,9 +52,10 @@ def sha256_file(path, chunk=1 << 20):
 
 
 def code_identity(binary):
-    """The sha256 of an offsite binary with the git revision it carries blanked out (the one
-    `offsite --version` prints): builds of the same code at different commits, such as a
-    commit that changes only docs or scripts, share it, so cached steps outlive them."""
+    """The sha256 of an offsite binary with the git revision it carries (the one `offsite
+    --version` prints) and its build id blanked out: builds of the same code at different
+    commits, such as a commit that changes only docs or scripts, share it, so cached steps
+    outlive them."""
     r = subprocess.run([binary, "--version"], capture_output=True, text=True)
     words = r.stdout.split()
     with open(binary, "rb") as f:
@@ -62,6 +63,12 @@ def code_identity(binary):
     rev = words[-1].encode() if r.returncode == 0 and words else b""
     if len(rev) >= 7 and rev != b"unknown":
         data = data.replace(rev, b"\0" * len(rev))
+    # The linker's build id (an ELF note: name "GNU", type 3, a hash of the whole file) follows
+    # the revision too.
+    note = b"\x04\x00\x00\x00\x14\x00\x00\x00\x03\x00\x00\x00GNU\x00"
+    at = data.find(note)
+    if at >= 0:
+        data = data[:at + len(note)] + b"\0" * 20 + data[at + len(note) + 20:]
     return hashlib.sha256(data).hexdigest()
 
 
