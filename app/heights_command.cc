@@ -1,11 +1,16 @@
 // `offsite heights`: building heights from their shadows on one satellite image (the paper's
 // Sec. 3.1): footprints (GeoJSON) + a georeferenced image + the sun (given, or from the date
-// and place) -> footprints_with_heights.geojson, shadows.png and heights.json.
+// and place) -> footprints_with_heights.geojson, shadows.png and heights.json; or, with
+// --dsm, from a digital surface model (roof percentile minus ground ring percentile) ->
+// footprints_with_heights.geojson, dsm_heights.png and heights.json. Both are one command
+// because they share the footprints, the output files and what `offsite proxy --footprints`
+// lifts; only the height source differs.
 #include <spdlog/spdlog.h>
 
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "app/cli.h"
@@ -14,6 +19,7 @@
 #include "core/image.h"
 #include "core/json_io.h"
 #include "core/stopwatch.h"
+#include "heights/dsm_heights.h"
 #include "heights/georef_image.h"
 #include "heights/shadow_pipeline.h"
 #include "heights/solar_position.h"
@@ -25,26 +31,67 @@ namespace {
 // The command line as given.
 struct HeightsArgs {
   std::string footprints_path, image_path, georef_path, world_file, world_crs, out_dir;
-  std::string date_text, time_text, options_path, footprint_crs;
+  std::string date_text, time_text, options_path, footprint_crs, dsm_path, dsm_crs;
   double sun_az = 0, sun_el = 0, lat = 0, lon = 0;
   GivenOptions given;
+  std::unique_ptr<CLI::App> app;   // owns the KeyFlags' storage
+  std::unique_ptr<KeyFlags> flags;  // DSM options as flags (target "dsm")
 };
+
+// Flags only the shadow path reads, and only the DSM path reads.
+const char* const kShadowFlags[] = {"--image",     "--georef",  "--world-file",
+                                    "--world-crs", "--date",    "--time-utc",
+                                    "--lat",       "--lon",     "--sun-azimuth-deg",
+                                    "--sun-elevation-deg"};
+const char* const kDsmFlags[] = {"--dsm-crs",      "--roof-percentile", "--ground-percentile",
+                                 "--ring-inner-m", "--ring-outer-m",    "--min-roof-cells",
+                                 "--min-ground-cells"};
 
 // Returns -1 to go on, or the exit code (--help, a usage error).
 int ParseHeightsArgs(int argc, char** argv, HeightsArgs* a) {
-  CLI::App app{
+  a->app = std::make_unique<CLI::App>(
       "Estimates building heights from their shadows on a satellite image (the paper's Sec. "
       "3.1): shadow detection (darkness index, mean-shift segmentation, the 70%/0.2 vote), the "
       "shadow direction (Hough, or given), the sun's elevation (given, from date and time, or "
       "from the date and the shadows' azimuth by NOAA's solar position) and H = L_s tan(el) "
-      "per footprint. Writes footprints_with_heights.geojson, shadows.png and heights.json "
-      "into --out."};
+      "per footprint; writes footprints_with_heights.geojson, shadows.png and heights.json "
+      "into --out. With --dsm instead of --image: heights from a digital surface model (any "
+      "raster GDAL reads), roof = a high percentile of the cells inside each footprint minus "
+      "ground = a low percentile of a ring around it outside every footprint; writes "
+      "footprints_with_heights.geojson, dsm_heights.png and heights.json.");
+  CLI::App& app = *a->app;
+  a->flags = std::make_unique<KeyFlags>(app);
+  KeyFlags& flags = *a->flags;
   app.add_option("--footprints", a->footprints_path,
                  "building footprints (GeoJSON, or any vector format GDAL reads; no heights "
                  "needed)")
       ->required();
-  app.add_option("--image", a->image_path, "satellite image: GeoTIFF, TIFF, PNG or JPEG (8/16 bit)")
-      ->required();
+  app.add_option("--image", a->image_path,
+                 "satellite image: GeoTIFF, TIFF, PNG or JPEG (8/16 bit); or give --dsm");
+  app.add_option("--dsm", a->dsm_path,
+                 "digital surface model instead of --image: any raster GDAL reads (band 1, "
+                 "metres; geotransform, CRS and nodata from the file)");
+  app.add_option("--dsm-crs", a->dsm_crs,
+                 "CRS of the DSM (\"EPSG:28992\", a PROJ string, WKT), overriding the "
+                 "raster's; needed when it has none");
+  flags.Number("--roof-percentile", "roof_percentile",
+               "DSM: percentile of the cells inside a footprint taken as its roof, [0, 100] "
+               "(default 90)",
+               "dsm");
+  flags.Number("--ground-percentile", "ground_percentile",
+               "DSM: percentile of the ground ring's cells taken as the ground, [0, 100] "
+               "(default 10)",
+               "dsm");
+  flags.Number("--ring-inner-m", "ring_inner_m",
+               "DSM: metres outside the footprint where the ground ring starts (default 2)",
+               "dsm");
+  flags.Number("--ring-outer-m", "ring_outer_m",
+               "DSM: metres outside the footprint where the ground ring ends (default 8)", "dsm");
+  flags.Number("--min-roof-cells", "min_roof_cells",
+               "DSM: fewer valid cells inside a footprint are flagged, no height (default 4)",
+               "dsm");
+  flags.Number("--min-ground-cells", "min_ground_cells",
+               "DSM: fewer valid ground ring cells are flagged, no height (default 4)", "dsm");
   app.add_option("--georef", a->georef_path,
                  "georeferencing JSON (upper_left, pixel_size, crs); default: "
                  "the image's GeoTIFF tags");
@@ -70,7 +117,7 @@ int ParseHeightsArgs(int argc, char** argv, HeightsArgs* a) {
                  "sun elevation above the horizon, deg, (0, 90]")
       ->check(FiniteIn(0, 90, true));
   app.add_option("--options", a->options_path,
-                 "options JSON: {detection, direction, heights, sun_search} "
+                 "options JSON: {detection, direction, heights, sun_search, dsm} "
                  "(strict; see docs/readme/heights.md)");
   AddOutOption(app, &a->out_dir, "output directory");
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
@@ -175,17 +222,90 @@ Json HeightsSummary(const HeightsArgs& a, const HeightsOptions& options, const R
   return summary;
 }
 
+// The options file (if any), its "dsm" part with the DSM flags over it.
+HeightsOptions ReadOptions(const HeightsArgs& a) {
+  HeightsOptions options;
+  if (a.given("--options"))
+    options = HeightsOptions::FromJson(ReadJsonFile(a.options_path), a.options_path);
+  options.dsm = a.flags->Apply("dsm", options.dsm);
+  return options;
+}
+
+// `offsite heights --dsm`: everything is computed before anything is written.
+int RunDsm(const HeightsArgs& a) {
+  const Stopwatch start;
+  for (const char* flag : kShadowFlags)
+    OFFSITE_REQUIRE(!a.given(flag), "heights: {} is for heights from shadows (--image), not --dsm",
+                    flag);
+  const HeightsOptions options = ReadOptions(a);
+  GeoFrame frame;
+  GeoJsonReadStats stats;
+  const std::vector<GeoFootprint> footprints = ReadFootprints(a, &frame, &stats);
+  const Dsm dsm = ReadDsm(a.dsm_path, a.given("--dsm-crs") ? a.dsm_crs : "");
+  spdlog::info("heights: {} footprints, DSM {} x {} cells ({}, CRS {}), {} nodata cells",
+               footprints.size(), dsm.z_m.width, dsm.z_m.height, a.dsm_path, dsm.georef.crs,
+               dsm.nodata_cells);
+  const DsmHeightsRun run = RunDsmHeights(dsm, footprints, frame, options.dsm);
+  OFFSITE_REQUIRE(run.outside_dsm < static_cast<int>(footprints.size()),
+                  "{}: no footprint of {} lies on the DSM (CRS {} vs {})", a.dsm_path,
+                  a.footprints_path, frame.crs(), dsm.georef.crs);
+  const std::vector<GeoFootprint> with_heights = FootprintsWithDsmHeights(footprints, run);
+  const ImageRgb8 picture = RenderDsmPicture(dsm, run);
+
+  Json summary = Provenance(1);
+  summary["command"] = "heights";
+  summary["height_source"] = "dsm";
+  summary["git_revision"] = GitRevision();
+  summary["input"] = {{"footprints", a.footprints_path},
+                      {"dsm", a.dsm_path},
+                      {"dsm_crs", dsm.georef.crs},
+                      {"dsm_crs_source", dsm.crs_source},
+                      {"footprints_crs", frame.crs()},
+                      {"width_cells", dsm.z_m.width},
+                      {"height_cells", dsm.z_m.height},
+                      {"cell_m", run.cell_m},
+                      {"nodata_value", dsm.nodata_value ? Json(*dsm.nodata_value) : Json()},
+                      {"nodata_cells", dsm.nodata_cells},
+                      {"features", stats.features},
+                      {"skipped_features", stats.skipped_features},
+                      {"skipped_polygons", stats.skipped_polygons},
+                      {"repaired_polygons", stats.repaired_polygons}};
+  summary["options"] = {{"dsm", options.dsm.ToJson()}};
+  summary["counts"] = run.CountsJson();
+  summary["buildings"] = DsmFeatureHeightsJson(run);
+
+  const Stopwatch t_write;
+  MakeDirectories(a.out_dir);
+  const std::filesystem::path out(a.out_dir);
+  WriteFootprintsGeoJson((out / "footprints_with_heights.geojson").string(), with_heights, frame);
+  WriteImage((out / "dsm_heights.png").string(), picture);
+  summary["timings_s"] = {
+      {"measure", run.total_s}, {"write", t_write.ElapsedS()}, {"command", start.ElapsedS()}};
+  summary["outputs"] = {"footprints_with_heights.geojson", "dsm_heights.png", "heights.json"};
+  WriteJsonFile((out / "heights.json").string(), summary);
+
+  Json brief = run.CountsJson();
+  brief["out"] = a.out_dir;
+  brief["time_s"] = start.ElapsedS();
+  std::printf("%s\n", brief.dump(2).c_str());
+  return 0;
+}
+
 int Run(int argc, char** argv) {
   HeightsArgs a;
   if (int rc = ParseHeightsArgs(argc, argv, &a); rc >= 0) return rc;
+  OFFSITE_REQUIRE(a.given("--image") != a.given("--dsm"),
+                  "heights: give --image (heights from shadows) or --dsm (from a surface model), "
+                  "exactly one");
+  if (a.given("--dsm")) return RunDsm(a);
+  for (const char* flag : kDsmFlags)
+    OFFSITE_REQUIRE(!a.given(flag), "heights: {} is for heights from a DSM (--dsm)", flag);
   const Stopwatch start;
 
   OFFSITE_REQUIRE(!(a.given("--georef") && a.given("--world-file")),
                   "heights: give --georef or --world-file, not both");
   OFFSITE_REQUIRE(!a.given("--time-utc") || a.given("--date"), "heights: --time-utc needs --date");
-  HeightsOptions options;
-  if (a.given("--options"))
-    options = HeightsOptions::FromJson(ReadJsonFile(a.options_path), a.options_path);
+  const HeightsOptions options = ReadOptions(a);
 
   // Inputs. Everything is computed before anything is written.
   GeoFrame frame;

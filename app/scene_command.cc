@@ -1,14 +1,18 @@
-// `offsite scene info|export|list`: what a scene contains, its ground-truth mesh as a file,
-// and the benchmark scenes available.
+// `offsite scene info|export|dsm|list`: what a scene contains, its ground-truth mesh as a
+// file, a digital surface model rasterised from the mesh, and the benchmark scenes available.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
 #include "app/cli.h"
 #include "app/command.h"
 #include "core/json_io.h"
+#include "core/random.h"
+#include "heights/dsm_heights.h"
+#include "proxy/height_map.h"
 #include "scenes/mesh_analysis.h"
 #include "scenes/scene_loader.h"
 
@@ -113,6 +117,41 @@ int RunExport(const std::string& arg, const std::string& out) {
   return 0;
 }
 
+// The scene's DSM as a GeoTIFF in its input CRS: the highest surface per cell (one vertical
+// ray per cell centre through the mesh, vegetation included as a LiDAR or photogrammetric
+// DSM sees it) over the scene's region of interest, heights in the input frame, plus
+// Gaussian noise of `noise_m` metres per cell (a stand-in for LiDAR noise; seeded).
+// Cells no ray hit are nodata.
+int RunDsm(const std::string& arg, const std::string& out, double cell_m, double noise_m,
+           uint64_t seed) {
+  const Scene scene = LoadScene(arg);
+  HeightMapOptions hm_options;
+  hm_options.cell_m = cell_m;
+  hm_options.skip_vegetation = false;
+  const HeightMap hm = RasteriseHeightMap(scene.mesh, scene.roi, hm_options);
+  ImageF32 z = hm.z_m;
+  Random rng(seed);
+  for (float& v : z.data) {
+    if (std::isnan(v)) continue;
+    v = static_cast<float>(v + scene.origin.z() + (noise_m > 0 ? rng.Normal(0, noise_m) : 0.0));
+  }
+  const Vec2 upper_left(scene.origin.x() + hm.origin.x(),
+                        scene.origin.y() + hm.origin.y() + hm.height() * hm.cell_m);
+  const Georef georef = Georef::NorthUp(upper_left, hm.cell_m, hm.cell_m, scene.config.crs);
+  WriteDsmGeoTiff(out, z, georef);
+  Json j{{"out", out},
+         {"scene", scene.config.name},
+         {"crs", scene.config.crs},
+         {"width_cells", hm.width()},
+         {"height_cells", hm.height()},
+         {"cell_m", hm.cell_m},
+         {"noise_m", noise_m},
+         {"seed", seed},
+         {"nodata_cells", hm.empty_cells}};
+  std::cout << j.dump(2) << std::endl;
+  return 0;
+}
+
 int RunList() {
   for (const auto& file : ListSceneFiles()) {
     const SceneConfig c = ReadSceneConfig(file);
@@ -130,7 +169,7 @@ int RunList() {
 }
 
 int Run(int argc, char** argv) {
-  CLI::App app{"Scenes: info, export, list"};
+  CLI::App app{"Scenes: info, export, dsm, list"};
   app.require_subcommand(1);
   std::string scene_arg, out;
   auto* info = app.add_subcommand("info", "print a scene's figures as JSON");
@@ -138,10 +177,27 @@ int Run(int argc, char** argv) {
   auto* exp = app.add_subcommand("export", "write the ground-truth mesh (.ply, .obj, .glb, .stl)");
   exp->add_option("scene", scene_arg, "scene name, scene.json, its folder, or a mesh file")->required();
   AddOutOption(*exp, &out, "output mesh file; the extension picks the format");
+  auto* dsm = app.add_subcommand(
+      "dsm",
+      "rasterise a digital surface model of the ground-truth mesh (highest surface per cell, "
+      "float32 GeoTIFF in the scene's CRS, nodata where nothing is hit), with optional "
+      "Gaussian noise: the DSM `offsite heights --dsm` reads");
+  dsm->add_option("scene", scene_arg, "scene name, scene.json, its folder, or a mesh file")->required();
+  AddOutOption(*dsm, &out, "output GeoTIFF");
+  double cell_m = 0.5, noise_m = 0;
+  uint64_t seed = 1;
+  dsm->add_option("--cell-m", cell_m, "cell edge, metres, (0, 100] (default 0.5)")
+      ->check(FiniteIn(0, 100, true));
+  dsm->add_option("--noise-m", noise_m,
+                  "standard deviation of Gaussian noise added per cell, metres, [0, 100] "
+                  "(default 0)")
+      ->check(FiniteIn(0, 100));
+  dsm->add_option("--seed", seed, "seed of the noise (default 1)");
   app.add_subcommand("list", "list the scenes found by name");
   if (int rc = ParseCli(app, argc, argv); rc >= 0) return rc;
   if (*info) return RunInfo(scene_arg);
   if (*exp) return RunExport(scene_arg, out);
+  if (*dsm) return RunDsm(scene_arg, out, cell_m, noise_m, seed);
   return RunList();
 }
 

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "core/stopwatch.h"
 
 namespace offsite {
@@ -13,14 +14,6 @@ namespace offsite {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-double PercentileOf(std::vector<double> v, double pct) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = pct / 100.0 * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
 }  // namespace
 
 bool ShadowHeightOptions::Check() const {
@@ -230,7 +223,7 @@ void MeasureFromRuns(const WallRays& rays, const ShadowRaster& r, double metres_
       static_cast<int>(rays.clean_runs.size()) >= std::max(options.min_rays, bs->shadow_rays / 3);
   const std::vector<double>& runs = use_clean ? rays.clean_runs : rays.all_runs;
   const auto& starts = use_clean ? rays.used_rays : rays.all_rays;
-  bs->shadow_length_px = PercentileOf(runs, options.length_percentile);
+  bs->shadow_length_px = Percentile(runs, options.length_percentile);
   const double tol =
       std::max(options.agreement_tolerance * bs->shadow_length_px, options.agreement_min_px);
   for (const auto& [p, run] : starts) {

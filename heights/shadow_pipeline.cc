@@ -369,13 +369,7 @@ std::vector<GeoFootprint> FootprintsWithHeights(const std::vector<GeoFootprint>&
   for (size_t f = 0; f < out.size(); ++f) {
     GeoFootprint& g = out[f];
     const FeatureHeight& fh = run.features[f];
-    if (!g.properties.is_object()) g.properties = Json::object();
-    if (g.properties.contains("height")) {
-      g.properties["height_input"] = g.properties["height"];
-      g.properties.erase("height");
-    }
-    g.properties["height_source"] = "shadow";
-    g.properties["height_status"] = fh.status;
+    SetHeightSource(&g, "shadow", fh.status);
     g.properties["shadow_cut_by_building"] = fh.cut_by_building;
     g.properties["shadow_leaves_image"] = fh.leaves_image;
     if (fh.measured) {

@@ -11,6 +11,7 @@
 
 #include "core/json_io.h"
 #include "proxy/geojson_footprints.h"
+#include "heights/dsm_heights.h"
 #include "heights/georef_image.h"
 #include "heights/shadow_detection.h"
 #include "heights/shadow_direction.h"
@@ -24,6 +25,7 @@ struct HeightsOptions {
   ShadowDirectionOptions direction;
   ShadowHeightOptions heights;
   SunSearchOptions sun_search;
+  DsmHeightOptions dsm;  // heights from a DSM (--dsm) instead of shadows
 
   // The JSON keys, each once (core/json_io.h: ReadFields, WriteFields).
   template <class S, class V>
@@ -32,11 +34,14 @@ struct HeightsOptions {
     v("direction", s.direction);
     v("heights", s.heights);
     v("sun_search", s.sun_search);
+    v("dsm", s.dsm);
   }
   bool Check() const {
-    return detection.Check() && direction.Check() && heights.Check() && sun_search.Check();
+    return detection.Check() && direction.Check() && heights.Check() && sun_search.Check() &&
+           dsm.Check();
   }
-  // {"detection": {...}, "direction": {...}, "heights": {...}, "sun_search": {...}}, each
+  // {"detection": {...}, "direction": {...}, "heights": {...}, "sun_search": {...},
+  // "dsm": {...}}, each
   // optional and strict.
   static HeightsOptions FromJson(const Json& j, const std::string& context,
                                  const HeightsOptions& defaults = {});

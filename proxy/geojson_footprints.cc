@@ -21,6 +21,7 @@
 #include "core/json_io.h"
 #include "core/stopwatch.h"
 #include "proxy/footprint_extract.h"
+#include "proxy/gdal_support.h"
 
 namespace offsite {
 
@@ -477,35 +478,6 @@ RawInput ReadGeoJsonFeatures(const std::string& path, GeoJsonReadStats* st) {
 
 // ---- OGR
 
-// GDAL's messages go to the Error thrown (naming the file), not to stderr.
-class QuietGdal {
- public:
-  QuietGdal() {
-    static std::once_flag once;
-    std::call_once(once, [] { GDALAllRegister(); });
-    CPLPushErrorHandler(CPLQuietErrorHandler);
-    CPLErrorReset();
-  }
-  ~QuietGdal() { CPLPopErrorHandler(); }
-  static std::string LastMessage() {
-    const char* m = CPLGetLastErrorMsg();
-    return m && *m ? m : "no message from GDAL";
-  }
-};
-
-// "EPSG:4326" when the spatial reference has an authority code, else its WKT2.
-std::string SrsName(OGRSpatialReferenceH srs) {
-  const char* auth = OSRGetAuthorityName(srs, nullptr);
-  const char* code = OSRGetAuthorityCode(srs, nullptr);
-  if (auth && code) return fmt::format("{}:{}", auth, code);
-  char* wkt = nullptr;
-  const char* opts[] = {"FORMAT=WKT2_2019", nullptr};
-  std::string s;
-  if (OSRExportToWktEx(srs, &wkt, opts) == OGRERR_NONE && wkt) s = wkt;
-  CPLFree(wkt);
-  return s;
-}
-
 // OSM's other_tags field, an HSTORE text: "key"=>"value","key2"=>"value2" with \" and \\.
 void AddHstoreTags(const std::string& text, Json* props) {
   size_t i = 0;
@@ -864,6 +836,18 @@ void WriteFootprintsGeoJson(const std::string& path, const std::vector<GeoFootpr
 }
 
 // ------------------------------------------------------------------ proxy
+
+void SetHeightSource(GeoFootprint* footprint, const std::string& source,
+                     const std::string& status) {
+  Json& p = footprint->properties;
+  if (!p.is_object()) p = Json::object();
+  if (p.contains("height")) {
+    p["height_input"] = p["height"];
+    p.erase("height");
+  }
+  p["height_source"] = source;
+  p["height_status"] = status;
+}
 
 ProxyBuildResult ProxyFromGeoJson(const std::string& path, const GeoJsonOptions& options) {
   const Stopwatch start;

@@ -153,6 +153,12 @@ std::vector<GeoFootprint> ReadFootprintsGeoJson(const std::string& path,
 void WriteFootprintsGeoJson(const std::string& path, const std::vector<GeoFootprint>& footprints,
                             const GeoFrame& frame);
 
+// Marks a footprint's height as measured by `source` ("shadow", "dsm") with `status`: the
+// properties "height_source" and "height_status" are set and an input "height" property is
+// kept as "height_input" (the written "height" is then the measured one, or absent).
+void SetHeightSource(GeoFootprint* footprint, const std::string& source,
+                     const std::string& status);
+
 // The proxy of a footprint file (any format ReadFootprintsGeoJson reads): each feature with
 // a height becomes a building (a MultiPolygon's parts are layers of one building, from the
 // ground or from its min_height up to its height); buildings without
