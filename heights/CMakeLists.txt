@@ -1,6 +1,7 @@
 # Building heights from satellite shadows (shadow detection, direction, the sun's position,
-# georeferenced images), heights from a DSM raster (GDAL) and the synthetic satellite image of a ground-truth scene (CPU ray
-# casting through core). Heights are attached to a 2D map's footprints, hence offsite_proxy.
+# georeferenced images) or from a DSM raster (GDAL), and the synthetic satellite image of a
+# ground-truth scene (CPU ray casting through core). Heights are attached to a 2D map's
+# footprints, hence offsite_proxy.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(PROJ REQUIRED CONFIG)
 find_package(TIFF REQUIRED)
