@@ -33,6 +33,12 @@ SceneConfig SceneConfigFromJson(const Json& j, const std::string& path) {
       c.offset = Eigen::Vector3d(off[0], off[1], off[2]);
     }
     m.Get("crs", &c.crs);
+    if (m.Has("lod")) {
+      const Json lod = m.Raw("lod");
+      OFFSITE_REQUIRE(lod.is_string() || lod.is_number(),
+                      "{}: mesh.lod must be an LoD such as 2 or \"2.2\"", path);
+      c.lod = lod.is_string() ? lod.get<std::string>() : lod.dump();
+    }
     m.Finish();
   } else {
     StrictJson g = r.Child("generator");
@@ -88,7 +94,8 @@ Json SceneConfigToJson(const SceneConfig& c) {
                  {"unit_scale", c.unit_scale},
                  {"up_axis", c.up_axis},
                  {"offset", {c.offset.x(), c.offset.y(), c.offset.z()}},
-                 {"crs", c.crs}};
+                 {"crs", c.crs},
+                 {"lod", c.lod}};
   } else {
     j["generator"] = {{"name", c.generator}, {"seed", c.seed}, {"params", c.generator_params}};
   }

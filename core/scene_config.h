@@ -29,6 +29,8 @@ struct SceneConfig {
   std::string up_axis = "z";                       // "z" or "y" (y-up files are rotated)
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // metres, added after scaling
   std::string crs;                                 // e.g. "EPSG:28992"; "" = local only
+  // CityJSON meshes: the LoD to read ("2", "2.2"); "" = the highest LoD of each object.
+  std::string lod;
   // Geodetic origin of the local frame, for exports (optional).
   std::optional<Eigen::Vector3d> origin_lat_lon_alt;
 

@@ -20,6 +20,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/ply_io.h"
+#include "scenes/cityjson_io.h"
 #include "scenes/mesh_file_io.h"
 #include "scenes/scene_loader.h"
 
@@ -359,7 +360,17 @@ TriangleMesh ReadMeshFileWithPositions(const std::string& path,
   if (!fs::is_regular_file(path, ec)) ThrowFileError(path, "not a regular file");
   if (fs::file_size(path, ec) == 0) ThrowFileError(path, "empty file");
   const std::string ext = LowerExtension(path);
-  TriangleMesh mesh = ext == ".ply" ? MeshFromPly(path, positions) : MeshFromAssimp(path, objects);
+  TriangleMesh mesh;
+  if (ext == ".ply") {
+    mesh = MeshFromPly(path, positions);
+  } else if (IsCityJsonFile(path)) {
+    CityJsonMesh city = ReadCityJson(path);
+    mesh = std::move(city.mesh);
+    if (positions) *positions = std::move(city.positions);
+    if (objects) *objects = std::move(city.objects);
+  } else {
+    mesh = MeshFromAssimp(path, objects);
+  }
   if (mesh.triangles.empty()) ThrowFileError(path, "the mesh has no faces (triangles)");
   mesh.Validate(path);
   if (positions && positions->size() != mesh.vertices.size()) {

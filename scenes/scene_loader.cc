@@ -16,6 +16,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "scenes/cityjson_io.h"
 #include "scenes/mesh_analysis.h"
 #include "scenes/mesh_file_io.h"
 #include "scenes/procedural_scenes.h"
@@ -74,7 +75,19 @@ Scene LoadScene(const SceneConfig& config) {
   } else {
     OFFSITE_REQUIRE(!config.mesh_path.empty(), "{}: the scene has neither a mesh nor a generator",
                     context);
-    mesh = ReadMeshFileWithPositions(config.mesh_path, &file_positions, &objects);
+    if (IsCityJsonFile(config.mesh_path)) {
+      // CityJSON: metres in the file's CRS, which is the scene's unless scene.json gives one.
+      CityJsonMesh city = ReadCityJson(config.mesh_path, config.lod);
+      mesh = std::move(city.mesh);
+      file_positions = std::move(city.positions);
+      objects = std::move(city.objects);
+      if (scene.config.crs.empty()) scene.config.crs = city.crs;
+      mesh.Validate(config.mesh_path);
+    } else {
+      OFFSITE_REQUIRE(config.lod.empty(), "{}: mesh.lod applies to CityJSON meshes only, and {} is "
+                      "not one", context, config.mesh_path);
+      mesh = ReadMeshFileWithPositions(config.mesh_path, &file_positions, &objects);
+    }
   }
 
   // File -> input frame, in double.

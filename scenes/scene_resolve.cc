@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "scenes/cityjson_io.h"
 #include "scenes/scene_loader.h"
 
 namespace offsite {
@@ -37,7 +38,8 @@ SceneConfig ResolveScene(const std::string& arg) {
   OFFSITE_REQUIRE(!arg.empty(), "scene: empty scene argument");
   std::vector<fs::path> candidates;
   const fs::path p(arg);
-  if (fs::is_regular_file(p) && p.extension() == ".json") return ReadSceneConfig(arg);
+  if (fs::is_regular_file(p) && p.extension() == ".json" && !IsCityJsonFile(arg))
+    return ReadSceneConfig(arg);
   if (fs::is_directory(p) && fs::is_regular_file(p / "scene.json"))
     return ReadSceneConfig((p / "scene.json").string());
   if (fs::is_regular_file(p)) {
