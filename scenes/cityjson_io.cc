@@ -33,17 +33,25 @@ std::string ReadText(const std::string& path) {
   return ss.str();
 }
 
-// Semantic surface types (CityJSON 2.0 names; older versions use the same) to labels.
-SurfaceLabel LabelOfSemantic(const std::string& type) {
-  if (type == "RoofSurface") return SurfaceLabel::kRoof;
-  if (type == "WallSurface" || type == "Door" || type == "OuterCeilingSurface")
-    return SurfaceLabel::kWall;
-  if (type == "OuterFloorSurface") return SurfaceLabel::kRoof;  // faces up, seen from above
-  if (type == "Window") return SurfaceLabel::kWindow;
-  if (type == "GroundSurface" || type == "TrafficArea" || type == "AuxiliaryTrafficArea" ||
-      type == "WaterGroundSurface" || type == "WaterSurface")
-    return SurfaceLabel::kGround;
-  return SurfaceLabel::kUnknown;  // ClosureSurface, interior surfaces, extensions
+// Semantic surface types (CityJSON 2.0 names; older versions use the same) to labels; false
+// for a type that says nothing offsite uses (ClosureSurface, interior surfaces, extensions).
+// A building's GroundSurface is its floor plate: `unknown`, as the loader labels floors (not
+// seen from the air, and not terrain: a BuildingPart's floor may be metres up).
+bool LabelOfSemantic(const std::string& type, SurfaceLabel* label) {
+  *label = SurfaceLabel::kUnknown;
+  if (type == "GroundSurface") return true;
+  if (type == "RoofSurface" || type == "OuterFloorSurface")  // both face up, seen from above
+    *label = SurfaceLabel::kRoof;
+  else if (type == "WallSurface" || type == "Door" || type == "OuterCeilingSurface")
+    *label = SurfaceLabel::kWall;
+  else if (type == "Window")
+    *label = SurfaceLabel::kWindow;
+  else if (type == "TrafficArea" || type == "AuxiliaryTrafficArea" ||
+           type == "WaterGroundSurface" || type == "WaterSurface")
+    *label = SurfaceLabel::kGround;
+  else
+    return false;
+  return true;
 }
 
 // Labels that follow from the object type alone (terrain, vegetation, bridges).
@@ -115,6 +123,7 @@ struct Reader {
   const std::vector<Eigen::Vector3d>& file_vertices;
   CityJsonMesh* out;
   std::vector<int> mesh_index;  // file vertex -> mesh vertex, -1 if not used yet
+  std::vector<bool> labelled;   // per triangle: by semantics or by object type
 
   int Vertex(const Json& idx, const std::string& id) {
     if (!idx.is_number_integer())
@@ -212,6 +221,7 @@ struct Reader {
       if (tn.dot(n) < 0) std::swap(tri[1], tri[2]);
       out->mesh.triangles.push_back(tri);
       out->mesh.triangle_labels.push_back(label);
+      labelled.push_back(semantic || label != SurfaceLabel::kUnknown);
       out->objects.triangle_object.push_back(object);
       if (semantic) ++out->semantic_triangles;
     }
@@ -224,8 +234,8 @@ struct Reader {
     const Json& surfaces = semantics.at("surfaces");
     const int64_t i = value->get<int64_t>();
     if (i < 0 || i >= static_cast<int64_t>(surfaces.size())) return SurfaceLabel::kUnknown;
-    const SurfaceLabel l = LabelOfSemantic(surfaces[static_cast<size_t>(i)].value("type", ""));
-    *semantic = l != SurfaceLabel::kUnknown;
+    SurfaceLabel l = SurfaceLabel::kUnknown;
+    *semantic = LabelOfSemantic(surfaces[static_cast<size_t>(i)].value("type", ""), &l);
     return l;
   }
 
@@ -380,7 +390,7 @@ CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
   };
   std::map<std::string, int32_t> object_of_root;
   MeshObjects& objects = out.objects;
-  Reader reader{path, file_vertices, &out, std::vector<int>(file_vertices.size(), -1)};
+  Reader reader{path, file_vertices, &out, std::vector<int>(file_vertices.size(), -1), {}};
   for (auto it = cos.begin(); it != cos.end(); ++it) {
     const std::string& id = it.key();
     const Json& o = it.value();
@@ -429,8 +439,8 @@ CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
   // Labels: semantic ones and those of the object type; the rest from their normals (walls,
   // roofs; no ground: a GroundSurface says so), computed about the bounds' corner so that
   // float precision holds. No label at all: left to the scene loader's inference.
-  const bool any_label = std::any_of(out.mesh.triangle_labels.begin(), out.mesh.triangle_labels.end(),
-                                     [](SurfaceLabel l) { return l != SurfaceLabel::kUnknown; });
+  const std::vector<bool>& labelled = reader.labelled;
+  const bool any_label = std::find(labelled.begin(), labelled.end(), true) != labelled.end();
   if (!any_label) {
     out.mesh.triangle_labels.clear();
   } else {
@@ -441,8 +451,7 @@ CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
     for (const auto& p : out.positions) local.vertices.push_back((p - lo).cast<float>());
     InferSurfaceLabels(&local, -1e9);
     for (size_t t = 0; t < out.mesh.triangles.size(); ++t)
-      if (out.mesh.triangle_labels[t] == SurfaceLabel::kUnknown)
-        out.mesh.triangle_labels[t] = local.triangle_labels[t];
+      if (!labelled[t]) out.mesh.triangle_labels[t] = local.triangle_labels[t];
   }
   if (objects.names.size() < 2) objects = MeshObjects{};
 

@@ -88,7 +88,7 @@ TEST(CityJson, CubeWithHoleHasTheAreaAndTrianglesWorkedOutByHand) {
   EXPECT_NEAR(m.SurfaceArea(), 596.0, 1e-4);
   EXPECT_NEAR(AreaOfLabel(m, SurfaceLabel::kRoof), 96.0, 1e-4);
   EXPECT_NEAR(AreaOfLabel(m, SurfaceLabel::kWall), 400.0, 1e-4);
-  EXPECT_NEAR(AreaOfLabel(m, SurfaceLabel::kGround), 100.0, 1e-4);
+  EXPECT_NEAR(AreaOfLabel(m, SurfaceLabel::kUnknown), 100.0, 1e-4);  // the GroundSurface
   EXPECT_EQ(c.semantic_triangles, 18u);
   // Outward: every triangle's normal points away from the cube's centre; no roof triangle
   // covers the hole.
@@ -152,9 +152,11 @@ TEST(CityJson, SceneLoaderTakesTheFileCrsAndMetres) {
   EXPECT_NEAR(b.min().x(), -5, 1e-6);
   EXPECT_NEAR(b.max().z(), 10, 1e-6);
   EXPECT_NEAR(s.mesh.SurfaceArea(), 596.0, 1e-3);
-  // The semantic labels are kept (not re-inferred): the ground plate is ground, not unknown.
+  // The semantic labels are kept, not re-inferred (inference would make the floor plate at
+  // local z = 0 ground).
   const MeshStats st = ComputeMeshStats(s.mesh);
-  EXPECT_NEAR(st.area_by_label_m2.at("ground"), 100.0, 1e-3);
+  EXPECT_EQ(st.area_by_label_m2.count("ground"), 0u);
+  EXPECT_NEAR(st.area_by_label_m2.at("unknown"), 100.0, 1e-3);
   EXPECT_NEAR(st.area_by_label_m2.at("roof"), 96.0, 1e-3);
   // A CRS in scene.json wins over the file's.
   Write(dir, "scene.json",
@@ -288,16 +290,21 @@ TEST(CityJson, DenHaagMatchesItsGltfConversion) {
   EXPECT_EQ(s.num_buildings, 844);
   EXPECT_NEAR(s.num_buildings, g.num_buildings, 0.06 * g.num_buildings);
   EXPECT_NEAR(s.mesh.SurfaceArea(), g.mesh.SurfaceArea(), 0.01 * g.mesh.SurfaceArea());
-  // Semantic labels: roofs and walls as the file says; the TINRelief is ground and in no
-  // building.
-  const MeshStats st = ComputeMeshStats(s.mesh);
-  EXPECT_GT(st.area_by_label_m2.at("roof"), 1000);
-  EXPECT_GT(st.area_by_label_m2.at("wall"), 1000);
-  EXPECT_GT(st.area_by_label_m2.at("ground"), 100000);
+  // Semantic labels: the ground is exactly the TINRelief's triangles; floors (GroundSurfaces)
+  // are `unknown` and match the glTF's down-facing faces (inferred floors); and ground faces
+  // are in no building.
+  const MeshStats st = ComputeMeshStats(s.mesh), gt = ComputeMeshStats(g.mesh);
+  EXPECT_EQ(st.triangles_by_label.at("ground"), 5595u);
+  EXPECT_NEAR(st.area_by_label_m2.at("unknown"), gt.area_by_label_m2.at("unknown"),
+              0.01 * gt.area_by_label_m2.at("unknown"));
+  EXPECT_EQ(st.triangles_by_label.at("roof") + st.triangles_by_label.at("wall") +
+                st.triangles_by_label.at("unknown"),
+            c.semantic_triangles);
+  size_t ground_in_building = 0;
   for (size_t t = 0; t < s.mesh.num_triangles(); ++t)
-    if (s.mesh.triangle_labels[t] == SurfaceLabel::kGround) {
-      ASSERT_EQ(s.mesh.triangle_building_ids[t], -1);
-    }
+    ground_in_building += s.mesh.triangle_labels[t] == SurfaceLabel::kGround &&
+                          s.mesh.triangle_building_ids[t] >= 0;
+  EXPECT_EQ(ground_in_building, 0u);
 }
 
 }  // namespace
