@@ -31,6 +31,7 @@ Json SceneInfoJson(const Scene& scene) {
                    {"unit_scale", scene.config.unit_scale},
                    {"up_axis", scene.config.up_axis},
                    {"offset", Vec3Json(scene.config.offset)}};
+  if (!scene.config.lod.empty()) j["source"]["lod"] = scene.config.lod;
   j["crs"] = scene.config.crs;
   j["triangles"] = m.num_triangles();
   j["vertices"] = m.num_vertices();

@@ -106,9 +106,10 @@ std::string HorizontalCrs(const std::string& path, int code) {
       const char* c = h ? proj_get_id_code(h, 0) : nullptr;
       if (auth && c) {
         out = std::string(auth) + ":" + c;
-        spdlog::info("{}: reference system {} is compound ({}); the scene's CRS is its horizontal "
-                     "part {} (heights as in the file)",
-                     path, given, proj_get_name(crs), out);
+        spdlog::info(
+            "{}: reference system {} is compound ({}); the scene's CRS is its horizontal "
+            "part {} (heights as in the file)",
+            path, given, proj_get_name(crs), out);
       }
       if (h) proj_destroy(h);
     }
@@ -150,7 +151,8 @@ struct Reader {
     std::vector<std::vector<int>> rings;
     for (const Json& ring : surface) {
       if (!ring.is_array())
-        ThrowFileError(path, fmt::format("CityObject '{}': a ring is not a list of vertex indices", id));
+        ThrowFileError(path,
+                       fmt::format("CityObject '{}': a ring is not a list of vertex indices", id));
       std::vector<int> r;
       for (const Json& idx : ring) {
         const int v = Vertex(idx, id);
@@ -293,13 +295,24 @@ bool IsCityJsonFile(const std::string& path) {
   const std::string name = fs::path(path).filename().string();
   if (name.size() < 5) return false;
   std::string ext = name.substr(name.size() - 5);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   if (ext != ".json") return false;
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return false;
-  // The string "CityJSON" anywhere: a scene.json never holds it; the reader checks the
-  // top-level "type" on the parsed document.
-  return ReadText(path).find("\"CityJSON\"") != std::string::npos;
+  // A member "type": "CityJSON" (a scene.json has none); the reader checks that it is the
+  // top-level one on the parsed document.
+  const std::string text = ReadText(path);
+  for (size_t at = text.find("\"CityJSON\""); at != std::string::npos;
+       at = text.find("\"CityJSON\"", at + 1)) {
+    size_t k = at;
+    while (k > 0 && std::isspace(static_cast<unsigned char>(text[k - 1]))) --k;
+    if (k == 0 || text[k - 1] != ':') continue;
+    --k;
+    while (k > 0 && std::isspace(static_cast<unsigned char>(text[k - 1]))) --k;
+    if (k >= 6 && text.compare(k - 6, 6, "\"type\"") == 0) return true;
+  }
+  return false;
 }
 
 CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
@@ -312,14 +325,17 @@ CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
   if (!j.is_object() || j.value("type", "") != "CityJSON")
     ThrowFileError(path, "is not a CityJSON file (no top-level \"type\": \"CityJSON\")");
   CityJsonMesh out;
-  out.version = j.contains("version") && j["version"].is_string() ? j["version"].get<std::string>() : "";
+  out.version =
+      j.contains("version") && j["version"].is_string() ? j["version"].get<std::string>() : "";
   const double version = LodValue(Json(out.version));
   if (!(version >= 0.8 && version < 2.1))
-    ThrowFileError(path, fmt::format("CityJSON version '{}' is not read (0.8 to 2.0 are)", out.version));
+    ThrowFileError(path,
+                   fmt::format("CityJSON version '{}' is not read (0.8 to 2.0 are)", out.version));
   double requested = std::nan("");
   if (!lod.empty()) {
     requested = LodValue(Json(lod));
-    if (std::isnan(requested)) ThrowFileError(path, fmt::format("mesh.lod '{}' is not a number", lod));
+    if (std::isnan(requested))
+      ThrowFileError(path, fmt::format("mesh.lod '{}' is not a number", lod));
   }
 
   // Vertices, with the transform (1.0+: always; 0.8/0.9: optional) applied in double.
@@ -340,7 +356,8 @@ CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
   std::vector<Eigen::Vector3d> file_vertices;
   file_vertices.reserve(j["vertices"].size());
   for (const Json& v : j["vertices"]) {
-    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() || !v[2].is_number())
+    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
+        !v[2].is_number())
       ThrowFileError(path, fmt::format("vertex {} is not three numbers", file_vertices.size()));
     file_vertices.emplace_back(scale.x() * v[0].get<double>() + translate.x(),
                                scale.y() * v[1].get<double>() + translate.y(),
@@ -464,13 +481,15 @@ CityJsonMesh ReadCityJson(const std::string& path, const std::string& lod) {
     spdlog::warn("{}: skipped {} degenerate surfaces (no area or no triangulation)", path,
                  out.skipped_degenerate);
   if (out.objects_without_lod > 0)
-    spdlog::warn("{}: {} CityObjects have no geometry at LoD {}", path, out.objects_without_lod, lod);
-  spdlog::info("{}: CityJSON {}, {} CityObjects ({} top-level, {} Buildings), {} geometries, {} "
-               "surfaces, {} triangles ({} with semantic labels), {} geometries of other LoDs "
-               "skipped, CRS {}",
-               path, out.version, out.num_city_objects, out.num_top_level, out.num_buildings,
-               out.num_geometries_used, out.num_surfaces, out.mesh.triangles.size(),
-               out.semantic_triangles, out.skipped_other_lod, out.crs.empty() ? "none" : out.crs);
+    spdlog::warn("{}: {} CityObjects have no geometry at LoD {}", path, out.objects_without_lod,
+                 lod);
+  spdlog::info(
+      "{}: CityJSON {}, {} CityObjects ({} top-level, {} Buildings), {} geometries, {} "
+      "surfaces, {} triangles ({} with semantic labels), {} geometries of other LoDs "
+      "skipped, CRS {}",
+      path, out.version, out.num_city_objects, out.num_top_level, out.num_buildings,
+      out.num_geometries_used, out.num_surfaces, out.mesh.triangles.size(), out.semantic_triangles,
+      out.skipped_other_lod, out.crs.empty() ? "none" : out.crs);
   return out;
 }
 

@@ -109,6 +109,17 @@ TEST(CityJson, CubeWithHoleHasTheAreaAndTrianglesWorkedOutByHand) {
   EXPECT_NEAR(box.max().x(), 85010, 1e-9);
   EXPECT_NEAR(box.max().y(), 446010, 1e-9);
   EXPECT_NEAR(box.max().z(), 10, 1e-12);
+  // Other spellings of the reference system; one that names no EPSG code gives no CRS.
+  Json j = CubeJson();
+  j["metadata"]["referenceSystem"] = "EPSG:7415";
+  EXPECT_EQ(ReadCityJson(CubeFile(dir, j, "short.json")).crs, "EPSG:28992");
+  j["metadata"]["referenceSystem"] = "urn:ogc:def:crs:EPSG::28992";
+  EXPECT_EQ(ReadCityJson(CubeFile(dir, j, "urn.json")).crs, "EPSG:28992");
+  j["metadata"]["referenceSystem"] = "local grid";
+  EXPECT_EQ(ReadCityJson(CubeFile(dir, j, "local.json")).crs, "");
+  // A scene.json that mentions "CityJSON" in a value is still a scene.json.
+  EXPECT_FALSE(IsCityJsonFile(
+      Write(dir, "scene.json", R"({"name": "CityJSON", "mesh": {"path": "cube.city.json"}})")));
 }
 
 TEST(CityJson, LodChoice) {
@@ -128,8 +139,9 @@ TEST(CityJson, LodChoice) {
   }
   // Through scene.json: mesh.lod as a string or a number.
   for (const char* lod : {"\"1\"", "1"}) {
-    Write(dir, "scene.json",
-          std::string(R"({"name": "cube", "mesh": {"path": "cube.city.json", "lod": )") + lod + "}}");
+    Write(
+        dir, "scene.json",
+        std::string(R"({"name": "cube", "mesh": {"path": "cube.city.json", "lod": )") + lod + "}}");
     const Scene s = LoadScene((fs::path(dir) / "scene.json").string());
     EXPECT_EQ(s.mesh.num_triangles(), 2u) << lod;
     EXPECT_EQ(s.config.lod, "1");
@@ -179,8 +191,8 @@ TEST(CityJson, ChildrenFoldIntoTheirTopLevelObject) {
     const int b = next;
     for (int z : {0, 600})
       for (auto xy : {std::pair<int, int>{0, 0}, {400, 0}, {400, 400}, {0, 400}})
-        j["vertices"].push_back({static_cast<int>(x0 * 100) + xy.first,
-                                 static_cast<int>(y0 * 100) + xy.second, z});
+        j["vertices"].push_back(
+            {static_cast<int>(x0 * 100) + xy.first, static_cast<int>(y0 * 100) + xy.second, z});
     next += 8;
     return Json::parse(fmt::format(
         R"({{"type": "MultiSurface", "lod": 2, "boundaries": [[[{0},{3},{2},{1}]], [[{4},{5},{6},{7}]],
@@ -188,10 +200,13 @@ TEST(CityJson, ChildrenFoldIntoTheirTopLevelObject) {
         b, b + 1, b + 2, b + 3, b + 4, b + 5, b + 6, b + 7));
   };
   j["CityObjects"]["A"] = {{"type", "Building"}, {"children", {"A1", "A2"}}};
-  j["CityObjects"]["A1"] = {{"type", "BuildingPart"}, {"parents", {"A"}}, {"geometry", {box(0, 0)}}};
-  j["CityObjects"]["A2"] = {{"type", "BuildingPart"}, {"parents", {"A"}}, {"geometry", {box(10, 0)}}};
+  j["CityObjects"]["A1"] = {
+      {"type", "BuildingPart"}, {"parents", {"A"}}, {"geometry", {box(0, 0)}}};
+  j["CityObjects"]["A2"] = {
+      {"type", "BuildingPart"}, {"parents", {"A"}}, {"geometry", {box(10, 0)}}};
   j["CityObjects"]["B"] = {{"type", "Building"}, {"geometry", {box(0, 30)}}};
-  j["CityObjects"]["B1"] = {{"type", "BuildingInstallation"}, {"parents", {"B"}}, {"geometry", {box(10, 30)}}};
+  j["CityObjects"]["B1"] = {
+      {"type", "BuildingInstallation"}, {"parents", {"B"}}, {"geometry", {box(10, 30)}}};
   const std::string path = CubeFile(dir, j, "two.json");
   const CityJsonMesh c = ReadCityJson(path);
   EXPECT_EQ(c.crs, "EPSG:28992");
@@ -221,7 +236,8 @@ TEST(CityJson, BadFilesAreErrorsNamingTheFileAndProblem) {
   const std::string dir = testing_dirs::FreshTestDir("cityjson_bad");
   Json j = CubeJson();
   j["CityObjects"]["part"]["geometry"][1]["boundaries"][0][2][0][1] = 12;
-  ExpectError(CubeFile(dir, j, "index.json"), "vertex index 12 out of range (the file has 12 vertices)");
+  ExpectError(CubeFile(dir, j, "index.json"),
+              "vertex index 12 out of range (the file has 12 vertices)");
   j = CubeJson();
   j["CityObjects"]["part"]["geometry"][1]["type"] = "Solidd";
   ExpectError(CubeFile(dir, j, "type.json"), "unknown geometry type 'Solidd'");
@@ -302,8 +318,8 @@ TEST(CityJson, DenHaagMatchesItsGltfConversion) {
             c.semantic_triangles);
   size_t ground_in_building = 0;
   for (size_t t = 0; t < s.mesh.num_triangles(); ++t)
-    ground_in_building += s.mesh.triangle_labels[t] == SurfaceLabel::kGround &&
-                          s.mesh.triangle_building_ids[t] >= 0;
+    ground_in_building +=
+        s.mesh.triangle_labels[t] == SurfaceLabel::kGround && s.mesh.triangle_building_ids[t] >= 0;
   EXPECT_EQ(ground_in_building, 0u);
 }
 
