@@ -275,6 +275,28 @@ TEST(CityJson, CommandLineExitsOneNamingTheFile) {
   EXPECT_NE(err.find("unknown geometry type 'Solidd'"), std::string::npos) << err;
 }
 
+// `offsite proxy` and `offsite plan` run on a bare CityJSON file: one building, a tour.
+TEST(CityJson, ProxyAndPlanRunOnABareFile) {
+  const std::string exe = std::string(OFFSITE_BINARY_DIR) + "/offsite";
+  if (!fs::exists(exe)) GTEST_SKIP() << exe << " is not built";
+  const std::string dir = testing_dirs::FreshTestDir("cityjson_e2e");
+  const std::string path = CubeFile(dir);
+  auto run = [&](const std::string& args, const std::string& name) {
+    const std::string out = dir + "/" + name + ".json";
+    const int rc =
+        std::system((exe + " " + args + " > " + out + " 2> " + dir + "/log.txt").c_str());
+    EXPECT_EQ(rc, 0) << args;
+    return ReadJsonFile(out);
+  };
+  const Json proxy = run("proxy " + path + " --out " + dir + "/proxy", "proxy");
+  EXPECT_EQ(proxy.at("buildings").get<int>(), 1);
+  const Json plan =
+      run("plan " + path + " --proxy " + dir + "/proxy --out " + dir + "/plan", "plan");
+  EXPECT_GT(plan.at("views").get<int>(), 0);
+  EXPECT_TRUE(plan.at("safety_ok").get<bool>());
+  EXPECT_TRUE(fs::exists(dir + "/plan/path.json"));
+}
+
 // The real CityJSON of data/denhaag (CityJSON 0.8, the source of DenHaag_01.gltf): the
 // same tile as the glTF scene, its 844 Buildings, the same surface area.
 TEST(CityJson, DenHaagMatchesItsGltfConversion) {
