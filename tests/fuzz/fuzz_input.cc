@@ -4,22 +4,31 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <system_error>
 #include <filesystem>
 #include <fstream>
 
 namespace offsite::fuzz {
 
 namespace {
-const std::string& InputDir() {
-  static const std::string dir = [] {
+// This process's input folder, removed when the process ends.
+struct InputFolder {
+  std::string dir;
+  InputFolder() {
     namespace fs = std::filesystem;
     const fs::path base = fs::is_directory("/dev/shm") ? "/dev/shm" : fs::temp_directory_path();
-    const fs::path d = base / ("offsite-fuzz-" + std::to_string(getpid()));
-    fs::create_directories(d);
-    std::atexit([] { std::error_code ec; std::filesystem::remove_all(InputDir(), ec); });
-    return d.string();
-  }();
-  return dir;
+    dir = (base / ("offsite-fuzz-" + std::to_string(getpid()))).string();
+    fs::create_directories(dir);
+  }
+  ~InputFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+};
+
+const std::string& InputDir() {
+  static const InputFolder folder;
+  return folder.dir;
 }
 }  // namespace
 
