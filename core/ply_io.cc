@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -89,15 +90,36 @@ class Reader {
     return 0;
   }
 
+  // A list's item count: a whole number from 0 to kMaxListCount (no face has more
+  // corners), else an error naming the file.
+  size_t ReadCount(PlyType t) {
+    const double v = Read(t);
+    if (!(v >= 0 && v <= kMaxListCount && v == std::floor(v)))
+      ThrowFileError(path_, fmt::format("bad list count {} in the data", v));
+    return static_cast<size_t>(v);
+  }
+
+  // A value stored in an int (vertex index, label, building id): a whole number in int's
+  // range, else an error naming the file and `what`.
+  int ReadInt(PlyType t, const char* what) {
+    const double v = Read(t);
+    if (!(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max() &&
+          v == std::floor(v)))
+      ThrowFileError(path_, fmt::format("bad {} {} in the data", what, v));
+    return static_cast<int>(v);
+  }
+
   // Reads past one value of `p` (a list: its count and its items).
   void Skip(const Property& p) {
     if (!p.is_list) {
       Read(p.type);
       return;
     }
-    const size_t n = static_cast<size_t>(Read(p.count_type));
+    const size_t n = ReadCount(p.count_type);
     for (size_t j = 0; j < n; ++j) Read(p.type);
   }
+
+  static constexpr double kMaxListCount = 1 << 20;
 
  private:
   [[noreturn]] void Fail() { ThrowFileError(path_, "truncated PLY: data ends before the header's counts"); }
@@ -336,14 +358,20 @@ void ReadFaces(const Element& e, Reader* reader, PlyData* out) {
     for (size_t k = 0; k < e.props.size(); ++k) {
       const Property& p = e.props[k];
       if (p.is_list) {
-        const size_t n = static_cast<size_t>(reader->Read(p.count_type));
-        std::vector<int> vals(n);
-        for (size_t j = 0; j < n; ++j) vals[j] = static_cast<int>(reader->Read(p.type));
-        if (p.name == "vertex_indices" || p.name == "vertex_index") idx = vals;
+        const bool indices = p.name == "vertex_indices" || p.name == "vertex_index";
+        if (!indices) {
+          reader->Skip(p);
+          continue;
+        }
+        const size_t n = reader->ReadCount(p.count_type);
+        idx.resize(n);
+        for (size_t j = 0; j < n; ++j) idx[j] = reader->ReadInt(p.type, "vertex index");
+      } else if (static_cast<int>(k) == il) {
+        label = reader->ReadInt(p.type, "face label");
+      } else if (static_cast<int>(k) == ib) {
+        building = reader->ReadInt(p.type, "building id");
       } else {
-        const double v = reader->Read(p.type);
-        if (static_cast<int>(k) == il) label = static_cast<int>(v);
-        if (static_cast<int>(k) == ib) building = static_cast<int>(v);
+        reader->Read(p.type);
       }
     }
     for (size_t j = 1; j + 1 < idx.size(); ++j) {
