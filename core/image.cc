@@ -89,6 +89,22 @@ void WritePfm(const std::string& path, const ImageF32& im) {
   file.Commit();
 }
 
+namespace {
+// Before a map's pixels are allocated: the file holds at least the w x h x c floats its
+// header declares (a corrupt header must not allocate gigabytes), else an error naming it.
+void RequireDataBytes(const std::string& path, std::ifstream& in, int w, int h, int c) {
+  const std::streampos at = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streampos end = in.tellg();
+  in.seekg(at);
+  const double need = 4.0 * w * h * c;
+  const double have = at >= 0 && end >= at ? static_cast<double>(end - at) : 0.0;
+  if (need > have)
+    ThrowFileError(path, fmt::format("truncated: the header declares {} x {} x {} floats ({:.0f} "
+                                     "bytes) but {:.0f} bytes follow it", w, h, c, need, have));
+}
+}  // namespace
+
 ImageF32 ReadPfm(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) ThrowFileError(path, "no such file");
@@ -99,6 +115,7 @@ ImageF32 ReadPfm(const std::string& path) {
   in.get();
   if ((magic != "Pf" && magic != "PF") || w <= 0 || h <= 0 || scale == 0)
     ThrowFileError(path, "not a PFM file");
+  RequireDataBytes(path, in, w, h, magic == "PF" ? 3 : 1);
   ImageF32 im(w, h, magic == "PF" ? 3 : 1);
   const size_t row = static_cast<size_t>(w) * im.channels;
   for (int y = h - 1; y >= 0; --y)
@@ -136,8 +153,9 @@ ImageF32 ReadColmapArray(const std::string& path) {
   int w = 0, h = 0, c = 0;
   char a = 0, b = 0, d = 0;
   in >> w >> a >> h >> b >> c >> d;
-  if (a != '&' || b != '&' || d != '&' || w <= 0 || h <= 0 || c <= 0)
+  if (a != '&' || b != '&' || d != '&' || w <= 0 || h <= 0 || c <= 0 || c > 16)
     ThrowFileError(path, "not a COLMAP array file");
+  RequireDataBytes(path, in, w, h, c);
   ImageF32 im(w, h, c);
   std::vector<float> col(im.data.size());
   if (!in.read(reinterpret_cast<char*>(col.data()), col.size() * sizeof(float)))
